@@ -1,0 +1,189 @@
+"""The command line in-process: exit codes, output formats, one-line errors."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from conftest import validate
+
+from usdlight.cli import main
+
+CLEAN = """#usda 1.0
+(
+    upAxis = "Y"
+    metersPerUnit = 1
+)
+def Xform "World"
+{
+}
+"""
+NO_META = '#usda 1.0\ndef Xform "World"\n{\n}\n'
+
+
+@pytest.fixture
+def stages(tmp_path: Path) -> Path:
+    (tmp_path / "clean.usda").write_text(CLEAN)
+    (tmp_path / "nometa.usda").write_text(NO_META)
+    return tmp_path
+
+
+def run(capsys, *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_clean_stage_exits_0(capsys, stages: Path) -> None:
+    code, out, _ = run(capsys, "lint", str(stages / "clean.usda"))
+    assert code == 0
+    assert out.strip() == "0 errors, 0 warnings, 0 info in 1 stage"
+
+
+def test_warning_exits_0_unless_fail_on_warning(capsys, stages: Path) -> None:
+    path = str(stages / "nometa.usda")
+    assert run(capsys, "lint", path)[0] == 0
+    code, out, _ = run(capsys, "lint", path, "--fail-on", "warning")
+    assert code == 1
+    assert "warning STG003 <stage>: upAxis and metersPerUnit not authored" in out
+    assert out.rstrip().endswith("0 errors, 1 warning, 0 info in 1 stage")
+
+
+def test_error_exits_1(capsys, tmp_path: Path) -> None:
+    bad = tmp_path / "bad.usda"
+    bad.write_text("garbage")
+    code, out, _ = run(capsys, "lint", str(bad))
+    assert code == 1
+    assert "STG001" in out
+
+
+def test_select_and_ignore(capsys, stages: Path) -> None:
+    path = str(stages / "nometa.usda")
+    code, out, _ = run(capsys, "lint", path, "--ignore", "STG003", "--fail-on", "info")
+    assert code == 0
+    assert "STG003" not in out
+    code, out, _ = run(capsys, "lint", path, "--select", "STG001,STG002", "--fail-on", "info")
+    assert code == 0
+    assert "STG003" not in out
+    code, _, err = run(capsys, "lint", path, "--select", "NOPE01")
+    assert code == 2
+    assert "unknown rule code or prefix 'NOPE01'" in err
+
+
+def test_json_report_validates(capsys, stages: Path) -> None:
+    code, out, _ = run(capsys, "lint", str(stages), "--format", "json")
+    assert code == 0
+    doc = json.loads(out)
+    validate(doc, "report")
+    assert doc["summary"] == {"error": 0, "warning": 1, "info": 0, "stages": 2}
+    assert [s["stage"] for s in doc["stages"]] == sorted(s["stage"] for s in doc["stages"])
+
+
+def test_missing_path_is_exit_2_one_line(capsys, tmp_path: Path) -> None:
+    code, out, err = run(capsys, "lint", str(tmp_path / "nope.usda"))
+    assert code == 2
+    assert out == ""
+    assert err.strip().count("\n") == 0
+    assert "nope.usda: no such file or folder" in err
+
+
+def test_unknown_option_is_exit_2(capsys, stages: Path) -> None:
+    code, _, err = run(capsys, "lint", str(stages), "--frobnicate")
+    assert code == 2
+    assert "unrecognized arguments: --frobnicate" in err
+    assert "Traceback" not in err
+
+
+def test_output_file_and_unwritable_output(capsys, stages: Path, tmp_path: Path) -> None:
+    target = tmp_path / "report.json"
+    code, out, _ = run(
+        capsys, "lint", str(stages / "clean.usda"), "--format", "json", "--output", str(target)
+    )
+    assert code == 0
+    assert out == ""
+    validate(json.loads(target.read_text()), "report")
+    code, _, err = run(capsys, "lint", str(stages), "--output", str(tmp_path / "no" / "r.txt"))
+    assert code == 2
+    assert "cannot write" in err
+
+
+def test_output_never_overwrites_an_input(capsys, stages: Path) -> None:
+    victim = stages / "clean.usda"
+    before = victim.read_bytes()
+    code, _, err = run(capsys, "lint", str(victim), "--output", str(victim))
+    assert code == 2
+    assert "would overwrite an input" in err
+    assert victim.read_bytes() == before
+
+
+def _tree_hash(folder: Path) -> dict[str, str]:
+    return {
+        str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file()
+    }
+
+
+def test_lint_and_normalize_write_nothing_next_to_inputs(capsys, stages: Path) -> None:
+    (stages / "bad.usda").write_text("garbage")
+    before = _tree_hash(stages)
+    run(capsys, "lint", str(stages), "--format", "json")
+    run(capsys, "normalize", str(stages / "clean.usda"))
+    assert _tree_hash(stages) == before
+
+
+def test_config_error_is_exit_2(capsys, stages: Path, tmp_path: Path) -> None:
+    cfg = tmp_path / "usdlight.toml"
+    cfg.write_text('slect = ["STG"]\n')
+    code, _, err = run(capsys, "lint", str(stages), "--config", str(cfg))
+    assert code == 2
+    assert "tool.usdlight.slect: unknown key" in err
+
+
+def test_rules_and_rule(capsys) -> None:
+    code, out, _ = run(capsys, "rules")
+    assert code == 0
+    assert any(line.startswith("STG001  stage-unreadable") for line in out.splitlines())
+    code, out, _ = run(capsys, "rule", "stg002")
+    assert code == 0
+    assert out.startswith("# STG002 composition-error")
+    assert "## Why it matters" in out
+    code, _, err = run(capsys, "rule", "XYZ123")
+    assert code == 2
+    assert "unknown rule code" in err
+
+
+def test_normalize_json_validates(capsys, stages: Path) -> None:
+    code, out, _ = run(capsys, "normalize", str(stages / "clean.usda"))
+    assert code == 0
+    doc = json.loads(out)
+    validate(doc, "scene")
+    assert doc["up_axis"] == "Y"
+    assert doc["meters_per_unit"] == 1.0
+    assert doc["time"] is None
+    assert doc["meshes"] == []
+
+
+def test_normalize_bad_stage_is_exit_2(capsys, tmp_path: Path) -> None:
+    bad = tmp_path / "bad.usda"
+    bad.write_text("garbage")
+    code, out, err = run(capsys, "normalize", str(bad))
+    assert code == 2
+    assert out == ""
+    assert "bad.usda: cannot be opened as a USD stage" in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_python_dash_m_entry_point(stages: Path) -> None:
+    proc = subprocess.run(
+        [sys.executable, "-m", "usdlight", "lint", str(stages / "clean.usda")],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "in 1 stage" in proc.stdout

@@ -1,0 +1,207 @@
+"""The command line: argument parsing and exit codes only; the work is done elsewhere.
+
+Exit codes: 0 nothing at or above --fail-on; 1 findings at or above it; 2 usage,
+configuration or I/O error (one line on stderr, never a traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from usdlight import __version__
+
+EXIT_OK, EXIT_FINDINGS, EXIT_ERROR = 0, 1, 2
+
+
+class UsageError(Exception):
+    """A one-line problem with what the user asked for (exit code 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.print_usage(sys.stderr)
+        raise UsageError(message)
+
+
+def _time(value: str) -> float:
+    try:
+        t = float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a time code: {value!r}") from None
+    if not math.isfinite(t):
+        raise argparse.ArgumentTypeError(f"not a finite time code: {value!r}")
+    return t
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="usdlight", description="USD asset and shading validation.")
+    parser.add_argument("--version", action="version", version=f"usdlight {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    lint = sub.add_parser("lint", help="check stages and folders of stages")
+    lint.add_argument("paths", nargs="+", metavar="PATH", help="stage files or folders")
+    lint.add_argument("--format", choices=["text", "json"], default="text")
+    lint.add_argument("--output", metavar="FILE", help="write the report here, not stdout")
+    lint.add_argument(
+        "--select",
+        action="append",
+        metavar="CODES",
+        help="comma-separated codes or prefixes to run (replaces the config's)",
+    )
+    lint.add_argument(
+        "--ignore",
+        action="append",
+        metavar="CODES",
+        help="comma-separated codes or prefixes not to run",
+    )
+    lint.add_argument(
+        "--fail-on",
+        choices=["error", "warning", "info"],
+        help="lowest severity that makes the exit code 1 (default: error)",
+    )
+    lint.add_argument("--config", metavar="FILE", help="pyproject.toml or usdlight.toml to use")
+    lint.add_argument("--time", type=_time, metavar="T", help="time code (default: earliest)")
+    lint.add_argument("--show-clean", action="store_true", help="list stages without findings")
+
+    norm = sub.add_parser("normalize", help="print a stage's normalized lights, materials, meshes")
+    norm.add_argument("stage", metavar="STAGE")
+    norm.add_argument("--time", type=_time, metavar="T", help="time code (default: earliest)")
+    norm.add_argument("--format", choices=["json", "text"], default="json")
+    norm.add_argument("--output", metavar="FILE")
+
+    sub.add_parser("rules", help="list every rule")
+    one = sub.add_parser("rule", help="show one rule's documentation")
+    one.add_argument("code", metavar="CODE")
+    return parser
+
+
+def _write(text: str, output: str | None, inputs: Sequence[str] = ()) -> None:
+    if output is None:
+        sys.stdout.write(text)
+        return
+    target = Path(output)
+    resolved = target.resolve()
+    for raw in inputs:
+        src = Path(raw).resolve()
+        if resolved == src or (
+            src.is_dir()
+            and resolved.is_relative_to(src)
+            and resolved.suffix.lower() in (".usd", ".usda", ".usdc", ".usdz")
+        ):
+            raise UsageError(f"--output {output} would overwrite an input")
+    try:
+        target.write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise UsageError(f"cannot write {output}: {exc.strerror or exc}") from None
+
+
+def _cmd_lint(args: argparse.Namespace) -> int:
+    from usdlight.config import load_config
+    from usdlight.engine import lint_paths
+    from usdlight.report.json import dumps
+    from usdlight.report.text import render_text
+
+    config = load_config(args.config).with_overrides(args.select, args.ignore, args.fail_on)
+    report = lint_paths(args.paths, config, args.time)
+    if args.format == "json":
+        text = dumps(report.to_dict())
+    else:
+        colour = args.output is None and sys.stdout.isatty() and "NO_COLOR" not in os.environ
+        text = render_text(report, colour=colour, show_clean=args.show_clean)
+    _write(text, args.output, args.paths)
+    return EXIT_FINDINGS if report.fails(config.fail_on) else EXIT_OK
+
+
+def _cmd_normalize(args: argparse.Namespace) -> int:
+    from usdlight.report.json import dumps
+    from usdlight.scene.extract import scene_from_stage
+    from usdlight.scene.serialize import scene_to_dict
+    from usdlight.stage import StageOpenError, open_stage
+
+    try:
+        opened = open_stage(args.stage)
+    except StageOpenError as exc:
+        raise UsageError(f"{exc.path}: cannot be opened as a USD stage: {exc.reason}") from None
+    document = scene_to_dict(scene_from_stage(opened, args.time))
+    if args.format == "json":
+        text = dumps(document)
+    else:
+        lines = [
+            f"{document['stage']}  (upAxis {document['up_axis']}, "
+            f"metersPerUnit {document['meters_per_unit']})"
+        ]
+        for mesh in document["meshes"]:
+            n = mesh["normals"]
+            lines.append(
+                f"  mesh {mesh['path']}: {mesh['points']} points, {mesh['faces']} faces, "
+                f"normals {n['kind']} ({n['source']}, {n['interpolation']}), "
+                f"material {mesh['material']}"
+            )
+        text = "\n".join(lines) + "\n"
+    _write(text, args.output, [args.stage])
+    return EXIT_OK
+
+
+def _cmd_rules(args: argparse.Namespace) -> int:
+    from usdlight.rules import all_rules
+
+    rows = [(r.code, r.name, r.severity.value, r.summary) for r in all_rules()]
+    width = max(len(r[1]) for r in rows)
+    for code, name, sev, summary in rows:
+        print(f"{code}  {name:<{width}}  {sev:<7}  {summary}")
+    return EXIT_OK
+
+
+def _cmd_rule(args: argparse.Namespace) -> int:
+    from usdlight.rules import get
+
+    rule = get(args.code)
+    if rule is None:
+        raise UsageError(f"unknown rule code {args.code!r} (see `usdlight rules`)")
+    print(f"# {rule.code} {rule.name}\n")
+    print(f"Default severity: {rule.severity.value}. Applies to: {rule.target.__name__}.\n")
+    print(rule.doc)
+    return EXIT_OK
+
+
+_COMMANDS = {
+    "lint": _cmd_lint,
+    "normalize": _cmd_normalize,
+    "rules": _cmd_rules,
+    "rule": _cmd_rule,
+}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    from usdlight.config import ConfigError
+
+    try:
+        args = build_parser().parse_args(argv)
+        return _COMMANDS[args.command](args)
+    except UsageError as exc:
+        print(f"usdlight: error: {exc}", file=sys.stderr)
+    except ConfigError as exc:
+        print(f"usdlight: config error: {exc}", file=sys.stderr)
+    except FileNotFoundError as exc:
+        name = exc.filename or (exc.args[0] if exc.args else "")
+        print(f"usdlight: error: {name}: no such file or folder", file=sys.stderr)
+    except KeyboardInterrupt:
+        print("usdlight: interrupted", file=sys.stderr)
+    except BrokenPipeError:
+        pass
+    except Exception as exc:  # a usdlight bug: still one line, unless asked for more
+        if os.environ.get("USDLIGHT_DEBUG"):
+            raise
+        print(
+            f"usdlight: internal error: {type(exc).__name__}: {exc} "
+            "(set USDLIGHT_DEBUG=1 for the traceback)",
+            file=sys.stderr,
+        )
+    return EXIT_ERROR

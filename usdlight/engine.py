@@ -1,0 +1,205 @@
+"""The lint engine: dispatch records to rules, apply policy once, never lose a crash.
+
+Rules see records; the engine decides which rules run (selection, per-path ignores), what
+severity their findings carry (overrides), how many are kept (max-findings), and turns any
+exception inside a rule into an INT000 finding.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import fnmatch
+import os
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+from usdlight import __version__
+from usdlight.config import Config
+from usdlight.findings import Finding, Location, Report, Severity, StageResult, sort_findings
+from usdlight.rules import Rule, all_rules, get
+from usdlight.rules.base import RuleContext
+from usdlight.rules.internal import RuleCrash
+from usdlight.scene.model import (
+    CameraRecord,
+    MeshRecord,
+    RawLight,
+    RawMaterial,
+    Scene,
+    StageFailure,
+    StageRecord,
+)
+
+RecordSource = Callable[[Scene], Iterable[Any]]
+
+_SOURCES: dict[type, RecordSource] = {
+    Scene: lambda scene: (scene,),
+    StageRecord: lambda scene: (scene.stage,),
+    MeshRecord: lambda scene: scene.meshes,
+    RawLight: lambda scene: scene.lights,
+    RawMaterial: lambda scene: scene.materials,
+    CameraRecord: lambda scene: scene.cameras,
+}
+"""Record type -> how to get the records of that type from a scene. Derived records (such
+as normalized lights) are added with `register_source` by the modules that compute them."""
+
+
+def register_source(record_type: type, source: RecordSource) -> None:
+    """Let rules target `record_type`, whose records `source(scene)` computes."""
+    _SOURCES[record_type] = source
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def _location_of(record: Any) -> Location:
+    loc = getattr(record, "location", None)
+    if callable(loc):
+        value = loc()
+        if isinstance(value, Location):
+            return value
+    if isinstance(record, Scene):
+        return record.stage.location()
+    return Location()
+
+
+def _crash(code: str, exc: BaseException, location: Location) -> Finding:
+    internal = get("INT000")
+    assert internal is not None
+    crash = RuleCrash(rule_code=code, error=_one_line(exc), location=location)
+    return next(iter(internal.fn(crash, RuleContext(internal, {}))))
+
+
+def _apply_rule(rule: Rule, records: Iterable[Any], config: Config) -> Iterator[Finding]:
+    ctx = RuleContext(rule, config.rule_options(rule))
+    for record in records:
+        try:
+            yield from rule.fn(record, ctx)
+        except Exception as exc:
+            yield _crash(rule.code, exc, _location_of(record))
+
+
+def selected_rules(config: Config, stage_path: str | None = None) -> tuple[Rule, ...]:
+    """The rules that run on `stage_path` under `config` (per-path ignores included)."""
+    extra = _path_ignores(config, stage_path) if stage_path else ()
+    return tuple(r for r in all_rules() if config.selects(r.code, extra))
+
+
+def _path_ignores(config: Config, stage_path: str) -> tuple[str, ...]:
+    posix = Path(stage_path).as_posix()
+    candidates = {posix, posix.removeprefix("./")}
+    with contextlib.suppress(ValueError):
+        candidates.add(Path(os.path.relpath(Path(stage_path).resolve(), Path.cwd())).as_posix())
+    out: list[str] = []
+    for glob, codes in config.per_path_ignores.items():
+        if any(fnmatch.fnmatchcase(c, glob) for c in candidates):
+            out.extend(codes)
+    return tuple(out)
+
+
+def _severity_for(code: str, config: Config) -> Severity | None:
+    best: tuple[int, Severity] | None = None
+    for pattern, level in config.severity.items():
+        if (pattern == "ALL" or code.startswith(pattern)) and (
+            best is None or len(pattern) > best[0]
+        ):
+            best = (len(pattern), level)
+    return best[1] if best else None
+
+
+def _finalize(stage_path: str, findings: Iterable[Finding], config: Config) -> StageResult:
+    adjusted = []
+    for f in findings:
+        level = _severity_for(f.code, config)
+        adjusted.append(f if level is None else dataclasses.replace(f, severity=level))
+    ordered = sort_findings(adjusted)
+    truncated = 0 < config.max_findings < len(ordered)
+    if truncated:
+        ordered = ordered[: config.max_findings]
+    return StageResult(stage=stage_path, findings=ordered, truncated=truncated)
+
+
+def run_rules(scene: Scene, rules: Sequence[Rule], config: Config) -> list[Finding]:
+    """Every finding of `rules` on `scene`, unsorted, with crashes as INT000."""
+    out: list[Finding] = []
+    cache: dict[type, list[Any]] = {}
+    for rule in rules:
+        if rule.target not in _SOURCES:
+            continue  # StageFailure and RuleCrash records come from the engine itself
+        if rule.target not in cache:
+            try:
+                cache[rule.target] = list(_SOURCES[rule.target](scene))
+            except Exception as exc:
+                cache[rule.target] = []
+                out.append(_crash(rule.code, exc, scene.stage.location()))
+                continue
+        out.extend(_apply_rule(rule, cache[rule.target], config))
+    return out
+
+
+def lint_scene(scene: Scene, config: Config | None = None) -> StageResult:
+    """Lint an extracted scene."""
+    config = config or Config()
+    rules = selected_rules(config, scene.stage.path)
+    return _finalize(scene.stage.path, run_rules(scene, rules, config), config)
+
+
+def lint_failure(failure: StageFailure, config: Config | None = None) -> StageResult:
+    """The result for a file that could not be opened (STG001, unless ignored)."""
+    config = config or Config()
+    rules = [r for r in selected_rules(config, failure.path) if r.target is StageFailure]
+    return _finalize(failure.path, (f for r in rules for f in _apply_rule(r, [failure], config)),
+                     config)  # fmt: skip
+
+
+def lint_file(path: str, config: Config | None = None, time: float | None = None) -> StageResult:
+    """Open, extract and lint one stage file. Never raises for a bad stage.
+
+    A path that does not exist raises FileNotFoundError (a usage error, not a finding).
+    """
+    from usdlight.scene.extract import scene_from_stage
+    from usdlight.stage import StageOpenError, open_stage
+
+    config = config or Config()
+    try:
+        opened = open_stage(path)
+    except StageOpenError as exc:
+        return lint_failure(StageFailure(path=path, reason=exc.reason), config)
+    try:
+        scene = scene_from_stage(opened, time)
+    except Exception as exc:
+        crash = _crash("extract", exc, Location(layer=path))
+        return _finalize(path, [crash], config)
+    return lint_scene(scene, config)
+
+
+def discover(paths: Iterable[str]) -> list[str]:
+    """Stage files named by `paths`: files as given, folders searched recursively (sorted).
+
+    Raises FileNotFoundError naming the first path that does not exist.
+    """
+    from usdlight.stage import is_stage_path
+
+    out: list[str] = []
+    for raw in paths:
+        p = Path(raw)
+        if not p.exists():
+            raise FileNotFoundError(raw)
+        if p.is_dir():
+            found = sorted(str(f) for f in p.rglob("*") if f.is_file() and is_stage_path(f))
+            out.extend(found)
+        else:
+            out.append(raw)
+    return list(dict.fromkeys(out))
+
+
+def lint_paths(
+    paths: Iterable[str], config: Config | None = None, time: float | None = None
+) -> Report:
+    """Lint every stage under `paths`, in a stable order."""
+    config = config or Config()
+    results = [lint_file(p, config, time) for p in discover(paths)]
+    return Report(stages=tuple(results), tool_version=__version__)

@@ -1,0 +1,1 @@
+"""Output formats: a Report (or a normalized scene) as JSON or terminal text."""

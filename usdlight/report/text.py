@@ -1,0 +1,50 @@
+"""Terminal output: findings grouped by stage, a summary line; colour only on a TTY."""
+
+from __future__ import annotations
+
+from usdlight.findings import Finding, Report, Severity
+
+_COLOURS = {Severity.ERROR: "31", Severity.WARNING: "33", Severity.INFO: "36"}
+
+
+def _paint(text: str, code: str, colour: bool) -> str:
+    return f"\x1b[{code}m{text}\x1b[0m" if colour else text
+
+
+def _where(f: Finding) -> str:
+    loc = f.location
+    if loc.prim is None:
+        return "<stage>"
+    return f"{loc.prim}.{loc.property}" if loc.property else loc.prim
+
+
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
+
+
+def summary_line(report: Report) -> str:
+    """`2 errors, 1 warning, 0 info in 3 stages`."""
+    c = report.counts()
+    return (
+        f"{_plural(c[Severity.ERROR], 'error')}, {_plural(c[Severity.WARNING], 'warning')}, "
+        f"{c[Severity.INFO]} info in {_plural(len(report.stages), 'stage')}"
+    )
+
+
+def render_text(report: Report, colour: bool = False, show_clean: bool = False) -> str:
+    """The report as terminal text. Stages without findings are listed only if `show_clean`."""
+    lines: list[str] = []
+    for result in report.stages:
+        if not result.findings and not show_clean:
+            continue
+        lines.append(_paint(result.stage, "1", colour))
+        if not result.findings:
+            lines.append("  no findings")
+        for f in result.findings:
+            sev = _paint(f"{f.severity.value:<7}", _COLOURS[f.severity], colour)
+            lines.append(f"  {sev} {f.code} {_where(f)}: {f.message} [{f.name}]")
+        if result.truncated:
+            lines.append("  ... more findings were cut by max-findings")
+        lines.append("")
+    lines.append(summary_line(report))
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,1 @@
+"""The pxr-free scene model: records extracted from a stage, and the pure functions over them."""

@@ -1,0 +1,285 @@
+"""Frozen, pxr-free records of what a stage holds at one time code.
+
+Everything here is plain Python and numpy. `scene/extract.py` builds these records from a
+`Usd.Stage`; rules, normalizers, renderers and serializers only ever see the records.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import PurePath
+from typing import Any, TypeAlias
+
+import numpy as np
+
+from usdlight.findings import Location
+from usdlight.scene.arrays import FloatArray, IntArray
+
+Value: TypeAlias = Any
+"""An attribute value converted to Python: bool, int, float, str, tuple, AssetValue or ndarray."""
+
+
+@dataclass(frozen=True, slots=True)
+class AssetValue:
+    """An `asset` attribute value: the authored path and what the stage's resolver made of it."""
+
+    authored: str
+    resolved: str | None
+    """Resolved path (may be a package path such as `a.usdz[tex.png]`); None when unresolved."""
+
+
+@dataclass(frozen=True, slots=True)
+class Diagnostic:
+    """A message USD emitted while opening or composing the stage, kept as data."""
+
+    kind: str
+    """`composition` (a Pcp composition error), `error`, `warning` or `status` (Tf diagnostics)."""
+    message: str
+    error_type: str | None = None
+    """For composition errors the Pcp class name, e.g. `ErrorInvalidSublayerPath`."""
+    prim: str | None = None
+    layer: str | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class StageMeta:
+    """Stage-level metadata, with whether each value was authored or is USD's fallback."""
+
+    up_axis: str
+    up_axis_authored: bool
+    meters_per_unit: float
+    meters_per_unit_authored: bool
+    default_prim: str | None
+    start_time_code: float | None
+    end_time_code: float | None
+    time_codes_per_second: float
+    color_space: str | None
+    """The default prim's `colorSpace:name` where authored (a rendering colour space name)."""
+    metadata_errors: tuple[str, ...] = ()
+    """Stage metadata authored with a value USD cannot use (e.g. metersPerUnit as a float)."""
+
+
+@dataclass(frozen=True, slots=True)
+class StageRecord:
+    """A stage that opened: its metadata and every diagnostic USD raised on the way."""
+
+    path: str
+    """The stage path as the user gave it."""
+    root_layer: str
+    """The root layer's identifier relative to the stage's folder (normally its file name)."""
+    meta: StageMeta
+    diagnostics: tuple[Diagnostic, ...] = ()
+
+    def location(self, prim: str | None = None, prop: str | None = None) -> Location:
+        return Location(prim=prim, property=prop, layer=self.root_layer)
+
+
+@dataclass(frozen=True, slots=True)
+class StageFailure:
+    """A file that exists but could not be opened as a USD stage."""
+
+    path: str
+    reason: str
+    """One line: what USD said, stripped of C++ function names."""
+
+    def location(self) -> Location:
+        # Like StageRecord.root_layer: the root layer named relative to the stage's folder.
+        return Location(prim=None, property=None, layer=PurePath(self.path).name)
+
+
+@dataclass(frozen=True, slots=True)
+class PrimvarData:
+    """A primvar-like array with its interpolation and optional indices."""
+
+    values: np.ndarray[Any, Any]
+    """(n, k) or (n,) values exactly as authored (dtype kept: float32 stays float32)."""
+    interpolation: str
+    """constant, uniform, varying, vertex or faceVarying."""
+    indices: IntArray | None = None
+    source: str = "primvar"
+    """`primvar` (primvars:NAME) or `attribute` (the plain attribute, e.g. `normals`)."""
+    name: str = ""
+    """The property that holds the values, e.g. `primvars:normals` or `normals`."""
+    type_name: str = ""
+    """The authored value type, e.g. `normal3f[]`."""
+    type_error: str | None = None
+    """Set when the authored value cannot be read as the role requires (e.g. `int[] normals`);
+    `values` is then empty."""
+
+    @property
+    def element_count(self) -> int:
+        """How many elements the interpolation addresses (indices count if indexed)."""
+        return int(self.indices.size if self.indices is not None else self.values.shape[0])
+
+
+@dataclass(frozen=True, slots=True)
+class SubsetRecord:
+    """A UsdGeomSubset of a mesh."""
+
+    path: str
+    element_type: str
+    family: str
+    indices: IntArray
+    material: str | None
+    """The material bound to the subset (resolved like the mesh's), or None."""
+
+
+@dataclass(frozen=True, slots=True)
+class MeshRecord:
+    """A UsdGeomMesh at one time code, in its own (local) coordinates plus its world transform."""
+
+    path: str
+    layer: str | None
+    points: FloatArray
+    """(n_points, 3) as authored (float32 or float64)."""
+    face_vertex_counts: IntArray
+    """(n_faces,)"""
+    face_vertex_indices: IntArray
+    """(sum(face_vertex_counts),)"""
+    world_matrix: FloatArray
+    """(4, 4) float64, USD row-vector convention: p_world = [p, 1] @ M."""
+    orientation: str = "rightHanded"
+    subdivision_scheme: str = "catmullClark"
+    normals: PrimvarData | None = None
+    """primvars:normals when authored (it wins), else the `normals` attribute, else None."""
+    material: str | None = None
+    """The bound material's path (preview purpose first, then all-purpose), or None."""
+    material_binding: Mapping[str, Value] = field(default_factory=dict)
+    """How the binding was found (purpose, whether MaterialBindingAPI is applied, ...)."""
+    subsets: tuple[SubsetRecord, ...] = ()
+    display_color: PrimvarData | None = None
+    display_opacity: PrimvarData | None = None
+    visible: bool = True
+    points_time_varying: bool = False
+
+    @property
+    def n_points(self) -> int:
+        return int(self.points.shape[0])
+
+    @property
+    def n_faces(self) -> int:
+        return int(self.face_vertex_counts.shape[0])
+
+    def location(self, prop: str | None = None) -> Location:
+        return Location(prim=self.path, property=prop, layer=self.layer)
+
+
+@dataclass(frozen=True, slots=True)
+class RawLight:
+    """A UsdLux light (or light filter, or a prim typed as a light by an unknown schema), raw.
+
+    `authored` holds every authored attribute value by name (both `inputs:intensity` and a
+    legacy `intensity`); `fallbacks` holds schema fallbacks of attributes that were not
+    authored. The light normalizer (a later stage) reads these; nothing here is interpreted.
+    """
+
+    path: str
+    layer: str | None
+    type_name: str
+    applied_schemas: tuple[str, ...]
+    world_matrix: FloatArray
+    """(4, 4) float64, row-vector convention."""
+    authored: Mapping[str, Value]
+    fallbacks: Mapping[str, Value]
+    relationships: Mapping[str, tuple[str, ...]]
+    """Relationship targets by name, e.g. `light:filters`, `collection:lightLink:includes`."""
+    visible: bool = True
+    has_light_api: bool = True
+    """False for a prim whose type looks like a light but which UsdLux does not recognise."""
+    time_varying: bool = False
+
+    def value(self, name: str, default: Value = None) -> Value:
+        """The authored value of `name`, else its schema fallback, else `default`."""
+        if name in self.authored:
+            return self.authored[name]
+        return self.fallbacks.get(name, default)
+
+    def location(self, prop: str | None = None) -> Location:
+        return Location(prim=self.path, property=prop, layer=self.layer)
+
+
+@dataclass(frozen=True, slots=True)
+class Connection:
+    """One connection of a shading input or output to a source prim's output (or input)."""
+
+    source: str
+    """Sdf path of the source prim."""
+    name: str
+    """Name of the source attribute without its namespace, e.g. `rgb` or `surface`."""
+    kind: str = "output"
+    """`output` or `input` (a connection to a NodeGraph's or Material's interface input)."""
+
+
+@dataclass(frozen=True, slots=True)
+class ShaderInput:
+    """An `inputs:NAME` attribute of a shading node."""
+
+    name: str
+    type_name: str
+    value: Value = None
+    """The authored value, or None when only connected / not authored."""
+    connections: tuple[Connection, ...] = ()
+    color_space: str | None = None
+    """The attribute's `colorSpace` metadata, where authored."""
+
+
+@dataclass(frozen=True, slots=True)
+class ShaderNode:
+    """A Shader, NodeGraph or Material prim of a material's network."""
+
+    path: str
+    kind: str
+    """`Shader`, `NodeGraph` or `Material`."""
+    shader_id: str | None
+    """`info:id` of a Shader (or `info:sourceAsset` / sub-identifier where that is what is set)."""
+    inputs: Mapping[str, ShaderInput]
+    outputs: Mapping[str, tuple[Connection, ...]]
+    """Output name -> its connections (e.g. a Material's `surface` and `mtlx:surface`)."""
+
+
+@dataclass(frozen=True, slots=True)
+class RawMaterial:
+    """A UsdShade Material and its whole network, raw."""
+
+    path: str
+    layer: str | None
+    nodes: Mapping[str, ShaderNode]
+    """Every node of the network by path, the Material itself included."""
+    surface_outputs: Mapping[str, tuple[Connection, ...]]
+    """Render context ('' universal, 'mtlx', 'ri', ...) -> connections of its surface output."""
+
+    def location(self, prop: str | None = None) -> Location:
+        return Location(prim=self.path, property=prop, layer=self.layer)
+
+
+@dataclass(frozen=True, slots=True)
+class CameraRecord:
+    """A UsdGeomCamera at one time code."""
+
+    path: str
+    layer: str | None
+    world_matrix: FloatArray
+    projection: str
+    focal_length: float
+    horizontal_aperture: float
+    vertical_aperture: float
+    horizontal_aperture_offset: float
+    vertical_aperture_offset: float
+    clipping_range: tuple[float, float]
+
+    def location(self, prop: str | None = None) -> Location:
+        return Location(prim=self.path, property=prop, layer=self.layer)
+
+
+@dataclass(frozen=True, slots=True)
+class Scene:
+    """Everything extracted from one stage at one time code."""
+
+    stage: StageRecord
+    time: float | None
+    """The time code asked for; None means USD's EarliestTime (default value, else first sample)."""
+    meshes: tuple[MeshRecord, ...] = ()
+    lights: tuple[RawLight, ...] = ()
+    materials: tuple[RawMaterial, ...] = ()
+    cameras: tuple[CameraRecord, ...] = ()

@@ -1,0 +1,68 @@
+"""The `usdlight.scene/1` document of `usdlight normalize` (see CONTRACT.md)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from usdlight.scene.geometry import normals_kind
+from usdlight.scene.model import MeshRecord, Scene
+
+SCENE_SCHEMA = "usdlight.scene/1"
+
+
+def mesh_normals_kind(mesh: MeshRecord) -> str:
+    """`none`, `invalid`, `flat`, `averaged`, `mixed` or `custom` for a mesh's normals."""
+    n = mesh.normals
+    if n is None:
+        return "none"
+    if n.type_error is not None or mesh.n_faces == 0:
+        return "invalid" if n.type_error is not None else "custom"
+    if mesh.face_vertex_indices.size and (
+        mesh.face_vertex_indices.min() < 0 or mesh.face_vertex_indices.max() >= mesh.n_points
+    ):
+        return "invalid"
+    if int(mesh.face_vertex_counts.sum()) != mesh.face_vertex_indices.size:
+        return "invalid"
+    return normals_kind(
+        mesh.points,
+        mesh.face_vertex_counts,
+        mesh.face_vertex_indices,
+        n.values,
+        n.interpolation,
+        n.indices,
+        left_handed=mesh.orientation == "leftHanded",
+    )
+
+
+def mesh_to_dict(mesh: MeshRecord) -> dict[str, Any]:
+    n = mesh.normals
+    out: dict[str, Any] = {
+        "path": mesh.path,
+        "material": mesh.material,
+        "points": mesh.n_points,
+        "faces": mesh.n_faces,
+        "normals": {
+            "source": n.source if n is not None else "none",
+            "interpolation": n.interpolation if n is not None else None,
+            "kind": mesh_normals_kind(mesh),
+        },
+    }
+    if mesh.subsets:
+        out["subsets"] = [{"path": s.path, "material": s.material} for s in mesh.subsets]
+    return out
+
+
+def scene_to_dict(scene: Scene) -> dict[str, Any]:
+    """The normalized scene as CONTRACT.md's `usdlight.scene/1` JSON document."""
+    meta = scene.stage.meta
+    return {
+        "schema": SCENE_SCHEMA,
+        "stage": scene.stage.path,
+        "time": scene.time,
+        "up_axis": meta.up_axis,
+        "meters_per_unit": meta.meters_per_unit,
+        "ambient": [0.0, 0.0, 0.0],
+        "lights": [],
+        "materials": [],
+        "meshes": [mesh_to_dict(m) for m in sorted(scene.meshes, key=lambda m: m.path)],
+    }

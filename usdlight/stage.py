@@ -1,0 +1,201 @@
+"""Opening stages: the pxr I/O boundary.
+
+USD reports trouble three ways: a raised `Tf.ErrorException` (the file is not a stage),
+composition errors kept on the stage (missing sublayers, references, payloads), and Tf
+diagnostics printed to stderr. Here all three become data: `StageOpenError` for the first,
+`Diagnostic` records for the others, and nothing is printed.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import os
+import re
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from pxr import Sdf, Tf, Usd
+
+from usdlight.scene.model import Diagnostic
+
+STAGE_SUFFIXES = (".usd", ".usda", ".usdc", ".usdz")
+"""File name endings that name a USD stage (case-insensitive)."""
+
+
+class StageOpenError(Exception):
+    """A file exists but USD cannot open it as a stage. `reason` is one line."""
+
+    def __init__(self, path: str, reason: str) -> None:
+        super().__init__(f"{path}: {reason}")
+        self.path = path
+        self.reason = reason
+
+
+@dataclass(frozen=True)
+class OpenedStage:
+    """A stage that opened, with what USD said while opening it."""
+
+    stage: Usd.Stage
+    path: str
+    diagnostics: tuple[Diagnostic, ...]
+
+
+_CPP_PREFIX = re.compile(r"^\s*Error in '[^']*' at line \d+ in file \S+ : ")
+
+
+def _clean_message(text: str) -> str:
+    """First meaningful line of a USD error, without C++ function names and source lines."""
+    lines = [ln for ln in str(text).splitlines() if ln.strip()]
+    if not lines:
+        return "USD could not open the file"
+    first = _CPP_PREFIX.sub("", lines[0]).strip().strip("'")
+    return first.replace("pxrInternal_v0_26_11__pxrReserved__::", "")
+
+
+@contextlib.contextmanager
+def trapped_diagnostics() -> Iterator[list[Diagnostic]]:
+    """Collect the Tf warnings, errors and status messages raised inside the block.
+
+    The list yielded is filled when the block exits. Nothing reaches stderr: the trap is
+    cleared before it closes (an uncleared trap re-posts what it caught).
+    """
+    collected: list[Diagnostic] = []
+    with Tf.DiagnosticTrap() as trap:
+        try:
+            yield collected
+        finally:
+            for kind, items in (
+                ("error", trap.GetErrors()),
+                ("warning", trap.GetWarnings()),
+                ("status", trap.GetStatuses()),
+            ):
+                for item in items:
+                    # Composition errors are re-posted as warnings by UsdStage::_ReportErrors;
+                    # they are read from the stage itself, with their type, so skip the copy.
+                    if "_ReportErrors" in (item.sourceFunction or ""):
+                        continue
+                    collected.append(Diagnostic(kind=kind, message=_clean_message(item.commentary)))
+            trap.Clear()
+
+
+_ASSET_IN_TEXT = re.compile(r"@(/[^@\s]*)@")
+"""An absolute asset path as USD quotes it in messages: `@/abs/path/file.usda@`."""
+
+
+def relativize(text: str, folder: Path | None) -> str:
+    """`text` with absolute paths written relative to `folder` (output stable across machines)."""
+    if folder is None:
+        return text
+    base = folder.resolve()
+    prefix = str(base) + os.sep
+    text = text.replace(prefix, "")
+
+    def rel(match: re.Match[str]) -> str:
+        path = match.group(1).partition(":SDF_FORMAT_ARGS:")[0]
+        return f"@{os.path.relpath(path, base)}@"
+
+    return _ASSET_IN_TEXT.sub(rel, text)
+
+
+def _composition_diagnostics(stage: Usd.Stage, folder: Path | None) -> list[Diagnostic]:
+    out: list[Diagnostic] = []
+    for err in stage.GetCompositionErrors():
+        prim: str | None = None
+        with contextlib.suppress(Exception):
+            prim = str(err.rootSite.path) or None
+        out.append(
+            Diagnostic(
+                kind="composition",
+                message=relativize(str(err).strip(), folder),
+                error_type=type(err).__name__,
+                prim=prim,
+            )
+        )
+    return out
+
+
+def is_stage_path(path: Path) -> bool:
+    """True when the file name ends in a USD stage suffix."""
+    return path.suffix.lower() in STAGE_SUFFIXES
+
+
+def open_stage(path: str | os.PathLike[str]) -> OpenedStage:
+    """Open a stage file with every payload loaded.
+
+    Raises
+    ------
+    FileNotFoundError
+        The path does not exist (the CLI turns this into exit code 2).
+    StageOpenError
+        The file exists but is not a readable stage (a finding, STG001).
+    """
+    given = os.fspath(path)
+    p = Path(given)
+    if not p.exists():
+        raise FileNotFoundError(given)
+    if p.is_dir():
+        raise StageOpenError(given, "is a folder, not a stage file")
+    try:
+        size = p.stat().st_size
+        with p.open("rb"):
+            pass
+    except OSError as exc:
+        raise StageOpenError(given, f"cannot be read ({exc.strerror or exc})") from None
+    if size == 0:
+        raise StageOpenError(given, "is empty (0 bytes)")
+    with trapped_diagnostics() as diags:
+        try:
+            stage = Usd.Stage.Open(str(p.resolve()), Usd.Stage.LoadAll)
+        except Tf.ErrorException as exc:
+            stage = None
+            reason = _clean_message(str(exc))
+        else:
+            reason = "USD could not open it as a stage"
+        if stage is None:
+            raise StageOpenError(given, relativize(reason, p.parent))
+        comp = _composition_diagnostics(stage, p.parent)
+    clean = [dataclasses.replace(d, message=relativize(d.message, p.parent)) for d in diags]
+    return OpenedStage(stage=stage, path=given, diagnostics=tuple(comp) + tuple(clean))
+
+
+def stage_from_text(text: str, name: str = "memory.usda") -> OpenedStage:
+    """Build a stage from `.usda` text held in memory (tests and the Python API).
+
+    The `#usda 1.0` header is added when missing. Raises StageOpenError when the text
+    does not parse.
+    """
+    body = text if text.lstrip().startswith("#usda") else "#usda 1.0\n" + text
+    with trapped_diagnostics() as diags:
+        layer = Sdf.Layer.CreateAnonymous(".usda")
+        try:
+            ok = layer.ImportFromString(body)
+        except Tf.ErrorException as exc:
+            raise StageOpenError(name, _clean_message(str(exc))) from None
+        if not ok:
+            raise StageOpenError(name, "the text is not valid usda")
+        stage = Usd.Stage.Open(layer, Usd.Stage.LoadAll)
+        comp = _composition_diagnostics(stage, None)
+    return OpenedStage(stage=stage, path=name, diagnostics=tuple(comp) + tuple(diags))
+
+
+def time_code(time: float | None) -> Usd.TimeCode:
+    """The Usd.TimeCode for `--time T`; None is EarliestTime (default value, else first sample)."""
+    return Usd.TimeCode.EarliestTime() if time is None else Usd.TimeCode(float(time))
+
+
+def layer_label(layer: Sdf.Layer | None, stage_dir: Path | None) -> str | None:
+    """A deterministic name for a layer: its path relative to the stage's folder.
+
+    Anonymous (in-memory) layers have no stable name and give None. Package layers keep
+    their `[inner]` part: `pkg.usdz[scene.usdc]`.
+    """
+    if layer is None or layer.anonymous:
+        return None
+    ident = layer.identifier
+    outer, sep, inner = ident.partition("[")
+    if stage_dir is not None:
+        with contextlib.suppress(ValueError):
+            outer = os.path.relpath(outer, stage_dir)
+    return f"{outer}{sep}{inner}"
