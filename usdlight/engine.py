@@ -21,6 +21,7 @@ from usdlight.findings import Finding, Location, Report, Severity, StageResult, 
 from usdlight.rules import Rule, all_rules, get
 from usdlight.rules.base import RuleContext
 from usdlight.rules.internal import RuleCrash
+from usdlight.scene.lights import LightNormalization
 from usdlight.scene.model import (
     CameraRecord,
     MeshRecord,
@@ -43,6 +44,15 @@ _SOURCES: dict[type, RecordSource] = {
 }
 """Record type -> how to get the records of that type from a scene. Derived records (such
 as normalized lights) are added with `register_source` by the modules that compute them."""
+
+
+def _normalized_lights(scene: Scene) -> Iterable[Any]:
+    from usdlight.scene.normalize import normalized_lights
+
+    return normalized_lights(scene)
+
+
+_SOURCES[LightNormalization] = _normalized_lights
 
 
 def register_source(record_type: type, source: RecordSource) -> None:
@@ -151,8 +161,9 @@ def lint_failure(failure: StageFailure, config: Config | None = None) -> StageRe
     """The result for a file that could not be opened (STG001, unless ignored)."""
     config = config or Config()
     rules = [r for r in selected_rules(config, failure.path) if r.target is StageFailure]
-    return _finalize(failure.path, (f for r in rules for f in _apply_rule(r, [failure], config)),
-                     config)  # fmt: skip
+    return _finalize(
+        failure.path, (f for r in rules for f in _apply_rule(r, [failure], config)), config
+    )
 
 
 def lint_file(path: str, config: Config | None = None, time: float | None = None) -> StageResult:

@@ -256,6 +256,18 @@ def light_from_prim(prim: Usd.Prim, ctx: _Context) -> RawLight:
     xform_varying = False
     with contextlib.suppress(Exception):
         xform_varying = bool(ctx.xforms.TransformMightBeTimeVarying(prim))
+    temperatures = {
+        float(v)
+        for v in (
+            authored.get("inputs:colorTemperature"),
+            authored.get("colorTemperature"),
+            fallbacks.get("inputs:colorTemperature", 6500.0),
+        )
+        if isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+    }
+    blackbody = {
+        t: tuple(float(c) for c in UsdLux.BlackbodyTemperatureAsRgb(t)) for t in temperatures
+    }
     return RawLight(
         path=str(prim.GetPath()),
         layer=ctx.layer_of(prim),
@@ -266,6 +278,7 @@ def light_from_prim(prim: Usd.Prim, ctx: _Context) -> RawLight:
         fallbacks=fallbacks,
         relationships=rels,
         visible=ctx.visible(prim),
+        blackbody=blackbody,  # type: ignore[arg-type]
         has_light_api=bool(prim.HasAPI(UsdLux.LightAPI) or prim.IsA(UsdLux.LightFilter)),
         time_varying=time_varying or xform_varying,
     )

@@ -185,6 +185,9 @@ class RawLight:
     relationships: Mapping[str, tuple[str, ...]]
     """Relationship targets by name, e.g. `light:filters`, `collection:lightLink:includes`."""
     visible: bool = True
+    blackbody: Mapping[float, tuple[float, float, float]] = field(default_factory=dict)
+    """`UsdLux.BlackbodyTemperatureAsRgb(T)` for every finite colour temperature the light
+    authors or falls back to (computed at extraction: it is a pxr function)."""
     has_light_api: bool = True
     """False for a prim whose type looks like a light but which UsdLux does not recognise."""
     time_varying: bool = False

@@ -5,7 +5,9 @@ from __future__ import annotations
 from typing import Any
 
 from usdlight.scene.geometry import normals_kind
+from usdlight.scene.lights import scene_ambient
 from usdlight.scene.model import MeshRecord, Scene
+from usdlight.scene.normalize import normalized_lights
 
 SCENE_SCHEMA = "usdlight.scene/1"
 
@@ -55,14 +57,20 @@ def mesh_to_dict(mesh: MeshRecord) -> dict[str, Any]:
 def scene_to_dict(scene: Scene) -> dict[str, Any]:
     """The normalized scene as CONTRACT.md's `usdlight.scene/1` JSON document."""
     meta = scene.stage.meta
+    normalized = normalized_lights(scene)
+    lights = sorted(
+        (light for n in normalized for light in n.lights), key=lambda x: (x.path, x.part)
+    )
+    domes = [n.ambient for n in normalized if n.ambient is not None]
     return {
         "schema": SCENE_SCHEMA,
         "stage": scene.stage.path,
         "time": scene.time,
         "up_axis": meta.up_axis,
         "meters_per_unit": meta.meters_per_unit,
-        "ambient": [0.0, 0.0, 0.0],
-        "lights": [],
+        "ambient": list(scene_ambient(normalized)),
+        "ambient_sources": [d.to_dict() for d in domes],
+        "lights": [light.to_dict() for light in lights],
         "materials": [],
         "meshes": [mesh_to_dict(m) for m in sorted(scene.meshes, key=lambda m: m.path)],
     }
