@@ -321,9 +321,91 @@ GENERATORS: tuple[Callable[[Path], None], ...] = (
 )
 
 
+# --------------------------------------------------------------------------- lux (LUX1xx)
+
+
+def _lit_world(out: Path, name: str, build: Callable[[Usd.Stage], object]) -> None:
+    stage = _new_stage(out / "lux" / name)
+    _set_metadata(stage)
+    _simple_world(stage)
+    build(stage)
+    _save(stage)
+
+
+def lux_bad_legacy_intensity(out: Path) -> None:
+    """LUX101: a sphere light authored with the pre-21.02 names `intensity` and `radius`."""
+
+    def build(stage: Usd.Stage) -> None:
+        prim = UsdLux.SphereLight.Define(stage, "/World/Key").GetPrim()
+        prim.CreateAttribute("intensity", Sdf.ValueTypeNames.Float).Set(50.0)
+        prim.CreateAttribute("radius", Sdf.ValueTypeNames.Float).Set(0.2)
+
+    _lit_world(out, "bad_legacy_intensity.usda", build)
+
+
+def lux_bad_portal(out: Path) -> None:
+    """LUX102: a portal light, which local illumination drops."""
+    _lit_world(
+        out, "bad_portal.usda", lambda stage: UsdLux.PortalLight.Define(stage, "/World/Window")
+    )
+
+
+def lux_bad_soft_cone(out: Path) -> None:
+    """LUX103: a spot with cone softness 0.5, dropped by the hard-edged spot model."""
+
+    def build(stage: Usd.Stage) -> None:
+        light = UsdLux.SphereLight.Define(stage, "/World/Spot")
+        light.CreateRadiusAttr(0.1)
+        shaping = UsdLux.ShapingAPI.Apply(light.GetPrim())
+        shaping.CreateShapingConeAngleAttr(30.0)
+        shaping.CreateShapingConeSoftnessAttr(0.5)
+
+    _lit_world(out, "bad_soft_cone.usda", build)
+
+
+def lux_bad_out_of_range(out: Path) -> None:
+    """LUX104: negative intensity and a 200 degree cone."""
+
+    def build(stage: Usd.Stage) -> None:
+        light = UsdLux.SphereLight.Define(stage, "/World/Spot")
+        light.CreateIntensityAttr(-5.0)
+        UsdLux.ShapingAPI.Apply(light.GetPrim()).CreateShapingConeAngleAttr(200.0)
+
+    _lit_world(out, "bad_out_of_range.usda", build)
+
+
+def lux_bad_wide_distant(out: Path) -> None:
+    """LUX105: a distant light 120 degrees wide (a sky, not a sun)."""
+    _lit_world(
+        out,
+        "bad_wide_distant.usda",
+        lambda stage: UsdLux.DistantLight.Define(stage, "/World/Sky").CreateAngleAttr(120.0),
+    )
+
+
+def lux_bad_zero_scale(out: Path) -> None:
+    """LUX107: a light hidden by scaling it to zero."""
+
+    def build(stage: Usd.Stage) -> None:
+        light = UsdLux.SphereLight.Define(stage, "/World/Hidden")
+        light.AddScaleOp().Set(Gf.Vec3f(0.0, 0.0, 0.0))
+
+    _lit_world(out, "bad_zero_scale.usda", build)
+
+
+LUX_GENERATORS = (
+    lux_bad_legacy_intensity,
+    lux_bad_portal,
+    lux_bad_soft_cone,
+    lux_bad_out_of_range,
+    lux_bad_wide_distant,
+    lux_bad_zero_scale,
+)
+
+
 def generate(out: Path = HERE) -> None:
     """Write every sample stage under `out`."""
-    for make in GENERATORS:
+    for make in (*GENERATORS, *LUX_GENERATORS):
         make(out)
 
 

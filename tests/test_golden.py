@@ -56,6 +56,12 @@ EXPECTED: dict[str, tuple[str, str, str | None]] = {
     "stg/bad_missing_reference.usda": ("STG002", "error", "/World/Chair"),
     "stg/bad_no_metadata.usda": ("STG003", "warning", None),
     "stg/bad_mtlx_reference.usda": ("STG004", "warning", "/World/Looks/MaterialX"),
+    "lux/bad_legacy_intensity.usda": ("LUX101", "warning", "/World/Key"),
+    "lux/bad_portal.usda": ("LUX102", "warning", "/World/Window"),
+    "lux/bad_soft_cone.usda": ("LUX103", "info", "/World/Spot"),
+    "lux/bad_out_of_range.usda": ("LUX104", "warning", "/World/Spot"),
+    "lux/bad_wide_distant.usda": ("LUX105", "warning", "/World/Sky"),
+    "lux/bad_zero_scale.usda": ("LUX107", "error", "/World/Hidden"),
 }
 """Checked by hand against each stage: the finding its `bad_*` name promises."""
 

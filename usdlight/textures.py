@@ -128,7 +128,10 @@ def _chunks(
             raise TextureError(
                 f"cannot read texture {path} at rows {first}-{first + rows}: {reason}"
             )
-        yield first, np.asarray(data, dtype=np.float32).reshape(rows, width, nch)
+        chunk = np.asarray(data, dtype=np.float32).reshape(rows, width, nch)
+        del data
+        yield first, chunk
+        del chunk  # hold no band while reading the next
 
 
 def iter_chunks(path: str, max_rows_per_chunk: int = 256) -> Iterator[tuple[int, Float32s]]:
@@ -210,22 +213,27 @@ def texture_stats(
             if weighting == "latlong-solid-angle"
             else np.ones(height, dtype=np.float64)
         )
+        lo, hi = used[0], used[-1] + 1
+        contiguous = used == list(range(lo, hi))
         sums = np.zeros(len(used), dtype=np.float64)
         total_w = 0.0
         nonfinite = 0
         for first, chunk in _chunks(inp, spec, path, max_rows_per_chunk):
-            pix = chunk if len(used) == chunk.shape[2] else chunk[:, :, used]
+            # A view when the channels used are adjacent (RGB, RGBA, Y, YA), else a copy.
+            pix = chunk[:, :, lo:hi] if contiguous else chunk[:, :, used]
             w = row_w[first : first + pix.shape[0]]
-            finite = np.logical_and.reduce(np.isfinite(pix), axis=2)  # (rows, width)
-            if finite.all():
-                row_sums = pix.sum(axis=1, dtype=np.float64)  # (rows, channels)
+            if np.isfinite(pix).all():
                 counts: Float64s = np.full(pix.shape[0], float(width))
             else:
-                row_sums = np.where(finite[:, :, None], pix, 0.0).sum(axis=1, dtype=np.float64)
-                counts = finite.sum(axis=1).astype(np.float64)
-                nonfinite += int(finite.size - np.count_nonzero(finite))
-            sums += w @ row_sums
+                finite: npt.NDArray[np.bool_] = np.all(np.isfinite(pix), axis=2)  # (rows, width)
+                pix = np.where(finite[:, :, None], pix, np.float32(0.0))
+                counts = np.count_nonzero(finite, axis=1).astype(np.float64)
+                nonfinite += finite.size - int(np.count_nonzero(finite))
+            # Per-row float64 sums (einsum casts in small buffers, no float64 copy), then
+            # the row weights.
+            sums += w @ np.einsum("rwc->rc", pix, dtype=np.float64)
             total_w += float(w @ counts)
+            del chunk, pix  # let the band go before the next one is read
         color_space = str(spec.get_string_attribute("oiio:ColorSpace")) or None
         fmt = str(spec.format)
     finally:

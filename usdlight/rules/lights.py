@@ -9,7 +9,7 @@ from usdlight.findings import Finding, Severity
 from usdlight.rules.base import RuleContext, rule
 from usdlight.scene.lights import WIDE_DISTANT_DEG, LightNormalization
 
-_QUIET_DROPS = ("invisible", "zero intensity")
+_QUIET_DROPS = ("invisible", "zero intensity", "zero colour")
 """Dropped lights the author switched off on purpose: reported as info, not a warning."""
 
 

@@ -63,6 +63,23 @@ FALLBACKS: Mapping[str, Any] = {
 """UsdLux schema fallbacks (pxr/usd/usdLux/schema.usda), used when a prim has no schema
 fallback of its own (unknown types, ShapingAPI not applied)."""
 
+RANGES: Mapping[str, tuple[float | None, float | None]] = {
+    "intensity": (0.0, None),
+    "exposure": (-EXPOSURE_LIMIT, EXPOSURE_LIMIT),
+    "diffuse": (0.0, None),
+    "specular": (0.0, None),
+    "colorTemperature": (0.0, None),
+    "angle": (0.0, 360.0),
+    "radius": (0.0, None),
+    "width": (0.0, None),
+    "height": (0.0, None),
+    "length": (0.0, None),
+    "shaping:cone:angle": (0.0, 180.0),
+    "shaping:cone:softness": (0.0, 1.0),
+    "shaping:focus": (0.0, None),
+}
+"""The meaningful range of every numeric light input (None: unbounded on that side)."""
+
 MODELED_TYPES = (
     "DistantLight",
     "SphereLight",
@@ -210,13 +227,27 @@ class _Inputs:
         self.legacy: list[str] = []
         self.out_of_range: list[OutOfRange] = []
 
+    def check_authored(self) -> None:
+        """Range-check every authored numeric and colour input, used by the light or not."""
+        for name in RANGES:
+            if f"inputs:{name}" in self.raw.authored or name in self.raw.authored:
+                self.number(name)
+        for name in ("color", "shaping:focusTint"):
+            if f"inputs:{name}" in self.raw.authored or name in self.raw.authored:
+                self.color(name)
+
+    def _report(self, entry: OutOfRange) -> None:
+        if all(o.attribute != entry.attribute for o in self.out_of_range):
+            self.out_of_range.append(entry)
+
     def _lookup(self, name: str) -> tuple[Any, str]:
         raw = self.raw
         full = f"inputs:{name}"
         if full in raw.authored:
             return raw.authored[full], full
         if name in raw.authored and raw.authored[name] is not None:
-            self.legacy.append(name)
+            if name not in self.legacy:
+                self.legacy.append(name)
             return raw.authored[name], name
         if full in raw.fallbacks:
             return raw.fallbacks[full], full
@@ -229,15 +260,18 @@ class _Inputs:
         high: float | None = None,
         reason: str | None = None,
     ) -> float:
+        """The input's value, clamped to [low, high] (default: its RANGES entry)."""
+        if low is None and high is None:
+            low, high = RANGES.get(name, (None, None))
         value, attr = self._lookup(name)
         default = float(FALLBACKS[name])
         try:
             x = float(value)
         except (TypeError, ValueError):
-            self.out_of_range.append(OutOfRange(attr, repr(value), "not a number", default))
+            self._report(OutOfRange(attr, repr(value), "not a number", default))
             return default
         if not math.isfinite(x):
-            self.out_of_range.append(OutOfRange(attr, str(x), "not finite", default))
+            self._report(OutOfRange(attr, str(x), "not finite", default))
             return default
         clamped = x
         if low is not None:
@@ -245,8 +279,17 @@ class _Inputs:
         if high is not None:
             clamped = min(clamped, high)
         if clamped != x:
-            why = reason or f"outside [{low}, {high}]"
-            self.out_of_range.append(OutOfRange(attr, x, why, clamped))
+            if reason:
+                why = reason
+            elif low == 0.0 and high is None:
+                why = "negative"
+            elif high is None:
+                why = f"below {low:g}"
+            elif low is None:
+                why = f"above {high:g}"
+            else:
+                why = f"outside [{low:g}, {high:g}]"
+            self._report(OutOfRange(attr, x, why, clamped))
         return clamped
 
     def color(self, name: str) -> RGB:
@@ -256,16 +299,14 @@ class _Inputs:
         try:
             rgb = tuple(float(c) for c in value)
         except (TypeError, ValueError):
-            self.out_of_range.append(OutOfRange(attr, repr(value), "not a colour", list(default)))
+            self._report(OutOfRange(attr, repr(value), "not a colour", list(default)))
             return default
         if len(rgb) != 3 or not all(math.isfinite(c) for c in rgb):
-            self.out_of_range.append(
-                OutOfRange(attr, [str(c) for c in rgb], "not finite", list(default))
-            )
+            self._report(OutOfRange(attr, [str(c) for c in rgb], "not finite", list(default)))
             return default
         if any(c < 0 for c in rgb):
             used = (max(rgb[0], 0.0), max(rgb[1], 0.0), max(rgb[2], 0.0))
-            self.out_of_range.append(OutOfRange(attr, list(rgb), "negative", list(used)))
+            self._report(OutOfRange(attr, list(rgb), "negative", list(used)))
             return used
         return (rgb[0], rgb[1], rgb[2])
 
@@ -610,6 +651,8 @@ def normalize_light(
         `latlong-solid-angle`; None means textures cannot be read (white is used, and said).
     """
     inputs = _Inputs(raw)
+    if raw.has_light_api:
+        inputs.check_authored()
     frame = _frame(raw.world_matrix)
     b = _Builder(raw, inputs, frame)
     meshes = meshes or {}
@@ -639,7 +682,7 @@ def normalize_light(
         L = b.base_radiance()
         normalize = inputs.flag("normalize")
         if all(c == 0 for c in L):
-            dropped = "zero intensity"
+            dropped = "zero intensity" if inputs.number("intensity") == 0 else "zero colour"
         elif frame.singular and t not in ("DomeLight", "DomeLight_1"):
             dropped = "transform is singular (an axis scaled to zero): no direction or size"
         else:
