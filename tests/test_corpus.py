@@ -80,3 +80,60 @@ def test_known_corpus_findings() -> None:
     for rel, (code, prim) in expect.items():
         found = {(f.code, f.location.prim) for f in lint_file(str(corpus / rel)).findings}
         assert (code, prim) in found, (rel, found)
+
+
+def test_known_corpus_light_findings() -> None:
+    """LUX findings a lighting TD would agree with, checked against the files by hand."""
+    corpus = corpus_or_skip()
+    cases = [
+        # torch lights authored with exposure/radius/colorTemperature without inputs:
+        (
+            "OpenUSD/pxr/usd/usdLux/testenv/testUsdLuxLightListAPI/root.usda",
+            "LUX101",
+            "/World/Geo/torch_1/light",
+        ),
+        # a typed "DirectionalLight" prim: no UsdLux schema behind it
+        (
+            "OpenUSD/pxr/usdImaging/usdImagingGL/testenv/testUsdImagingGLDisplacement/"
+            "testUsdImagingGLDisplacement.usda",
+            "LUX102",
+            "/Light",
+        ),
+        # two distant lights 50 degrees wide
+        (
+            "OpenUSD/pxr/usdImaging/usdImagingGL/testenv/testUsdImagingGLMaterialXBasic/"
+            "mxLights.usda",
+            "LUX105",
+            "/lights/DistantLight1",
+        ),
+        # one of every UsdLux type, including a portal and a plugin light
+        ("maya-usd/test/testSamples/material/materialAssignment.usda", "LUX102", "/PortalLight1"),
+        ("maya-usd/test/testSamples/material/materialAssignment.usda", "LUX103", "/CylinderLight1"),
+        # a spot with an IES profile
+        ("arnold-usd/testsuite/test_1316/data/test.usda", "LUX102", "/lights/IES_light"),
+    ]
+    for rel, code, prim in cases:
+        found = {(f.code, f.location.prim) for f in lint_file(str(corpus / rel)).findings}
+        assert (code, prim) in found, (rel, sorted(found))
+
+
+def test_every_corpus_light_type_normalizes() -> None:
+    corpus = corpus_or_skip()
+    forms: dict[str, set[str]] = {}
+    for rel in ENTRY:
+        doc = scene_to_dict(scene_from_stage(open_stage(str(corpus / rel))))
+        for light in doc["lights"]:
+            forms.setdefault(light["source_type"], set()).add(light["form"])
+        for dome in doc["ambient_sources"]:
+            forms.setdefault(dome["source_type"], set()).add("ambient")
+    # MANIFEST.md: the corpus holds every UsdLux type; each lands in the form MODEL.md names
+    assert forms["DistantLight"] == {"directional"}
+    assert forms["SphereLight"] <= {"point", "spot"}
+    assert forms["DiskLight"] == {"spot"}
+    assert forms["RectLight"] == {"spot"}
+    assert forms["CylinderLight"] == {"point"}
+    assert forms["DomeLight"] == {"ambient"}
+    assert forms["DomeLight_1"] == {"ambient"}
+    assert forms["MeshLightAPI"] == {"point"}
+    assert forms["PortalLight"] == {"none"}
+    assert forms["PluginLight"] == {"none"}

@@ -193,3 +193,31 @@ def test_normalize_light_world_transform(make_scene) -> None:
     assert entry["direction"] == pytest.approx([0, 1, 0], abs=1e-12)
     assert entry["form"] == "spot"
     assert entry["cone_angle_deg"] == 30.0
+
+
+def test_textured_dome_uses_solid_angle_weighted_mean(tmp_path, make_scene) -> None:
+    import numpy as np
+    import OpenImageIO as oiio
+
+    # top half 2.0, bottom half 0: by symmetry the solid-angle-weighted mean is 1.0, while
+    # a plain mean of a map whose top row alone is lit would differ (checked in textures).
+    pixels = np.zeros((32, 64, 3), dtype=np.float32)
+    pixels[:16] = 2.0
+    tex = tmp_path / "sky.exr"
+    out = oiio.ImageOutput.create(str(tex))
+    out.open(str(tex), oiio.ImageSpec(64, 32, 3, oiio.FLOAT))
+    out.write_image(pixels)
+    out.close()
+    text = light(
+        "DomeLight", f"    asset inputs:texture:file = @{tex}@\n    float inputs:intensity = 3\n"
+    )
+    doc = scene_to_dict(make_scene(text))
+    assert doc["ambient"] == pytest.approx([3.0, 3.0, 3.0], rel=1e-6)
+    assert any("replaced by its mean" in a for a in doc["ambient_sources"][0]["approximations"])
+
+
+def test_unreadable_dome_texture_is_lux102(lint_text) -> None:
+    text = light("DomeLight", "    asset inputs:texture:file = @./missing_sky.exr@\n")
+    result = lint_text(text)
+    assert lux(result) == [("LUX102", "/L", None)]
+    assert "could not be read" in result.findings[0].message
