@@ -256,8 +256,8 @@ def light_from_prim(prim: Usd.Prim, ctx: _Context) -> RawLight:
     xform_varying = False
     with contextlib.suppress(Exception):
         xform_varying = bool(ctx.xforms.TransformMightBeTimeVarying(prim))
-    temperatures = {
-        float(v)
+    temperatures = {  # B(T) is constant outside USD's [1000, 10000] K: key by the clamped T
+        min(max(float(v), 1000.0), 10000.0)
         for v in (
             authored.get("inputs:colorTemperature"),
             authored.get("colorTemperature"),

@@ -451,7 +451,12 @@ class _Builder:
                     f"colour temperature {_fmt(t)} K is outside USD's {lo:.0f}-{hi:.0f} K "
                     f"range: {used:.0f} K used"
                 )
-            bb = self.raw.blackbody.get(t) or self.raw.blackbody.get(6500.0) or (1.0, 1.0, 1.0)
+            authored, _ = i._lookup("colorTemperature")
+            keys = [min(max(t, lo), hi), t]
+            if isinstance(authored, int | float) and not isinstance(authored, bool):
+                keys.append(float(authored))
+            found = [self.raw.blackbody[k] for k in keys if k in self.raw.blackbody]
+            bb = found[0] if found else (1.0, 1.0, 1.0)
             rgb = _mul(rgb, bb)
         k = intensity * 2.0**exposure
         out = _scale(rgb, k)
@@ -801,11 +806,16 @@ def _distant(b: _Builder, L: RGB, normalize: bool) -> tuple[list[NormalizedLight
 
 def _sphere(b: _Builder, L: RGB, normalize: bool) -> list[NormalizedLight]:
     r = b.inputs.number("radius", low=0.0, reason="negative radius")
-    mean, uniform = b.uniform_scale()
-    if uniform:
+    # The unit sphere maps to an ellipsoid whose semi-axes are the singular values of the 3x3
+    # (row lengths are not: a shear keeps them at 1 while squashing the sphere).
+    sx, sy, sz = (
+        float(s)
+        for s in np.linalg.svd(np.stack([b.frame.x, b.frame.y, b.frame.z]), compute_uv=False)
+    )
+    mean = (sx + sy + sz) / 3.0
+    if mean > 0 and (max(sx, sy, sz) - min(sx, sy, sz)) <= UNIFORM_SCALE_TOLERANCE * mean:
         r_world = r * mean
     else:
-        sx, sy, sz = (float(np.linalg.norm(v)) for v in (b.frame.x, b.frame.y, b.frame.z))
         area = thomsen_ellipsoid_area(r * sx, r * sy, r * sz)
         r_world = math.sqrt(area / (4.0 * math.pi))
         b.losses.append(
