@@ -471,12 +471,6 @@ class _Builder:
         """|X × Y|: how the transform scales areas of the light's local XY plane."""
         return float(np.linalg.norm(np.cross(self.frame.x, self.frame.y)))
 
-    def uniform_scale(self) -> tuple[float, bool]:
-        s = [float(np.linalg.norm(v)) for v in (self.frame.x, self.frame.y, self.frame.z)]
-        mean = sum(s) / 3.0
-        uniform = mean > 0 and (max(s) - min(s)) <= UNIFORM_SCALE_TOLERANCE * mean
-        return mean, uniform
-
 
 def _light(
     raw: RawLight, form: str, color: RGB, inputs: _Inputs, frame: _Frame, **kw: Any
