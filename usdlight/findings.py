@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import enum
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -116,10 +116,6 @@ class Report:
     def findings(self) -> tuple[Finding, ...]:
         return tuple(f for r in self.stages for f in r.findings)
 
-    def worst(self) -> Severity | None:
-        ranked = [f.severity for f in self.findings]
-        return max(ranked, key=lambda s: s.rank) if ranked else None
-
     def fails(self, fail_on: Severity) -> bool:
         """True when any finding is at `fail_on` or worse (exit code 1)."""
         return any(f.severity.at_least(fail_on) for f in self.findings)
@@ -137,9 +133,3 @@ class Report:
             },
             "stages": [r.to_dict() for r in self.stages],
         }
-
-
-def merge_reports(reports: Sequence[Report], tool_version: str) -> Report:
-    """One report holding every stage of `reports`, sorted by stage path."""
-    stages = sorted((s for r in reports for s in r.stages), key=lambda s: s.stage)
-    return Report(stages=tuple(stages), tool_version=tool_version)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import re
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
@@ -31,8 +32,6 @@ class Rule:
     @property
     def doc(self) -> str:
         """The rule's documentation (its function's docstring, dedented)."""
-        import inspect
-
         return inspect.cleandoc(self.fn.__doc__ or "")
 
     @property

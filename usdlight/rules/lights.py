@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterator
 
 from usdlight.findings import Finding, Severity
@@ -310,16 +309,9 @@ def light_transform_singular(n: LightNormalization, ctx: RuleContext) -> Iterato
     Hide lights with `visibility = "invisible"` instead of a zero scale.
     """
     if n.singular and n.raw.type_name not in ("DomeLight", "DomeLight_1"):
-        det = float("nan")
-        try:
-            import numpy as np
-
-            det = float(np.linalg.det(np.asarray(n.raw.world_matrix)[:3, :3]))
-        except (ValueError, TypeError):
-            pass
         yield ctx.finding(
             n.location("xformOpOrder"),
             "world transform is singular (an axis scaled to zero): the light is dropped",
-            data={"determinant": det if math.isfinite(det) else None},
+            data={"determinant": n.determinant},
             fix='Hide lights with visibility = "invisible" instead of a zero scale.',
         )

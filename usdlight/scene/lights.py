@@ -7,6 +7,7 @@ loses is said in `approximations`, with the size of the error where it can be co
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -206,6 +207,8 @@ class LightNormalization:
     notes: tuple[str, ...] = ()
     """Facts about the transform or inputs a TD should know (shear, ShapingAPI ignored)."""
     singular: bool = False
+    determinant: float = 1.0
+    """Of the world matrix's 3x3 part (0 for a non-finite matrix)."""
     shaping_ignored: bool = False
     distant_half_angle_deg: float | None = None
     distant_tilt_leak: float | None = None
@@ -240,7 +243,7 @@ class _Inputs:
         if all(o.attribute != entry.attribute for o in self.out_of_range):
             self.out_of_range.append(entry)
 
-    def _lookup(self, name: str) -> tuple[Any, str]:
+    def lookup(self, name: str) -> tuple[Any, str]:
         raw = self.raw
         full = f"inputs:{name}"
         if full in raw.authored:
@@ -253,17 +256,10 @@ class _Inputs:
             return raw.fallbacks[full], full
         return FALLBACKS.get(name), full
 
-    def number(
-        self,
-        name: str,
-        low: float | None = None,
-        high: float | None = None,
-        reason: str | None = None,
-    ) -> float:
-        """The input's value, clamped to [low, high] (default: its RANGES entry)."""
-        if low is None and high is None:
-            low, high = RANGES.get(name, (None, None))
-        value, attr = self._lookup(name)
+    def number(self, name: str) -> float:
+        """The input's value, clamped to its RANGES entry (a non-number: the fallback)."""
+        low, high = RANGES.get(name, (None, None))
+        value, attr = self.lookup(name)
         default = float(FALLBACKS[name])
         try:
             x = float(value)
@@ -279,9 +275,7 @@ class _Inputs:
         if high is not None:
             clamped = min(clamped, high)
         if clamped != x:
-            if reason:
-                why = reason
-            elif low == 0.0 and high is None:
+            if low == 0.0 and high is None:
                 why = "negative"
             elif high is None:
                 why = f"below {low:g}"
@@ -293,7 +287,7 @@ class _Inputs:
         return clamped
 
     def color(self, name: str) -> RGB:
-        value, attr = self._lookup(name)
+        value, attr = self.lookup(name)
         fb = FALLBACKS[name]
         default: RGB = (float(fb[0]), float(fb[1]), float(fb[2]))
         try:
@@ -311,11 +305,11 @@ class _Inputs:
         return (rgb[0], rgb[1], rgb[2])
 
     def flag(self, name: str) -> bool:
-        value, _ = self._lookup(name)
+        value, _ = self.lookup(name)
         return bool(value) if isinstance(value, bool | int | float) else False
 
     def asset(self, name: str) -> AssetValue | None:
-        value, _ = self._lookup(name)
+        value, _ = self.lookup(name)
         if isinstance(value, AssetValue) and value.authored:
             return value
         return None
@@ -333,7 +327,8 @@ class _Frame:
     z: FloatArray
     singular: bool
     sheared: bool
-    mirrored: bool
+    determinant: float
+    """Of the 3x3 part; 0 for a non-finite matrix."""
 
 
 def _frame(matrix: FloatArray) -> _Frame:
@@ -351,7 +346,7 @@ def _frame(matrix: FloatArray) -> _Frame:
             for i, j in ((0, 1), (0, 2), (1, 2))
         )
     position = _vec(m[3, :3]) if np.isfinite(m[3, :3]).all() else (0.0, 0.0, 0.0)
-    return _Frame(position, direction, x, y, z, singular, sheared, det < 0)
+    return _Frame(position, direction, x, y, z, singular, sheared, det)
 
 
 def _vec(v: Sequence[float] | FloatArray) -> Vec3:
@@ -437,13 +432,11 @@ class _Builder:
     def base_radiance(self) -> RGB:
         """L = intensity · 2^clamp(exposure) · color ⊙ B(T) (MODEL.md §2)."""
         i = self.inputs
-        intensity = i.number("intensity", low=0.0, reason="negative intensity")
-        exposure = i.number(
-            "exposure", low=-EXPOSURE_LIMIT, high=EXPOSURE_LIMIT, reason="outside [-50, 50]"
-        )
+        intensity = i.number("intensity")
+        exposure = i.number("exposure")
         rgb = i.color("color")
         if i.flag("enableColorTemperature"):
-            t = i.number("colorTemperature", low=0.0, reason="negative colour temperature")
+            t = i.number("colorTemperature")
             lo, hi = BLACKBODY_RANGE
             if not lo <= t <= hi:
                 used = min(max(t, lo), hi)
@@ -451,7 +444,7 @@ class _Builder:
                     f"colour temperature {_fmt(t)} K is outside USD's {lo:.0f}-{hi:.0f} K "
                     f"range: {used:.0f} K used"
                 )
-            authored, _ = i._lookup("colorTemperature")
+            authored, _ = i.lookup("colorTemperature")
             keys = [min(max(t, lo), hi), t]
             if isinstance(authored, int | float) and not isinstance(authored, bool):
                 keys.append(float(authored))
@@ -472,20 +465,17 @@ class _Builder:
         return float(np.linalg.norm(np.cross(self.frame.x, self.frame.y)))
 
 
-def _light(
-    raw: RawLight, form: str, color: RGB, inputs: _Inputs, frame: _Frame, **kw: Any
-) -> NormalizedLight:
-    diffuse = inputs.number("diffuse", low=0.0, reason="negative diffuse multiplier")
-    specular = inputs.number("specular", low=0.0, reason="negative specular multiplier")
+def _light(b: _Builder, form: str, color: RGB, **kw: Any) -> NormalizedLight:
+    """A normalized light of `b.raw` with its diffuse/specular scales and light link."""
     return NormalizedLight(
-        path=raw.path,
+        path=b.raw.path,
         part=kw.pop("part", 0),
-        source_type=raw.type_name,
+        source_type=kw.pop("source_type", b.raw.type_name),
         form=form,
         color=color,
-        diffuse_scale=diffuse,
-        specular_scale=specular,
-        light_link=_light_link(raw),
+        diffuse_scale=b.inputs.number("diffuse"),
+        specular_scale=b.inputs.number("specular"),
+        light_link=_light_link(b.raw),
         **kw,
     )
 
@@ -529,11 +519,11 @@ def _shaped_parts(
     cone_deg: float,
     point_if_wide: bool,
     falloff: Falloff,
-) -> tuple[list[NormalizedLight], str]:
+) -> list[NormalizedLight]:
     """Spot (or point) parts of a shaped light, with the focusTint split of MODEL.md §3."""
-    i, raw, frame = b.inputs, b.raw, b.frame
-    focus = i.number("shaping:focus", low=0.0, reason="negative focus")
-    softness = i.number("shaping:cone:softness", low=0.0, high=1.0)
+    i, frame = b.inputs, b.frame
+    focus = i.number("shaping:focus")
+    softness = i.number("shaping:cone:softness")
     tint = i.color("shaping:focusTint")
     ies = i.asset("shaping:ies:file")
     if ies is not None:
@@ -556,28 +546,18 @@ def _shaped_parts(
         ]
     else:
         shares = [(color, f_base + focus)]
-    if is_point and focus == 0:
-        kind = "point"
-    elif is_point:
-        kind = "spot"  # a 180-degree cone with focus still shapes the emission
-    else:
-        kind = "spot"
+    # A cone of 180 degrees or more is no cone; with focus it still shapes the emission.
+    kind = "point" if is_point and focus == 0 else "spot"
     parts = []
     for n, (rgb, exponent) in enumerate(shares):
         if kind == "point":
-            parts.append(
-                _light(
-                    raw, "point", rgb, i, frame, part=n, position=frame.position, falloff=falloff
-                )
-            )
+            parts.append(_light(b, "point", rgb, part=n, position=frame.position, falloff=falloff))
         else:
             parts.append(
                 _light(
-                    raw,
+                    b,
                     "spot",
                     rgb,
-                    i,
-                    frame,
                     part=n,
                     position=frame.position,
                     direction=frame.direction,
@@ -586,7 +566,7 @@ def _shaped_parts(
                     falloff=falloff,
                 )
             )
-    return parts, kind
+    return parts
 
 
 def _texture_mean(
@@ -717,11 +697,9 @@ def normalize_light(
         + [f"{o.attribute} {o.value} {o.reason}: {o.used} used" for o in inputs.out_of_range]
     )
     if dropped is None:
-        lights = [_with_approx(x, approximations) for x in lights]
+        lights = [dataclasses.replace(x, approximations=approximations) for x in lights]
         if ambient is not None:
-            ambient = AmbientSource(
-                ambient.path, ambient.source_type, ambient.color, approximations
-            )
+            ambient = dataclasses.replace(ambient, approximations=approximations)
     return LightNormalization(
         raw=raw,
         lights=tuple(lights),
@@ -733,28 +711,10 @@ def normalize_light(
         losses=tuple(b.losses),
         notes=tuple(b.notes),
         singular=frame.singular,
+        determinant=frame.determinant,
         shaping_ignored=bool(extra.get("shaping_ignored", False)),
         distant_half_angle_deg=extra.get("half_angle"),
         distant_tilt_leak=extra.get("tilt_leak"),
-    )
-
-
-def _with_approx(light: NormalizedLight, approximations: tuple[str, ...]) -> NormalizedLight:
-    return NormalizedLight(
-        path=light.path,
-        part=light.part,
-        source_type=light.source_type,
-        form=light.form,
-        color=light.color,
-        diffuse_scale=light.diffuse_scale,
-        specular_scale=light.specular_scale,
-        position=light.position,
-        direction=light.direction,
-        cone_angle_deg=light.cone_angle_deg,
-        falloff_exponent=light.falloff_exponent,
-        falloff=light.falloff,
-        approximations=approximations,
-        light_link=light.light_link,
     )
 
 
@@ -762,14 +722,14 @@ def _dome(
     b: _Builder, L: RGB, texture_mean: Callable[[str, str], RGB | None] | None
 ) -> AmbientSource:
     tex = _texture_mean(b.inputs.asset("texture:file"), texture_mean, "latlong-solid-angle", b)
-    diffuse = b.inputs.number("diffuse", low=0.0, reason="negative diffuse multiplier")
+    diffuse = b.inputs.number("diffuse")
     b.losses.append(Loss("all directionality of the dome dropped (uniform ambient)"))
     color = _scale(_mul(L, tex), diffuse)
     return AmbientSource(b.raw.path, b.raw.type_name, color)
 
 
 def _distant(b: _Builder, L: RGB, normalize: bool) -> tuple[list[NormalizedLight], dict[str, Any]]:
-    angle = b.inputs.number("angle", low=0.0, high=360.0)
+    angle = b.inputs.number("angle")
     half = min(max(angle / 2.0, 0.0), 180.0)
     s2 = math.sin(math.radians(min(half, 90.0))) ** 2
     if normalize:
@@ -792,14 +752,12 @@ def _distant(b: _Builder, L: RGB, normalize: bool) -> tuple[list[NormalizedLight
                 leak,
             )
         )
-    light = _light(
-        b.raw, "directional", _scale(L, k), b.inputs, b.frame, direction=b.frame.direction
-    )
+    light = _light(b, "directional", _scale(L, k), direction=b.frame.direction)
     return [light], extra
 
 
 def _sphere(b: _Builder, L: RGB, normalize: bool) -> list[NormalizedLight]:
-    r = b.inputs.number("radius", low=0.0, reason="negative radius")
+    r = b.inputs.number("radius")
     # The unit sphere maps to an ellipsoid whose semi-axes are the singular values of the 3x3
     # (row lengths are not: a shear keeps them at 1 while squashing the sphere).
     sx, sy, sz = (
@@ -824,12 +782,10 @@ def _sphere(b: _Builder, L: RGB, normalize: bool) -> list[NormalizedLight]:
     if r_world == 0 and not normalize:
         b.notes.append("radius 0 with normalize off emits no light")
     if _has_shaping(b.raw):
-        cone = b.inputs.number("shaping:cone:angle", low=0.0, high=180.0)
-        parts, _ = _shaped_parts(b, color, 0.0, cone, True, falloff)
+        cone = b.inputs.number("shaping:cone:angle")
+        parts = _shaped_parts(b, color, 0.0, cone, True, falloff)
         return parts
-    return [
-        _light(b.raw, "point", color, b.inputs, b.frame, position=b.frame.position, falloff=falloff)
-    ]
+    return [_light(b, "point", color, position=b.frame.position, falloff=falloff)]
 
 
 def _disk_or_rect(
@@ -841,14 +797,14 @@ def _disk_or_rect(
 ) -> list[NormalizedLight]:
     scale = b.area_scale()
     if kind == "DiskLight":
-        r = b.inputs.number("radius", low=0.0, reason="negative radius")
+        r = b.inputs.number("radius")
         r2 = r * r * scale
         color = _scale(L, 1.0 / math.pi) if normalize else _scale(L, r2)
         falloff = Falloff(r2, 0.0)
         b.losses.append(Loss("disk near field: exact on the axis, approximate off it"))
     else:
-        w = b.inputs.number("width", low=0.0, reason="negative width")
-        h = b.inputs.number("height", low=0.0, reason="negative height")
+        w = b.inputs.number("width")
+        h = b.inputs.number("height")
         wh = w * h * scale
         tex = _texture_mean(b.inputs.asset("texture:file"), texture_mean, "uniform", b)
         L = _mul(L, tex)
@@ -870,18 +826,14 @@ def _disk_or_rect(
             )
     cone = 90.0
     if _has_shaping(b.raw):
-        cone = min(b.inputs.number("shaping:cone:angle", low=0.0, high=180.0), 90.0)
-    parts, _ = _shaped_parts(b, color, 1.0, cone, False, falloff)
+        cone = min(b.inputs.number("shaping:cone:angle"), 90.0)
+    parts = _shaped_parts(b, color, 1.0, cone, False, falloff)
     return parts
 
 
 def _cylinder(b: _Builder, L: RGB, normalize: bool) -> list[NormalizedLight]:
-    length = b.inputs.number("length", low=0.0, reason="negative length") * float(
-        np.linalg.norm(b.frame.x)
-    )
-    r = b.inputs.number("radius", low=0.0, reason="negative radius") * math.sqrt(
-        float(np.linalg.norm(np.cross(b.frame.y, b.frame.z)))
-    )
+    length = b.inputs.number("length") * float(np.linalg.norm(b.frame.x))
+    r = b.inputs.number("radius") * math.sqrt(float(np.linalg.norm(np.cross(b.frame.y, b.frame.z))))
     color = _scale(L, 1.0 / (4.0 * math.pi)) if normalize else _scale(L, r * length / 2.0)
     b.losses.append(
         Loss(
@@ -892,11 +844,9 @@ def _cylinder(b: _Builder, L: RGB, normalize: bool) -> list[NormalizedLight]:
     )
     return [
         _light(
-            b.raw,
+            b,
             "point",
             color,
-            b.inputs,
-            b.frame,
             position=b.frame.position,
             falloff=Falloff(0.0, r * r),
         )
@@ -926,17 +876,13 @@ def _mesh_light(
             significant=True,
         )
     )
-    light = NormalizedLight(
-        path=raw.path,
-        part=0,
+    light = _light(
+        b,
+        "point",
+        color,
         source_type="GeometryLight" if is_geometry_light else "MeshLightAPI",
-        form="point",
-        color=color,
-        diffuse_scale=b.inputs.number("diffuse", low=0.0),
-        specular_scale=b.inputs.number("specular", low=0.0),
         position=centroid,
         falloff=Falloff(0.0, area / math.pi),
-        light_link=_light_link(raw),
     )
     return [light], None
 

@@ -17,14 +17,11 @@ def mesh_normals_kind(mesh: MeshRecord) -> str:
     n = mesh.normals
     if n is None:
         return "none"
-    if n.type_error is not None or mesh.n_faces == 0:
-        return "invalid" if n.type_error is not None else "custom"
-    if mesh.face_vertex_indices.size and (
-        mesh.face_vertex_indices.min() < 0 or mesh.face_vertex_indices.max() >= mesh.n_points
-    ):
+    if n.type_error is not None:
         return "invalid"
-    if int(mesh.face_vertex_counts.sum()) != mesh.face_vertex_indices.size:
-        return "invalid"
+    if mesh.n_faces == 0:
+        return "custom"
+    # normals_kind answers "invalid" for out-of-range indices and counts that do not add up
     return normals_kind(
         mesh.points,
         mesh.face_vertex_counts,
