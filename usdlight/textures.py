@@ -1,9 +1,17 @@
 """Texture statistics read from image files in bounded memory.
 
-Everything here is a pure function of the file's contents: no colour management, no caching.
-Values are the ones *stored* in the file, as OpenImageIO converts them to float (integer
-formats map to [0, 1]); linearizing an sRGB texture is a later step, which can be applied per
-chunk by consuming :func:`iter_chunks` directly.
+Everything here is a pure function of the file's contents: no caching. By default values are
+the ones *stored* in the file, as OpenImageIO converts them to float (integer formats map to
+[0, 1]). Given a source colour space (UsdUVTexture's ``sourceColorSpace``: ``auto``, ``sRGB``,
+``raw``, or any name :func:`usdlight.color.canonical_space` takes), :func:`texture_stats`
+converts every band's colour channels to a rendering space through OpenColorIO before summing
+them: the mean of linearized texels, not the linearization of the mean.
+
+Paths may name a member of a USDZ package, as USD resolves them: ``/abs/pkg.usdz[tex/a.png]``,
+nested ``/abs/a.usdz[b.usdz[c.png]]``. The member is read with :mod:`zipfile` (no pxr), copied
+in blocks to a temporary file with the member's suffix for OpenImageIO, and that file is
+deleted when reading ends, also on errors. A path naming an existing file is always that file,
+brackets or not.
 
 Reading is done in bands of whole rows (``ImageInput.read_scanlines`` for scanline files,
 ``ImageInput.read_tiles`` over full-width rows of tiles for tiled files) of the first subimage
@@ -16,14 +24,29 @@ on read.
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Iterator
+import os
+import posixpath
+import shutil
+import tempfile
+import zipfile
+from collections.abc import Generator, Iterator
 from dataclasses import dataclass
-from pathlib import Path
+from pathlib import Path, PurePosixPath
+from typing import IO
 
 import numpy as np
 import numpy.typing as npt
 import OpenImageIO as oiio
+
+from usdlight.color import (
+    DEFAULT_RENDERING_SPACE,
+    canonical_space,
+    convert_pixels,
+    is_data,
+    resolve_texture_space,
+)
 
 __all__ = [
     "WEIGHTINGS",
@@ -31,11 +54,26 @@ __all__ = [
     "TextureStats",
     "iter_chunks",
     "latlong_row_weights",
+    "split_package_path",
     "texture_stats",
 ]
 
 WEIGHTINGS = ("uniform", "latlong-solid-angle")
 """The accepted values of ``texture_stats(weighting=...)``."""
+
+_INTEGER_TYPES = frozenset(
+    {
+        oiio.UINT8,
+        oiio.INT8,
+        oiio.UINT16,
+        oiio.INT16,
+        oiio.UINT32,
+        oiio.INT32,
+        oiio.UINT64,
+        oiio.INT64,
+    }
+)
+"""OpenImageIO base types whose texels read as finite floats whatever they hold."""
 
 Float32s = npt.NDArray[np.float32]
 Float64s = npt.NDArray[np.float64]
@@ -70,25 +108,103 @@ class TextureStats:
     weighting: str
     """"uniform" or "latlong-solid-angle"."""
     nonfinite: int
-    """Texels left out of both means because a colour or alpha value is NaN or infinite."""
+    """Texels left out of both means because a colour or alpha value is NaN or infinite (as
+    stored, or once converted to the rendering space)."""
+    source_color_space: str | None = None
+    """The canonical colour space the colour was converted from (see
+    :func:`usdlight.color.resolve_texture_space`); None when values are as stored."""
+    rendering_space: str | None = None
+    """The canonical colour space `mean_rgb` is in; None when values are as stored."""
 
 
 def _one_line(text: str) -> str:
     return " ".join(text.split())
 
 
-def _open(path: str) -> tuple[oiio.ImageInput, oiio.ImageSpec]:
-    """Open `path` at subimage 0, MIP level 0; return (ImageInput, ImageSpec)."""
-    p = Path(path)
+def _unescape(component: str) -> str:
+    return component.replace("\\[", "[").replace("\\]", "]")
+
+
+def split_package_path(path: str) -> tuple[str, tuple[str, ...]] | None:
+    """``(package, members)`` of a package-relative path, None for a plain path.
+
+    ``"/a/pkg.usdz[tex/w.png]"`` gives ``("/a/pkg.usdz", ("tex/w.png",))`` and
+    ``"/a/a.usdz[b.usdz[c.png]]"`` gives ``("/a/a.usdz", ("b.usdz", "c.png"))``: each member
+    lies in the archive before it. As in USD's ArJoinPackageRelativePath, a bracket inside a
+    name is escaped with a backslash.
+    """
+    parts: list[str] = []
+    rest = path
+    while rest.endswith("]"):
+        i = 0
+        while i < len(rest) and rest[i] != "[":
+            i += 2 if rest[i] == "\\" else 1
+        if i >= len(rest) - 1 or i == 0:
+            break
+        parts.append(_unescape(rest[:i]))
+        rest = rest[i + 1 : -1]
+    if not parts:
+        return None
+    return parts[0], (*parts[1:], _unescape(rest))
+
+
+def _member(archive: zipfile.ZipFile, name: str, path: str, where: str) -> zipfile.ZipInfo:
+    for candidate in (name, posixpath.normpath(name)):
+        with contextlib.suppress(KeyError):
+            info = archive.getinfo(candidate)
+            if info.is_dir():
+                raise TextureError(f"texture is not a file: {path} ({name!r} in {where})")
+            return info
+    raise TextureError(f"texture not found: {path} (no member {name!r} in {where})")
+
+
+@contextlib.contextmanager
+def _local_file(path: str) -> Iterator[str]:
+    """A filesystem path holding `path`'s bytes: `path` itself, or a temporary copy of a
+    package member, deleted on exit."""
+    split = None if Path(path).exists() else split_package_path(path)
+    if split is None:
+        yield path
+        return
+    package, members = split
+    if not Path(package).is_file():
+        raise TextureError(f"texture not found: {path} (no package {package})")
+    fd, local = tempfile.mkstemp(prefix="usdlight-", suffix=PurePosixPath(members[-1]).suffix)
+    try:
+        with contextlib.ExitStack() as stack:
+            out = stack.enter_context(os.fdopen(fd, "wb"))
+            where = package
+            source: IO[bytes] = stack.enter_context(Path(package).open("rb"))
+            try:
+                for name in members:
+                    archive = stack.enter_context(zipfile.ZipFile(source))
+                    source = stack.enter_context(archive.open(_member(archive, name, path, where)))
+                    where = f"{where}[{name}]"
+                shutil.copyfileobj(source, out)
+            except (zipfile.BadZipFile, NotImplementedError, RuntimeError, EOFError) as error:
+                reason = _one_line(str(error)) or type(error).__name__
+                raise TextureError(f"cannot read texture {path}: {where}: {reason}") from None
+            except OSError as error:
+                reason = _one_line(str(error)) or type(error).__name__
+                raise TextureError(f"cannot read texture {path}: {reason}") from None
+        yield local
+    finally:
+        Path(local).unlink(missing_ok=True)
+
+
+def _open(local: str, path: str) -> tuple[oiio.ImageInput, oiio.ImageSpec]:
+    """Open `local` (the file holding texture `path`) at subimage 0, MIP level 0; return
+    (ImageInput, ImageSpec). Messages name `path`."""
+    p = Path(local)
     if not p.exists():
         raise TextureError(f"texture not found: {path}")
     if not p.is_file():
         raise TextureError(f"texture is not a file: {path}")
     config = oiio.ImageSpec()
     config.attribute("oiio:UnassociatedAlpha", 1)
-    inp = oiio.ImageInput.open(path, config)
+    inp = oiio.ImageInput.open(local, config)
     if inp is None:
-        reason = _one_line(oiio.geterror()) or "unknown error"
+        reason = _one_line(oiio.geterror().replace(local, path)) or "unknown error"
         raise TextureError(f"cannot read texture {path}: {reason}")
     spec = inp.spec()
     problem = None
@@ -134,24 +250,29 @@ def _chunks(
         del chunk  # hold no band while reading the next
 
 
-def iter_chunks(path: str, max_rows_per_chunk: int = 256) -> Iterator[tuple[int, Float32s]]:
+def iter_chunks(
+    path: str, max_rows_per_chunk: int = 256
+) -> Generator[tuple[int, Float32s], None, None]:
     """Yield ``(first_row, pixels)`` bands covering the image top to bottom.
 
     `pixels` is float32 of shape ``(rows, width, channels)`` with every channel in file
     order, values as stored (integer formats scaled to [0, 1], unassociated alpha not
     premultiplied). `first_row` counts from the top of the data window. Bands hold at most
     `max_rows_per_chunk` rows, except in tiled files, where a band is a whole number of tile
-    rows (at least one). The file is closed when the generator finishes or is closed.
+    rows (at least one). The file is closed (and a package member's temporary copy deleted)
+    when the generator finishes or is closed.
 
-    Raises TextureError (one line) if the file is missing, not an image, or fails mid-read.
+    `path` may name a package member (``pkg.usdz[tex.png]``). Raises TextureError (one line)
+    if the file, package or member is missing, not an image, or fails mid-read.
     """
     if max_rows_per_chunk < 1:
         raise ValueError(f"max_rows_per_chunk must be at least 1, not {max_rows_per_chunk}")
-    inp, spec = _open(path)
-    try:
-        yield from _chunks(inp, spec, path, max_rows_per_chunk)
-    finally:
-        inp.close()
+    with _local_file(path) as local:
+        inp, spec = _open(local, path)
+        try:
+            yield from _chunks(inp, spec, path, max_rows_per_chunk)
+        finally:
+            inp.close()
 
 
 def latlong_row_weights(height: int) -> Float64s:
@@ -183,8 +304,37 @@ def _layout(nchannels: int, alpha_channel: int) -> tuple[tuple[int, int, int], i
     return (colour[0], colour[1], colour[2]), alpha
 
 
+def _weighted_sums(
+    pix: Float32s, w: Float64s, width: int, bad: npt.NDArray[np.bool_] | None = None
+) -> tuple[Float64s, float, int]:
+    """(per-channel weighted sums, sum of weights, texels left out) of a band.
+
+    `pix` is ``(rows, width, channels)`` and `w` the rows' weights; a texel is left out when a
+    channel is not finite or `bad` (``(rows, width)``) marks it.
+    """
+    if bad is None and np.isfinite(pix).all():
+        counts: Float64s = np.full(pix.shape[0], float(width))
+        left_out = 0
+    else:
+        finite: npt.NDArray[np.bool_] = np.all(np.isfinite(pix), axis=2)  # (rows, width)
+        if bad is not None:
+            finite &= ~bad
+        pix = np.where(finite[:, :, None], pix, np.float32(0.0))
+        counts = np.count_nonzero(finite, axis=1).astype(np.float64)
+        left_out = finite.size - int(np.count_nonzero(finite))
+    # Per-row float64 sums (einsum casts in small buffers, no float64 copy), then the row
+    # weights.
+    sums: Float64s = w @ np.einsum("rwc->rc", pix, dtype=np.float64)
+    return sums, float(w @ counts), left_out
+
+
 def texture_stats(
-    path: str, weighting: str = "uniform", max_rows_per_chunk: int = 256
+    path: str,
+    weighting: str = "uniform",
+    max_rows_per_chunk: int = 256,
+    *,
+    source_color_space: str | None = None,
+    rendering_space: str = DEFAULT_RENDERING_SPACE,
 ) -> TextureStats:
     """Mean colour and alpha of a texture, read `max_rows_per_chunk` rows at a time.
 
@@ -194,50 +344,84 @@ def texture_stats(
     :func:`latlong_row_weights`; the mean is then ``sum(w * texel) / sum(w)`` over the finite
     texels. Sums are accumulated in float64.
 
-    A texel whose colour or alpha holds a NaN or infinity is left out of both means and
-    counted in `nonfinite`. Raises TextureError (one line) for a missing, unreadable or
-    non-image file, ValueError for a bad `weighting` or `max_rows_per_chunk`.
+    With `source_color_space` None (the default) values are as stored. Otherwise it is
+    resolved with :func:`usdlight.color.resolve_texture_space` from the file's
+    ``oiio:ColorSpace`` and pixel format (so ``"auto"`` reads the file's metadata, else sRGB
+    for uint8 and raw for other formats), and every band's colour channels are converted from
+    that space to `rendering_space` (OpenColorIO, float32, within
+    :data:`usdlight.color.CONVERSION_TOLERANCE`) before they are summed; alpha never is. A raw
+    (data) source or rendering space, or the same space on both sides, converts nothing.
+
+    A texel whose colour or alpha holds a NaN or infinity, as stored or once converted, is left
+    out of both means and counted in `nonfinite`. `path` may name a package member
+    (``pkg.usdz[tex.png]``). Raises TextureError (one line) for a missing, unreadable or
+    non-image file, package or member; ColorSpaceError (a ValueError) for an unknown colour
+    space; ValueError for a bad `weighting` or `max_rows_per_chunk`.
     """
     if weighting not in WEIGHTINGS:
         raise ValueError(f"weighting must be one of {', '.join(WEIGHTINGS)}, not {weighting!r}")
     if max_rows_per_chunk < 1:
         raise ValueError(f"max_rows_per_chunk must be at least 1, not {max_rows_per_chunk}")
-    inp, spec = _open(path)
-    try:
-        width, height, nch = int(spec.width), int(spec.height), int(spec.nchannels)
-        colour, alpha = _layout(nch, int(spec.alpha_channel))
-        used = sorted({*colour, *([] if alpha is None else [alpha])})
-        out_index = [used.index(c) for c in colour] + ([] if alpha is None else [used.index(alpha)])
-        row_w = (
-            latlong_row_weights(height)
-            if weighting == "latlong-solid-angle"
-            else np.ones(height, dtype=np.float64)
-        )
-        lo, hi = used[0], used[-1] + 1
-        contiguous = used == list(range(lo, hi))
-        sums = np.zeros(len(used), dtype=np.float64)
-        total_w = 0.0
-        nonfinite = 0
-        for first, chunk in _chunks(inp, spec, path, max_rows_per_chunk):
-            # A view when the channels used are adjacent (RGB, RGBA, Y, YA), else a copy.
-            pix = chunk[:, :, lo:hi] if contiguous else chunk[:, :, used]
-            w = row_w[first : first + pix.shape[0]]
-            if np.isfinite(pix).all():
-                counts: Float64s = np.full(pix.shape[0], float(width))
+    target = canonical_space(rendering_space) if source_color_space is not None else None
+    with _local_file(path) as local:
+        inp, spec = _open(local, path)
+        try:
+            width, height, nch = int(spec.width), int(spec.height), int(spec.nchannels)
+            color_space = str(spec.get_string_attribute("oiio:ColorSpace")) or None
+            fmt = str(spec.format)
+            source = (
+                None
+                if source_color_space is None
+                else resolve_texture_space(source_color_space, color_space, fmt)
+            )
+            convert = (
+                source is not None
+                and target is not None
+                and source != target
+                and not is_data(source)
+                and not is_data(target)
+            )
+            colour, alpha = _layout(nch, int(spec.alpha_channel))
+            may_be_nonfinite = spec.format.basetype not in _INTEGER_TYPES
+            if convert:
+                # Colour first, then alpha: the layout convert_pixels works on.
+                used = [*colour, *([] if alpha is None else [alpha])]
+                out_index = list(range(len(used)))
             else:
-                finite: npt.NDArray[np.bool_] = np.all(np.isfinite(pix), axis=2)  # (rows, width)
-                pix = np.where(finite[:, :, None], pix, np.float32(0.0))
-                counts = np.count_nonzero(finite, axis=1).astype(np.float64)
-                nonfinite += finite.size - int(np.count_nonzero(finite))
-            # Per-row float64 sums (einsum casts in small buffers, no float64 copy), then
-            # the row weights.
-            sums += w @ np.einsum("rwc->rc", pix, dtype=np.float64)
-            total_w += float(w @ counts)
-            del chunk, pix  # let the band go before the next one is read
-        color_space = str(spec.get_string_attribute("oiio:ColorSpace")) or None
-        fmt = str(spec.format)
-    finally:
-        inp.close()
+                used = sorted({*colour, *([] if alpha is None else [alpha])})
+                out_index = [used.index(c) for c in colour] + (
+                    [] if alpha is None else [used.index(alpha)]
+                )
+            row_w = (
+                latlong_row_weights(height)
+                if weighting == "latlong-solid-angle"
+                else np.ones(height, dtype=np.float64)
+            )
+            lo, hi = min(used), max(used) + 1
+            contiguous = used == list(range(lo, hi))
+            sums = np.zeros(len(used), dtype=np.float64)
+            total_w = 0.0
+            nonfinite = 0
+            for first, chunk in _chunks(inp, spec, path, max_rows_per_chunk):
+                # A view when the channels used are adjacent (RGB, RGBA, Y, YA), else a copy.
+                pix = chunk[:, :, lo:hi] if contiguous else chunk[:, :, used]
+                w = row_w[first : first + pix.shape[0]]
+                bad = None
+                if convert and source is not None and target is not None:
+                    if not (pix.flags.c_contiguous and pix.flags.writeable):
+                        pix = np.array(pix, dtype=np.float32, order="C")
+                    # What is not finite as stored stays out, even if the conversion makes
+                    # it finite (OCIO's ACEScc decoding does); integer texels always are.
+                    if may_be_nonfinite and not np.isfinite(pix).all():
+                        bad = ~np.all(np.isfinite(pix), axis=2)
+                    pix = convert_pixels(pix, source, target, in_place=True)
+                band_sums, band_w, band_out = _weighted_sums(pix, w, width, bad)
+                sums += band_sums
+                total_w += band_w
+                nonfinite += band_out
+                del chunk, pix, bad  # let the band go before the next one is read
+        finally:
+            inp.close()
 
     means = sums / total_w if total_w > 0 else np.full(len(used), math.nan)
     picked = [float(means[i]) for i in out_index]
@@ -252,4 +436,6 @@ def texture_stats(
         color_space=color_space,
         weighting=weighting,
         nonfinite=nonfinite,
+        source_color_space=source,
+        rendering_space=target if source is not None else None,
     )
