@@ -8,13 +8,18 @@ the `bad_*` stages are written by `pytest tests/test_golden.py --update-golden`.
 
 Layout:
 - `clean/`: stages that must lint with zero findings;
-- `stg/`: stage and composition problems (STG0xx), one problem per stage.
+- `stg/`: stage and composition problems (STG0xx), one problem per stage;
+- `lux/`: light problems (LUX1xx);
+- `mat/`: material and binding problems (MAT2xx), with the small PNG textures they use
+  (written by hand with zlib, so the bytes do not depend on an image library's version).
 """
 
 from __future__ import annotations
 
+import struct
 import sys
 import tempfile
+import zlib
 from collections.abc import Callable
 from pathlib import Path
 
@@ -403,9 +408,243 @@ LUX_GENERATORS = (
 )
 
 
+# --------------------------------------------------------------------------- mat (MAT2xx)
+
+
+def _png(path: Path, width: int, height: int, pixel: Callable[[int, int], tuple[int, ...]]) -> None:
+    """An 8-bit RGB or RGBA PNG (colour type 2 / 6), pixel(x, y) giving each texel."""
+    channels = len(pixel(0, 0))
+    rows = b"".join(
+        b"\x00" + bytes(c for x in range(width) for c in pixel(x, y)) for y in range(height)
+    )
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        crc = struct.pack(">I", zlib.crc32(kind + data))
+        return struct.pack(">I", len(data)) + kind + data + crc
+
+    colour_type = 6 if channels == 4 else 2
+    header = struct.pack(">IIBBBBB", width, height, 8, colour_type, 0, 0, 0)
+    data = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header)
+    data += chunk(b"IDAT", zlib.compress(rows, 9)) + chunk(b"IEND", b"")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(data)
+
+
+def _mat_world(out: Path, name: str, build: Callable[[Usd.Stage], object]) -> None:
+    """A metre, Y-up stage with /World/Geo/Cube (flat normals) and /World/Looks; `build`
+    adds the material problem."""
+    stage = _new_stage(out / "mat" / name)
+    _set_metadata(stage)
+    _world(stage)
+    UsdGeom.Scope.Define(stage, "/World/Geo")
+    _cube_mesh(stage, "/World/Geo/Cube")
+    UsdGeom.Scope.Define(stage, "/World/Looks")
+    build(stage)
+    _save(stage)
+
+
+def _cube(stage: Usd.Stage) -> Usd.Prim:
+    return stage.GetPrimAtPath("/World/Geo/Cube")
+
+
+def _texture(
+    stage: Usd.Stage, path: str, file: str, space: str = "auto"
+) -> UsdShade.Shader:
+    """A UsdUVTexture reading `file` with sourceColorSpace `space`, fed by primvar st."""
+    reader = UsdShade.Shader.Define(stage, f"{path}_st")
+    reader.CreateIdAttr("UsdPrimvarReader_float2")
+    reader.CreateInput("varname", Sdf.ValueTypeNames.Token).Set("st")
+    st = reader.CreateOutput("result", Sdf.ValueTypeNames.Float2)
+    tex = UsdShade.Shader.Define(stage, path)
+    tex.CreateIdAttr("UsdUVTexture")
+    tex.CreateInput("file", Sdf.ValueTypeNames.Asset).Set(Sdf.AssetPath(file))
+    tex.CreateInput("sourceColorSpace", Sdf.ValueTypeNames.Token).Set(space)
+    tex.CreateInput("st", Sdf.ValueTypeNames.Float2).ConnectToSource(st)
+    return tex
+
+
+def _surface(stage: Usd.Stage, path: str) -> tuple[UsdShade.Material, UsdShade.Shader]:
+    material = UsdShade.Material.Define(stage, path)
+    shader = UsdShade.Shader.Define(stage, f"{path}/PreviewSurface")
+    shader.CreateIdAttr("UsdPreviewSurface")
+    material.CreateSurfaceOutput().ConnectToSource(
+        shader.CreateOutput("surface", Sdf.ValueTypeNames.Token)
+    )
+    return material, shader
+
+
+def mat_bad_no_material(out: Path) -> None:
+    """MAT201: a mesh with neither a bound material nor a displayColor."""
+    _mat_world(out, "bad_no_material.usda", lambda stage: None)
+
+
+def mat_bad_arnold_only(out: Path) -> None:
+    """MAT202: a material whose only surface is an Arnold standard_surface."""
+
+    def build(stage: Usd.Stage) -> None:
+        material = UsdShade.Material.Define(stage, "/World/Looks/Car")
+        shader = UsdShade.Shader.Define(stage, "/World/Looks/Car/standard_surface1")
+        shader.CreateIdAttr("arnold:standard_surface")
+        shader.CreateInput("base_color", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(0.6, 0.0, 0.0))
+        material.CreateSurfaceOutput("arnold").ConnectToSource(
+            shader.CreateOutput("out", Sdf.ValueTypeNames.Token)
+        )
+        _bind(_cube(stage), material)
+
+    _mat_world(out, "bad_arnold_only.usda", build)
+
+
+def mat_bad_missing_texture(out: Path) -> None:
+    """MAT203: a diffuse texture that was never published."""
+
+    def build(stage: Usd.Stage) -> None:
+        material, shader = _surface(stage, "/World/Looks/Wood")
+        tex = _texture(stage, "/World/Looks/Wood/Diffuse", "./textures/wood_diffuse.png")
+        shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(
+            tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3)
+        )
+        _bind(_cube(stage), material)
+
+    _mat_world(out, "bad_missing_texture.usda", build)
+
+
+def mat_bad_out_of_range(out: Path) -> None:
+    """MAT204: roughness 2, metallic -1 and a diffuse colour below 0 and above 1."""
+
+    def build(stage: Usd.Stage) -> None:
+        material, shader = _surface(stage, "/World/Looks/Broken")
+        shader.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(2.0)
+        shader.CreateInput("metallic", Sdf.ValueTypeNames.Float).Set(-1.0)
+        shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(
+            Gf.Vec3f(1.2, -0.1, 0.5)
+        )
+        _bind(_cube(stage), material)
+
+    _mat_world(out, "bad_out_of_range.usda", build)
+
+
+def mat_bad_unconnected(out: Path) -> None:
+    """MAT205: a material whose surface output is connected to nothing."""
+
+    def build(stage: Usd.Stage) -> None:
+        material = UsdShade.Material.Define(stage, "/World/Looks/Empty")
+        shader = UsdShade.Shader.Define(stage, "/World/Looks/Empty/PreviewSurface")
+        shader.CreateIdAttr("UsdPreviewSurface")
+        shader.CreateOutput("surface", Sdf.ValueTypeNames.Token)
+        _bind(_cube(stage), material)
+
+    _mat_world(out, "bad_unconnected.usda", build)
+
+
+def mat_bad_transparent(out: Path) -> None:
+    """MAT206: opacity 0.4 and no opacityThreshold (renders blended)."""
+
+    def build(stage: Usd.Stage) -> None:
+        material, shader = _surface(stage, "/World/Looks/Glass")
+        shader.CreateInput("opacity", Sdf.ValueTypeNames.Float).Set(0.4)
+        _bind(_cube(stage), material)
+
+    _mat_world(out, "bad_transparent.usda", build)
+
+
+def _flat_normal_texel(x: int, y: int) -> tuple[int, int, int]:
+    return (128, 128, 255)  # (0, 0, 1) encoded as 0.5 * n + 0.5
+
+
+def mat_bad_normal_map_srgb(out: Path) -> None:
+    """MAT207: a normal map read with sourceColorSpace sRGB."""
+
+    def build(stage: Usd.Stage) -> None:
+        material, shader = _surface(stage, "/World/Looks/Bumpy")
+        tex = _texture(stage, "/World/Looks/Bumpy/Normal", "./textures/flat_normal.png", "sRGB")
+        tex.CreateInput("scale", Sdf.ValueTypeNames.Float4).Set(Gf.Vec4f(2.0, 2.0, 2.0, 1.0))
+        tex.CreateInput("bias", Sdf.ValueTypeNames.Float4).Set(Gf.Vec4f(-1.0, -1.0, -1.0, 0.0))
+        shader.CreateInput("normal", Sdf.ValueTypeNames.Normal3f).ConnectToSource(
+            tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3)
+        )
+        _bind(_cube(stage), material)
+
+    _png(out / "mat" / "textures" / "flat_normal.png", 4, 4, _flat_normal_texel)
+    _mat_world(out, "bad_normal_map_srgb.usda", build)
+
+
+def mat_bad_unresolved_binding(out: Path) -> None:
+    """MAT208: a binding to a material that was renamed (its target does not exist)."""
+
+    def build(stage: Usd.Stage) -> None:
+        _preview_material(stage, "/World/Looks/Paint_v2", (0.2, 0.3, 0.8))
+        rel = UsdShade.MaterialBindingAPI.Apply(_cube(stage)).GetDirectBindingRel()
+        if not rel:
+            rel = _cube(stage).CreateRelationship("material:binding")
+        rel.SetTargets([Sdf.Path("/World/Looks/Paint")])
+
+    _mat_world(out, "bad_unresolved_binding.usda", build)
+
+
+def mat_bad_binding_api_missing(out: Path) -> None:
+    """MAT209: a binding authored without MaterialBindingAPI applied (an old exporter)."""
+
+    def build(stage: Usd.Stage) -> None:
+        material = _preview_material(stage, "/World/Looks/Clay", (0.8, 0.35, 0.2))
+        _cube(stage).CreateRelationship("material:binding").SetTargets([material.GetPath()])
+
+    _mat_world(out, "bad_binding_api_missing.usda", build)
+
+
+def _checker_texel(x: int, y: int) -> tuple[int, int, int]:
+    return (255, 255, 255) if (x + y) % 2 == 0 else (0, 0, 0)
+
+
+def mat_bad_textured(out: Path) -> None:
+    """MAT210: a checker diffuse texture, which the Phong form reads as its mean."""
+
+    def build(stage: Usd.Stage) -> None:
+        material, shader = _surface(stage, "/World/Looks/Checker")
+        tex = _texture(stage, "/World/Looks/Checker/Diffuse", "./textures/checker.png")
+        shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(
+            tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3)
+        )
+        _bind(_cube(stage), material)
+
+    _png(out / "mat" / "textures" / "checker.png", 8, 8, _checker_texel)
+    _mat_world(out, "bad_textured.usda", build)
+
+
+def mat_bad_subset_family(out: Path) -> None:
+    """MAT211: a GeomSubset bound to a material under a family other than materialBind."""
+
+    def build(stage: Usd.Stage) -> None:
+        body = _preview_material(stage, "/World/Looks/Body", (0.7, 0.7, 0.7))
+        glass = _preview_material(stage, "/World/Looks/Glass", (0.1, 0.1, 0.1))
+        cube = _cube(stage)
+        _bind(cube, body)
+        subset = UsdGeom.Subset.Define(stage, "/World/Geo/Cube/Top")
+        subset.CreateElementTypeAttr(UsdGeom.Tokens.face)
+        subset.CreateIndicesAttr(Vt.IntArray([2]))
+        subset.CreateFamilyNameAttr("parts")
+        _bind(subset.GetPrim(), glass)
+
+    _mat_world(out, "bad_subset_family.usda", build)
+
+
+MAT_GENERATORS = (
+    mat_bad_no_material,
+    mat_bad_arnold_only,
+    mat_bad_missing_texture,
+    mat_bad_out_of_range,
+    mat_bad_unconnected,
+    mat_bad_transparent,
+    mat_bad_normal_map_srgb,
+    mat_bad_unresolved_binding,
+    mat_bad_binding_api_missing,
+    mat_bad_textured,
+    mat_bad_subset_family,
+)
+
+
 def generate(out: Path = HERE) -> None:
     """Write every sample stage under `out`."""
-    for make in (*GENERATORS, *LUX_GENERATORS):
+    for make in (*GENERATORS, *LUX_GENERATORS, *MAT_GENERATORS):
         make(out)
 
 

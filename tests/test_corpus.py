@@ -6,8 +6,11 @@ Skipped with a reason when the corpus folder is absent (a user's clone); CI has 
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
+from collections import Counter
+from typing import Any
 
 import pytest
 from conftest import CORPUS, corpus_entry_stages, corpus_or_skip, validate
@@ -137,3 +140,72 @@ def test_every_corpus_light_type_normalizes() -> None:
     assert forms["MeshLightAPI"] == {"point"}
     assert forms["PortalLight"] == {"none"}
     assert forms["PluginLight"] == {"none"}
+
+
+def _materials(rel: str) -> Any:
+    from usdlight.scene.normalize import normalized_materials
+
+    return normalized_materials(scene_from_stage(open_stage(str(CORPUS / rel))))
+
+
+def test_every_corpus_material_normalizes() -> None:
+    """MANIFEST.md: UsdPreviewSurface 76, MaterialX 18, Arnold 6, MDL 4, empty 1."""
+    corpus_or_skip()
+    sources: Counter[str] = Counter()
+    statuses: Counter[str] = Counter()
+    for rel in corpus_entry_stages():
+        for m in _materials(rel).materials.values():
+            sources[m.material.source] += 1
+            statuses.update(t.status for t in m.textures)
+            values = [*m.material.kd, *m.material.ks, *m.material.emission, m.material.p]
+            assert all(math.isfinite(v) and v >= 0 for v in values), m.path
+    assert sources["UsdPreviewSurface"] == 76
+    # 17 of the 18 MaterialX surfaces map; the 18th is a bare ND_surface over a procedural
+    # BSDF graph (ramplr, fractal3d), MAT202. The other 11 are Arnold, MDL and the empty one.
+    assert sources["MaterialX"] == 17
+    assert sources["unsupported"] == 6 + 4 + 1 + 1
+    # every texture the corpus uses is read, including those inside .usdz packages
+    assert statuses == {"read": 79}
+
+
+def test_cornell_box_materials_by_hand() -> None:
+    """cornell-box: red diffuse (0.63, 0.065, 0.05), roughness 1; the light emits (17, 12, 4)
+    with UsdPreviewSurface fallbacks otherwise. The MaterialX authoring must agree."""
+    corpus_or_skip()
+    for variant in ("usdpreviewsurface", "mtlx-usdshade"):
+        mats = _materials(f"pablode_usd-assets/cornell-box/{variant}/cornell-box.usda").materials
+        red = mats["/cornell_box/materials/red"].material
+        assert red.kd == pytest.approx((0.63 * 0.96, 0.065 * 0.96, 0.05 * 0.96), rel=1e-6)
+        assert red.ks == pytest.approx((0.04,) * 3, rel=1e-6)
+        assert (red.p, red.p_blinn) == (0.0, 0.0)  # roughness 1
+        light = mats["/cornell_box/materials/light"].material
+        assert light.emission == pytest.approx((17.0, 12.0, 4.0))
+        assert light.kd == pytest.approx((0.1728,) * 3, rel=1e-6)  # 0.18 * 0.96
+        assert light.p == pytest.approx(7.5)  # roughness 0.5 fallback
+
+
+def test_known_corpus_material_findings() -> None:
+    """MAT findings a lookdev TD would agree with, checked against the files by hand."""
+    corpus = corpus_or_skip()
+    cases = [
+        # the ground binds </scene/mtl/ground>; the material is called groundMat
+        ("maya-usd/test/testSamples/UsdPreviewSurface/TestOpacityThreshold.usda", "MAT208",
+         "/scene/geo/ground"),
+        # kaolin writes bindings without MaterialBindingAPI
+        ("kaolin/tests/samples/io/armchair.usdz", "MAT209", None),
+        # Teapot's subsets bind Ceramic but have no familyName
+        ("usd-wg_assets/full_assets/Teapot/Teapot.usd", "MAT211", "/Teapot/Geometry/Body"),
+        # an Arnold-only material
+        ("arnold-usd/testsuite/test_2145/data/test.usda", "MAT202", None),
+        # /Material1 has an unconnected surface output
+        ("maya-usd/test/testSamples/material/materialAssignment.usda", "MAT205", "/Material1"),
+        # MDL only
+        ("pablode_usd-assets/cornell-box/mdl/cornell-box.usda", "MAT202", None),
+        # a mesh with no binding and no displayColor
+        ("tinyusdz/models/suzanne.usdc", "MAT201", None),
+    ]  # fmt: skip
+    for rel, code, prim in cases:
+        found = [f for f in lint_file(str(corpus / rel)).findings if f.code == code]
+        assert found, (rel, code)
+        if prim is not None:
+            assert prim in {f.location.prim for f in found}, (rel, code, found)

@@ -62,6 +62,17 @@ EXPECTED: dict[str, tuple[str, str, str | None]] = {
     "lux/bad_out_of_range.usda": ("LUX104", "warning", "/World/Spot"),
     "lux/bad_wide_distant.usda": ("LUX105", "warning", "/World/Sky"),
     "lux/bad_zero_scale.usda": ("LUX107", "error", "/World/Hidden"),
+    "mat/bad_no_material.usda": ("MAT201", "warning", "/World/Geo/Cube"),
+    "mat/bad_arnold_only.usda": ("MAT202", "warning", "/World/Looks/Car/standard_surface1"),
+    "mat/bad_missing_texture.usda": ("MAT203", "error", "/World/Looks/Wood/Diffuse"),
+    "mat/bad_out_of_range.usda": ("MAT204", "warning", "/World/Looks/Broken/PreviewSurface"),
+    "mat/bad_unconnected.usda": ("MAT205", "warning", "/World/Looks/Empty"),
+    "mat/bad_transparent.usda": ("MAT206", "info", "/World/Looks/Glass"),
+    "mat/bad_normal_map_srgb.usda": ("MAT207", "warning", "/World/Looks/Bumpy/Normal"),
+    "mat/bad_unresolved_binding.usda": ("MAT208", "error", "/World/Geo/Cube"),
+    "mat/bad_binding_api_missing.usda": ("MAT209", "warning", "/World/Geo/Cube"),
+    "mat/bad_textured.usda": ("MAT210", "info", "/World/Looks/Checker"),
+    "mat/bad_subset_family.usda": ("MAT211", "warning", "/World/Geo/Cube/Top"),
 }
 """Checked by hand against each stage: the finding its `bad_*` name promises."""
 

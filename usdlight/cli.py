@@ -120,6 +120,7 @@ def _cmd_lint(args: argparse.Namespace) -> int:
 
 def _cmd_normalize(args: argparse.Namespace) -> int:
     from usdlight.report.json import dumps
+    from usdlight.report.text import render_scene_text
     from usdlight.scene.extract import scene_from_stage
     from usdlight.scene.serialize import scene_to_dict
     from usdlight.stage import StageOpenError, open_stage
@@ -129,21 +130,7 @@ def _cmd_normalize(args: argparse.Namespace) -> int:
     except StageOpenError as exc:
         raise UsageError(f"{exc.path}: cannot be opened as a USD stage: {exc.reason}") from None
     document = scene_to_dict(scene_from_stage(opened, args.time))
-    if args.format == "json":
-        text = dumps(document)
-    else:
-        lines = [
-            f"{document['stage']}  (upAxis {document['up_axis']}, "
-            f"metersPerUnit {document['meters_per_unit']})"
-        ]
-        for mesh in document["meshes"]:
-            n = mesh["normals"]
-            lines.append(
-                f"  mesh {mesh['path']}: {mesh['points']} points, {mesh['faces']} faces, "
-                f"normals {n['kind']} ({n['source']}, {n['interpolation']}), "
-                f"material {mesh['material']}"
-            )
-        text = "\n".join(lines) + "\n"
+    text = dumps(document) if args.format == "json" else render_scene_text(document)
     _write(text, args.output, [args.stage])
     return EXIT_OK
 

@@ -22,6 +22,7 @@ from usdlight.rules import Rule, all_rules, get
 from usdlight.rules.base import RuleContext
 from usdlight.rules.internal import RuleCrash
 from usdlight.scene.lights import LightNormalization
+from usdlight.scene.materials import MaterialNormalization, MeshShading
 from usdlight.scene.model import (
     CameraRecord,
     MeshRecord,
@@ -52,7 +53,21 @@ def _normalized_lights(scene: Scene) -> Iterable[Any]:
     return normalized_lights(scene)
 
 
+def _normalized_materials(scene: Scene) -> Iterable[Any]:
+    from usdlight.scene.normalize import normalized_materials
+
+    return normalized_materials(scene).materials.values()
+
+
+def _mesh_shading(scene: Scene) -> Iterable[Any]:
+    from usdlight.scene.normalize import normalized_materials
+
+    return normalized_materials(scene).meshes
+
+
 _SOURCES[LightNormalization] = _normalized_lights
+_SOURCES[MaterialNormalization] = _normalized_materials
+_SOURCES[MeshShading] = _mesh_shading
 
 
 def register_source(record_type: type, source: RecordSource) -> None:

@@ -19,7 +19,8 @@ def Xform "World"
 
 
 def codes(result) -> list[tuple[str, str | None]]:
-    return [(f.code, f.location.prim) for f in result.findings]
+    """(code, prim) of the STG findings (other families judge the same stages too)."""
+    return [(f.code, f.location.prim) for f in result.findings if f.code.startswith("STG")]
 
 
 def test_stg001_flags_garbage(tmp_path: Path) -> None:
@@ -99,11 +100,33 @@ def test_stg004_flags_mtlx_reference(tmp_path: Path) -> None:
     assert codes(lint_file(str(stage))) == [("STG004", "/Look")]
 
 
-def test_stg005_reports_usd_warnings(lint_text) -> None:
+def test_stg005_reports_usd_warnings() -> None:
+    from usdlight.config import Config
+    from usdlight.engine import run_rules
+    from usdlight.rules import get
+    from usdlight.scene.model import Diagnostic, Scene, StageMeta, StageRecord
+
+    meta = StageMeta("Y", True, 1.0, True, None, None, None, 24.0, None)
+    diags = (
+        Diagnostic("warning", "Asset @a.usdc@ has deprecated version 0.7.0."),
+        Diagnostic("warning", "Found material bindings on prim at path (/M) but ..."),
+    )
+    scene = Scene(stage=StageRecord("a.usda", "a.usda", meta, diags), time=None)
+    rule = get("STG005")
+    assert rule is not None
+    findings = run_rules(scene, [rule], Config())
+    assert [f.code for f in findings] == ["STG005"]
+    assert findings[0].message == "USD reported: Asset @a.usdc@ has deprecated version 0.7.0."
+    assert findings[0].data["count"] == 1  # the binding warning is MAT209's
+
+
+def test_missing_binding_api_is_mat209_not_stg005(lint_text) -> None:
     text = GOOD_META + (
         'def Mesh "M"\n{\n    rel material:binding = </Looks/L>\n}\n'
         'def Scope "Looks"\n{\n    def Material "L"\n    {\n    }\n}\n'
     )
     result = lint_text(text)
-    assert [f.code for f in result.findings] == ["STG005"]
-    assert "MaterialBindingAPI" in result.findings[0].message
+    # USD's warning about the missing MaterialBindingAPI is MAT209's, not STG005's
+    found = {f.code: f for f in result.findings}
+    assert "STG005" not in found
+    assert "MaterialBindingAPI" in found["MAT209"].message

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from usdlight.findings import Finding, Report, Severity
 
 _COLOURS = {Severity.ERROR: "31", Severity.WARNING: "33", Severity.INFO: "36"}
@@ -47,4 +49,39 @@ def render_text(report: Report, colour: bool = False, show_clean: bool = False) 
             lines.append("  ... more findings were cut by max-findings")
         lines.append("")
     lines.append(summary_line(report))
+    return "\n".join(lines) + "\n"
+
+
+def _vec(values: list[float]) -> str:
+    return "(" + ", ".join(f"{v:.4g}" for v in values) + ")"
+
+
+def render_scene_text(doc: dict[str, Any]) -> str:
+    """A `usdlight.scene/1` document as lines a TD can read: lights, materials, meshes."""
+    lines = [
+        f"{doc['stage']}  (upAxis {doc['up_axis']}, metersPerUnit {doc['meters_per_unit']}, "
+        f"rendering space {doc.get('rendering_color_space', 'lin_rec709_scene')})",
+        f"  ambient {_vec(doc['ambient'])}",
+    ]
+    for light in doc["lights"]:
+        where = light.get("position") or light.get("direction")
+        at = f" at {_vec(where)}" if where else ""
+        lines.append(
+            f"  light {light['path']} [{light['part']}]: {light['form']} "
+            f"{_vec(light['color'])}{at}"
+        )
+    for m in doc["materials"]:
+        lines.append(
+            f"  material {m['path']} ({m['source']}): kd {_vec(m['kd'])} ks {_vec(m['ks'])} "
+            f"p {m['p']:.4g} (blinn {m['p_blinn']:.4g}) emission {_vec(m['emission'])} "
+            f"opacity {m['opacity']:.3g}"
+        )
+        lines.extend(f"      ~ {a}" for a in m["approximations"])
+    for mesh in doc["meshes"]:
+        n = mesh["normals"]
+        lines.append(
+            f"  mesh {mesh['path']}: {mesh['points']} points, {mesh['faces']} faces, "
+            f"normals {n['kind']} ({n['source']}, {n['interpolation']}), "
+            f"material {mesh['material']}"
+        )
     return "\n".join(lines) + "\n"

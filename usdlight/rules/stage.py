@@ -196,29 +196,37 @@ def file_format_unsupported(stage: StageRecord, ctx: RuleContext) -> Iterator[Fi
         )
 
 
+_MISSING_BINDING_API = "Found material bindings on prim"
+"""USD's warning about bindings without MaterialBindingAPI: MAT209 reports it per prim."""
+
+
 @rule(code="STG005", name="usd-diagnostic", target=StageRecord, severity="warning")
 def usd_diagnostic(stage: StageRecord, ctx: RuleContext) -> Iterator[Finding]:
     """USD itself raised a warning or an error while opening or reading the stage.
 
     ## What it does
     Collects USD's own diagnostics (normally printed to the terminal and lost in logs) that
-    no other rule covers, for example a deprecated `.usdc` version or a binding authored
-    without `MaterialBindingAPI`. Errors are reported as errors, warnings as warnings,
-    status messages as info; one finding lists them all in `data.diagnostics`.
+    no other rule covers, for example a deprecated `.usdc` version or a schema USD cannot
+    apply (bindings without `MaterialBindingAPI` are MAT209's). Errors are reported as
+    errors, warnings as warnings, status messages as info; one finding lists them all in
+    `data.diagnostics`.
 
     ## Why it matters
     USD's warnings predict tomorrow's breakage: deprecated crate versions will stop loading
-    in a future USD, and ignored bindings render with the wrong material.
+    in a future USD.
 
     ## Example
     `Asset @suzanne.usdc@ has deprecated version 0.7.0. Future versions of USD will not be
     able to read it.`
 
     ## Fix
-    Follow USD's message: re-save old crate files with a current `usdcat`, apply the API
-    schemas USD asks for.
+    Follow USD's message: re-save old crate files with a current `usdcat`.
     """
-    diags = [d for d in stage.diagnostics if d.kind != "composition"]
+    diags = [
+        d
+        for d in stage.diagnostics
+        if d.kind != "composition" and not d.message.startswith(_MISSING_BINDING_API)
+    ]
     if not diags:
         return
     worst = (

@@ -18,10 +18,12 @@ from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade
 
 from usdlight.scene.model import (
     AssetValue,
+    BindingRecord,
     CameraRecord,
     Connection,
     MeshRecord,
     PrimvarData,
+    PrimvarMean,
     RawLight,
     RawMaterial,
     Scene,
@@ -154,17 +156,75 @@ def _primvar(pv: UsdGeom.Primvar, t: Usd.TimeCode, width: int | None) -> Primvar
     return dataclasses.replace(data, indices=indices)
 
 
-def _bound_material(prim: Usd.Prim) -> tuple[str | None, dict[str, Value]]:
-    api = UsdShade.MaterialBindingAPI(prim)
-    material, rel = api.ComputeBoundMaterial(UsdShade.Tokens.preview)
-    info: dict[str, Value] = {
-        "binding_api_applied": bool(prim.HasAPI(UsdShade.MaterialBindingAPI)),
-    }
-    if not material:
-        return None, info
-    if rel:
-        info["relationship"] = str(rel.GetPath())
-    return str(material.GetPath()), info
+_PURPOSES = ("preview", "full")
+"""Binding purposes a relationship name can carry (the empty purpose is all-purpose)."""
+
+
+def _binding(prim: Usd.Prim) -> BindingRecord | None:
+    """The binding `ComputeBoundMaterial` picks for `prim` (purpose preview, then all-purpose).
+
+    Collections, `bindMaterialAs` strength and bindings on prims without MaterialBindingAPI
+    are all resolved by USD itself (it warns about the last; the warning is trapped).
+    """
+    material, rel = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial(
+        UsdShade.Tokens.preview
+    )
+    if not rel:
+        return None
+    name = str(rel.GetName())
+    parts = name.split(":")
+    if UsdShade.MaterialBindingAPI.CollectionBinding.IsCollectionBindingRel(rel):
+        via = "collection"
+        target_path = UsdShade.MaterialBindingAPI.CollectionBinding(rel).GetMaterialPath()
+        purpose = parts[3] if len(parts) == 5 and parts[3] in _PURPOSES else ""
+    else:
+        via = "direct"
+        target_path = UsdShade.MaterialBindingAPI.DirectBinding(rel).GetMaterialPath()
+        purpose = parts[2] if len(parts) == 3 else ""
+    holder = rel.GetPrim()
+    return BindingRecord(
+        material=str(material.GetPath()) if material else None,
+        relationship=str(rel.GetPath()),
+        holder=str(holder.GetPath()),
+        purpose=purpose or "allPurpose",
+        via=via,
+        api_applied=bool(holder.HasAPI(UsdShade.MaterialBindingAPI)),
+        target=str(target_path) if target_path and not target_path.isEmpty else None,
+        strength=str(UsdShade.MaterialBindingAPI.GetMaterialBindingStrength(rel)),
+    )
+
+
+def _primvar_means(prim: Usd.Prim, t: Usd.TimeCode) -> dict[str, PrimvarMean]:
+    """The mean of every authored numeric primvar (normals excluded): what readers average."""
+    out: dict[str, PrimvarMean] = {}
+    for pv in UsdGeom.PrimvarsAPI(prim).GetAuthoredPrimvars():
+        name = str(pv.GetPrimvarName())
+        if name == "normals":
+            continue
+        raw = pv.Get(t)
+        if raw is None or isinstance(raw, str | bytes | bool):
+            continue
+        if isinstance(raw, int | float):
+            arr = np.asarray([raw], dtype=np.float64)
+        else:
+            try:
+                arr = np.asarray(raw)
+            except (TypeError, ValueError):
+                continue
+            if arr.dtype.kind not in "fiu" or arr.ndim > 2:
+                continue
+            if pv.IsIndexed():
+                idx = np.asarray(pv.GetIndices(t) or [], dtype=np.int64)
+                n = arr.shape[0]
+                arr = arr[idx[(idx >= 0) & (idx < n)]]
+        if arr.size == 0:
+            out[name] = PrimvarMean(name=name, mean=(), count=0)
+            continue
+        values = arr.astype(np.float64, copy=False).reshape(arr.shape[0], -1)
+        finite = values[np.isfinite(values).all(axis=1)]
+        mean = tuple(float(x) for x in finite.mean(axis=0)) if finite.shape[0] else ()
+        out[name] = PrimvarMean(name=name, mean=mean, count=int(finite.shape[0]))
+    return dict(sorted(out.items()))
 
 
 def mesh_from_prim(prim: Usd.Prim, ctx: _Context) -> MeshRecord:
@@ -187,17 +247,18 @@ def mesh_from_prim(prim: Usd.Prim, ctx: _Context) -> MeshRecord:
             interp = str(mesh.GetNormalsInterpolation())
             normals = _array_data(attr, t, 3, interp, "attribute")
 
-    material, binding = _bound_material(prim)
+    binding = _binding(prim)
     subsets = []
     for subset in UsdGeom.Subset.GetAllGeomSubsets(mesh):
-        sub_material, _ = _bound_material(subset.GetPrim())
+        sub_binding = _binding(subset.GetPrim())
         subsets.append(
             SubsetRecord(
                 path=str(subset.GetPath()),
                 element_type=str(subset.GetElementTypeAttr().Get() or "face"),
                 family=str(subset.GetFamilyNameAttr().Get() or ""),
                 indices=_ints(subset.GetIndicesAttr().Get(t)),
-                material=sub_material,
+                material=sub_binding.material if sub_binding else None,
+                binding=sub_binding,
             )
         )
     pv_api = UsdGeom.PrimvarsAPI(prim)
@@ -211,13 +272,14 @@ def mesh_from_prim(prim: Usd.Prim, ctx: _Context) -> MeshRecord:
         orientation=str(mesh.GetOrientationAttr().Get(t) or UsdGeom.Tokens.rightHanded),
         subdivision_scheme=str(mesh.GetSubdivisionSchemeAttr().Get(t) or "catmullClark"),
         normals=normals,
-        material=material,
-        material_binding=binding,
+        material=binding.material if binding else None,
+        binding=binding,
         subsets=tuple(sorted(subsets, key=lambda s: s.path)),
         display_color=_primvar(pv_api.GetPrimvar("displayColor"), t, 3),
         display_opacity=_primvar(pv_api.GetPrimvar("displayOpacity"), t, None),
         visible=ctx.visible(prim),
         points_time_varying=bool(points_attr.ValueMightBeTimeVarying()),
+        primvar_means=_primvar_means(prim, t),
     )
 
 
@@ -324,7 +386,7 @@ def _node(prim: Usd.Prim, t: Usd.TimeCode) -> ShaderNode:
             type_name=str(inp.GetTypeName()),
             value=value,
             connections=_connections(inp),
-            color_space=str(attr.GetColorSpace()) if attr.HasColorSpace() else None,
+            color_space=Usd.ColorSpaceAPI.ComputeColorSpaceName(attr, None) or None,
         )
     outputs = {str(o.GetBaseName()): _connections(o) for o in api.GetOutputs()}
     kind = "Material" if prim.IsA(UsdShade.Material) else str(prim.GetTypeName() or "Shader")

@@ -114,6 +114,32 @@ class PrimvarData:
 
 
 @dataclass(frozen=True, slots=True)
+class BindingRecord:
+    """How `ComputeBoundMaterial` (purpose `preview`, then all-purpose) found a prim's material.
+
+    Present whenever some binding relationship applies to the prim, also when its target is
+    not a Material (then `material` is None and `target` says what was authored).
+    """
+
+    material: str | None
+    """The bound Material's path, or None when the winning binding does not resolve."""
+    relationship: str
+    """The winning binding relationship, e.g. `/World.material:binding:collection:Set`."""
+    holder: str
+    """The prim that authors the relationship (the prim itself or an ancestor)."""
+    purpose: str
+    """`preview` or `allPurpose`."""
+    via: str
+    """`direct` or `collection`."""
+    api_applied: bool
+    """Whether the holder has MaterialBindingAPI applied (USD still resolves it and warns)."""
+    target: str | None = None
+    """The authored material target of the relationship (set even when it does not resolve)."""
+    strength: str = "weakerThanDescendants"
+    """The relationship's `bindMaterialAs`."""
+
+
+@dataclass(frozen=True, slots=True)
 class SubsetRecord:
     """A UsdGeomSubset of a mesh."""
 
@@ -123,6 +149,19 @@ class SubsetRecord:
     indices: IntArray
     material: str | None
     """The material bound to the subset (resolved like the mesh's), or None."""
+    binding: BindingRecord | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class PrimvarMean:
+    """The mean of an authored numeric primvar (what a primvar reader yields on average)."""
+
+    name: str
+    """Without the `primvars:` namespace, e.g. `displayColor` or `st`."""
+    mean: tuple[float, ...]
+    """Component-wise mean over the finite elements (indexed primvars: over the indices)."""
+    count: int
+    """How many finite elements the mean is over (0: none; then `mean` is empty)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -145,13 +184,15 @@ class MeshRecord:
     """primvars:normals when authored (it wins), else the `normals` attribute, else None."""
     material: str | None = None
     """The bound material's path (preview purpose first, then all-purpose), or None."""
-    material_binding: Mapping[str, Value] = field(default_factory=dict)
-    """How the binding was found (purpose, whether MaterialBindingAPI is applied, ...)."""
+    binding: BindingRecord | None = None
+    """How the binding was found; None when no binding relationship applies."""
     subsets: tuple[SubsetRecord, ...] = ()
     display_color: PrimvarData | None = None
     display_opacity: PrimvarData | None = None
     visible: bool = True
     points_time_varying: bool = False
+    primvar_means: Mapping[str, PrimvarMean] = field(default_factory=dict)
+    """Every authored numeric primvar's mean by name (normals excluded), for primvar readers."""
 
     @property
     def n_points(self) -> int:
@@ -224,7 +265,9 @@ class ShaderInput:
     """The authored value, or None when only connected / not authored."""
     connections: tuple[Connection, ...] = ()
     color_space: str | None = None
-    """The attribute's `colorSpace` metadata, where authored."""
+    """The value's colour space: the attribute's `colorSpace` metadata, else the nearest
+    ancestor's `ColorSpaceAPI`; None where neither is authored (USD's default,
+    `lin_rec709_scene`)."""
 
 
 @dataclass(frozen=True, slots=True)

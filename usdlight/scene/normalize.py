@@ -1,29 +1,99 @@
-"""Scene -> normalized lights (and, as they land, materials): the model the renderer uses.
+"""Scene -> normalized lights and materials: the model the renderer uses.
 
-Wires the pure normalizers to the readers they need (textures through OpenImageIO).
+Wires the pure normalizers to the readers they need (textures through OpenImageIO, colours
+through OpenColorIO). Results are memoized for the last scene seen, so the lint rules that
+read lights or materials, and `normalize`, compute them once per stage.
 """
 
 from __future__ import annotations
 
+import threading
+from collections.abc import Callable
+from typing import Any, TypeVar
+
 from usdlight.scene.lights import RGB, LightNormalization, normalize_scene_lights
+from usdlight.scene.materials import SceneMaterials, TextureSample, normalize_scene_materials
 from usdlight.scene.model import Scene
+
+T = TypeVar("T")
+_memo = threading.local()
+
+
+def _memoized(kind: str, scene: Scene, compute: Callable[[Scene], T]) -> T:
+    """`compute(scene)`, reused while `scene` is the last scene asked about (per thread).
+
+    Identity, not equality, is the key, and the scene is held, so the id is never reused.
+    """
+    slot: dict[str, tuple[Scene, Any]] = getattr(_memo, "slot", None) or {}
+    _memo.slot = slot
+    held = slot.get(kind)
+    if held is not None and held[0] is scene:
+        return held[1]  # type: ignore[no-any-return]
+    value = compute(scene)
+    slot[kind] = (scene, value)
+    return value
 
 
 def read_texture_mean(path: str, weighting: str) -> RGB | None:
-    """Mean RGB of a texture file, or None when it cannot be read.
-
-    Textures inside a package (`asset.usdz[tex.png]`) are not read yet: None.
-    """
+    """Mean RGB of a light's texture, linearized (`auto`) into Rec.709, or None if unreadable."""
     from usdlight.textures import TextureError, texture_stats
 
-    if "[" in path:
-        return None
     try:
-        return texture_stats(path, weighting).mean_rgb
+        return texture_stats(path, weighting, source_color_space="auto").mean_rgb
     except TextureError:
         return None
 
 
 def normalized_lights(scene: Scene) -> tuple[LightNormalization, ...]:
     """Every light prim of the scene normalized (MODEL.md §3), sorted by path."""
-    return normalize_scene_lights(scene, read_texture_mean)
+    return _memoized("lights", scene, lambda s: normalize_scene_lights(s, read_texture_mean))
+
+
+def rendering_space(scene: Scene) -> str:
+    """The stage's rendering colour space (its default prim's colorSpace), else Rec.709."""
+    from usdlight.color import DEFAULT_RENDERING_SPACE, ColorSpaceError, canonical_space
+
+    name = scene.stage.meta.color_space
+    if not name:
+        return DEFAULT_RENDERING_SPACE
+    try:
+        canonical_space(name)
+    except ColorSpaceError:
+        return DEFAULT_RENDERING_SPACE
+    return name
+
+
+def _materials(scene: Scene) -> SceneMaterials:
+    from usdlight.color import ColorSpaceError, convert_rgb
+    from usdlight.textures import TextureError, texture_stats
+
+    target = rendering_space(scene)
+
+    def read(path: str, space: str) -> TextureSample | str:
+        try:
+            stats = texture_stats(path, source_color_space=space, rendering_space=target)
+        except (TextureError, ValueError) as exc:  # ColorSpaceError is a ValueError
+            return " ".join(str(exc).split())
+        if not all(v == v for v in stats.mean_rgb):  # no finite texel at all
+            return f"texture {path} has no finite texel"
+        return TextureSample(
+            mean_rgb=stats.mean_rgb,
+            mean_alpha=stats.mean_alpha,
+            width=stats.width,
+            height=stats.height,
+            format=stats.format,
+            color_space=stats.source_color_space or "Raw",
+        )
+
+    def to_rendering(rgb: RGB, space: str) -> RGB:
+        try:
+            return convert_rgb(rgb, space, target)
+        except ColorSpaceError:
+            return rgb  # an unknown space name: the value is used as authored
+
+    return normalize_scene_materials(scene, read, to_rendering, target)
+
+
+def normalized_materials(scene: Scene) -> SceneMaterials:
+    """Every material normalized (MODEL.md §4) and every mesh's material resolved."""
+    return _memoized("materials", scene, _materials)

@@ -6,8 +6,9 @@ from typing import Any
 
 from usdlight.scene.geometry import normals_kind
 from usdlight.scene.lights import scene_ambient
-from usdlight.scene.model import MeshRecord, Scene
-from usdlight.scene.normalize import normalized_lights
+from usdlight.scene.materials import MeshShading
+from usdlight.scene.model import BindingRecord, MeshRecord, Scene
+from usdlight.scene.normalize import normalized_lights, normalized_materials, rendering_space
 
 SCENE_SCHEMA = "usdlight.scene/1"
 
@@ -33,11 +34,11 @@ def mesh_normals_kind(mesh: MeshRecord) -> str:
     )
 
 
-def mesh_to_dict(mesh: MeshRecord) -> dict[str, Any]:
+def mesh_to_dict(mesh: MeshRecord, shading: MeshShading | None = None) -> dict[str, Any]:
     n = mesh.normals
     out: dict[str, Any] = {
         "path": mesh.path,
-        "material": mesh.material,
+        "material": shading.material if shading else mesh.material,
         "points": mesh.n_points,
         "faces": mesh.n_faces,
         "normals": {
@@ -46,9 +47,26 @@ def mesh_to_dict(mesh: MeshRecord) -> dict[str, Any]:
             "kind": mesh_normals_kind(mesh),
         },
     }
+    if shading is not None:
+        out["bound_material"] = shading.bound_material
+        out["binding"] = _binding_to_dict(shading.binding)
+        if shading.uncovered_faces and shading.material is None and mesh.subsets:
+            out["uncovered_faces"] = shading.uncovered_faces
     if mesh.subsets:
         out["subsets"] = [{"path": s.path, "material": s.material} for s in mesh.subsets]
     return out
+
+
+def _binding_to_dict(b: BindingRecord | None) -> dict[str, Any] | None:
+    if b is None:
+        return None
+    return {
+        "relationship": b.relationship,
+        "purpose": b.purpose,
+        "via": b.via,
+        "strength": b.strength,
+        "api_applied": b.api_applied,
+    }
 
 
 def scene_to_dict(scene: Scene) -> dict[str, Any]:
@@ -59,6 +77,8 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
         (light for n in normalized for light in n.lights), key=lambda x: (x.path, x.part)
     )
     domes = [n.ambient for n in normalized if n.ambient is not None]
+    shading = normalized_materials(scene)
+    by_mesh = {m.path: m for m in shading.meshes}
     return {
         "schema": SCENE_SCHEMA,
         "stage": scene.stage.path,
@@ -68,6 +88,9 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
         "ambient": list(scene_ambient(normalized)),
         "ambient_sources": [d.to_dict() for d in domes],
         "lights": [light.to_dict() for light in lights],
-        "materials": [],
-        "meshes": [mesh_to_dict(m) for m in sorted(scene.meshes, key=lambda m: m.path)],
+        "rendering_color_space": rendering_space(scene),
+        "materials": [m.to_dict() for m in shading.listed()],
+        "meshes": [
+            mesh_to_dict(m, by_mesh.get(m.path)) for m in sorted(scene.meshes, key=lambda m: m.path)
+        ],
     }

@@ -1,0 +1,1275 @@
+"""Material networks -> the lecture's `k_a, k_d, k_s, p` (MODEL.md §4). Pure: no pxr, no I/O.
+
+A material's surface shader is found through its render-context outputs (`mtlx` first, then
+the universal one, the order Storm uses), its inputs are evaluated through connections,
+NodeGraphs and interface inputs down to constants, texture means and primvar means, and the
+resulting UsdPreviewSurface inputs become Phong / Blinn terms. MaterialX `standard_surface`
+and OpenPBR are first mapped to UsdPreviewSurface inputs the way MaterialX's own translation
+graphs do (`standard_surface_to_usd.mtlx`, `open_pbr_to_standard_surface.mtlx`).
+
+Reading textures, converting colours and looking up primvars are done by the caller's
+`MaterialEnv`; everything here is arithmetic on their answers.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from usdlight.findings import Location
+from usdlight.scene.model import (
+    AssetValue,
+    BindingRecord,
+    Connection,
+    MeshRecord,
+    PrimvarMean,
+    RawMaterial,
+    Scene,
+    ShaderInput,
+    ShaderNode,
+)
+
+RGB = tuple[float, float, float]
+Vec = tuple[float, ...]
+
+ROUGHNESS_FLOOR = 0.001
+"""MODEL.md §4: roughness is clamped to [0.001, 1] so a mirror keeps a finite exponent."""
+MAX_BLINN_EXPONENT = 1e6
+"""MODEL.md §4: the Blinn exponent cap; 2/α² − 2 reaches 2e12 at the roughness floor."""
+DEFAULT_DIFFUSE = 0.18
+"""UsdPreviewSurface's diffuseColor fallback, used when nothing at all is bound."""
+_IGNORED_INPUTS = ("normal", "displacement")
+"""Surface inputs the model does not use (it shades with the mesh normals)."""
+_MAX_DEPTH = 64
+"""Connection chains longer than this are cut (a cycle guard; real networks are < 10 deep)."""
+
+SOURCES = ("UsdPreviewSurface", "MaterialX", "displayColor", "fallback", "unsupported")
+"""Values of a normalized material's `source`."""
+
+PREVIEW_SURFACE = "UsdPreviewSurface"
+MTLX_PREVIEW = "ND_UsdPreviewSurface_surfaceshader"
+MTLX_STANDARD = "ND_standard_surface_surfaceshader"
+MTLX_OPENPBR = "ND_open_pbr_surface_surfaceshader"
+MAYA_LAMBERT = "MayaND_lambert_surfaceshader"
+MAYA_PHONG = "MayaND_phong_surfaceshader"
+MAYA_BLINN = "MayaND_blinn_surfaceshader"
+MAYA_SURFACES = (MAYA_LAMBERT, MAYA_PHONG, MAYA_BLINN)
+SUPPORTED_SURFACES = (PREVIEW_SURFACE, MTLX_PREVIEW, MTLX_STANDARD, MTLX_OPENPBR, *MAYA_SURFACES)
+PASS_THROUGH: Mapping[str, tuple[str, str]] = {
+    "MayaND_fileTexture_color4": ("inColor", "defaultColor"),
+    "MayaND_fileTexture_color3": ("inColor", "defaultColor"),
+    "MayaND_fileTexture_float": ("inColor", "defaultColor"),
+}
+"""Nodes whose output is one of their inputs for a mean (id -> (input, fallback input)):
+maya-usd's fileTexture wraps a MaterialX image with colour-management flags only."""
+_CONTEXT_ORDER = ("mtlx", "")
+"""Render contexts tried first, in Storm's order; other contexts follow by name."""
+
+PREVIEW_FALLBACKS: Mapping[str, Any] = {
+    "diffuseColor": (0.18, 0.18, 0.18),
+    "emissiveColor": (0.0, 0.0, 0.0),
+    "useSpecularWorkflow": 0,
+    "specularColor": (0.0, 0.0, 0.0),
+    "metallic": 0.0,
+    "roughness": 0.5,
+    "clearcoat": 0.0,
+    "clearcoatRoughness": 0.01,
+    "opacity": 1.0,
+    "opacityMode": "transparent",
+    "opacityThreshold": 0.0,
+    "ior": 1.5,
+    "normal": (0.0, 0.0, 1.0),
+    "displacement": 0.0,
+    "occlusion": 1.0,
+}
+"""UsdPreviewSurface v2.5 inputs and their fallbacks."""
+
+STANDARD_SURFACE_DEFAULTS: Mapping[str, Any] = {
+    "base": 1.0,
+    "base_color": (0.8, 0.8, 0.8),
+    "metalness": 0.0,
+    "specular": 1.0,
+    "specular_color": (1.0, 1.0, 1.0),
+    "specular_roughness": 0.2,
+    "specular_IOR": 1.5,
+    "coat": 0.0,
+    "coat_color": (1.0, 1.0, 1.0),
+    "coat_roughness": 0.1,
+    "emission": 0.0,
+    "emission_color": (1.0, 1.0, 1.0),
+    "opacity": (1.0, 1.0, 1.0),
+    "transmission": 0.0,
+    "subsurface": 0.0,
+    "sheen": 0.0,
+    "thin_film_thickness": 0.0,
+}
+"""MaterialX 1.39 `ND_standard_surface_surfaceshader` defaults of the inputs usdlight reads."""
+
+OPENPBR_DEFAULTS: Mapping[str, Any] = {
+    "base_weight": 1.0,
+    "base_color": (0.8, 0.8, 0.8),
+    "base_metalness": 0.0,
+    "specular_weight": 1.0,
+    "specular_color": (1.0, 1.0, 1.0),
+    "specular_roughness": 0.3,
+    "specular_ior": 1.5,
+    "coat_weight": 0.0,
+    "coat_color": (1.0, 1.0, 1.0),
+    "coat_roughness": 0.0,
+    "emission_luminance": 0.0,
+    "emission_color": (1.0, 1.0, 1.0),
+    "geometry_opacity": 1.0,
+    "transmission_weight": 0.0,
+    "subsurface_weight": 0.0,
+    "fuzz_weight": 0.0,
+    "thin_film_weight": 0.0,
+}
+"""MaterialX 1.39 `ND_open_pbr_surface_surfaceshader` defaults of the inputs usdlight reads."""
+
+MAYA_DEFAULTS: Mapping[str, Any] = {
+    "color": (0.5, 0.5, 0.5),
+    "diffuse": 0.8,
+    "incandescence": (0.0, 0.0, 0.0),
+    "transparency": (0.0, 0.0, 0.0),
+    "specularColor": (0.5, 0.5, 0.5),
+    "cosinePower": 20.0,
+    "eccentricity": 0.3,
+}
+"""Maya's lambert / phong / blinn defaults (maya-usd writes the Maya attributes as inputs)."""
+MIN_ECCENTRICITY = 1e-3
+"""Blinn eccentricity floor: 4(1 - e²)/e² is 4e6 at 1e-3, already past the exponent cap."""
+
+_INF = math.inf
+_UNIT = (0.0, 1.0)
+_NON_NEGATIVE = (0.0, _INF)
+RANGES: Mapping[str, Mapping[str, tuple[float, float]]] = {
+    "preview": {
+        "diffuseColor": _UNIT,
+        "specularColor": _UNIT,
+        "emissiveColor": _NON_NEGATIVE,
+        "metallic": _UNIT,
+        "roughness": _UNIT,
+        "clearcoat": _UNIT,
+        "clearcoatRoughness": _UNIT,
+        "opacity": _UNIT,
+        "opacityThreshold": _UNIT,
+        "occlusion": _UNIT,
+        "ior": (0.0, _INF),
+    },
+    "standard_surface": {
+        "base": _UNIT,
+        "base_color": _UNIT,
+        "metalness": _UNIT,
+        "specular": _NON_NEGATIVE,
+        "specular_color": _UNIT,
+        "specular_roughness": _UNIT,
+        "specular_IOR": (0.0, _INF),
+        "coat": _UNIT,
+        "coat_color": _UNIT,
+        "coat_roughness": _UNIT,
+        "emission": _NON_NEGATIVE,
+        "emission_color": _NON_NEGATIVE,
+        "opacity": _UNIT,
+    },
+    "maya": {
+        "color": _UNIT,
+        "diffuse": _UNIT,
+        "incandescence": _NON_NEGATIVE,
+        "transparency": _UNIT,
+        "specularColor": _UNIT,
+        "cosinePower": (2.0, _INF),
+        "eccentricity": _UNIT,
+    },
+    "open_pbr_surface": {
+        "base_weight": _UNIT,
+        "base_color": _UNIT,
+        "base_metalness": _UNIT,
+        "specular_weight": _NON_NEGATIVE,
+        "specular_color": _UNIT,
+        "specular_roughness": _UNIT,
+        "specular_ior": (0.0, _INF),
+        "coat_weight": _UNIT,
+        "coat_color": _UNIT,
+        "coat_roughness": _UNIT,
+        "emission_luminance": _NON_NEGATIVE,
+        "emission_color": _NON_NEGATIVE,
+        "geometry_opacity": _UNIT,
+    },
+}
+"""Valid ranges of the inputs each surface family reads. `ior` must be > 0 (the lower bound
+is exclusive for IOR inputs: F0 = ((n − 1)/(n + 1))² is undefined at n = −1 and meaningless
+below 0); every other bound is inclusive. Out-of-range values are clamped, non-finite ones
+replaced by the fallback, and both are reported (MAT204)."""
+_EXCLUSIVE_LOW = frozenset({"ior", "specular_IOR", "specular_ior"})
+
+
+# --- what the caller supplies -------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class TextureSample:
+    """The mean of a texture file, linearized into the rendering space."""
+
+    mean_rgb: RGB
+    mean_alpha: float | None
+    """None when the file has no alpha channel (UsdUVTexture then reads alpha 1)."""
+    width: int
+    height: int
+    format: str
+    color_space: str
+    """The colour space the texels were decoded from (`Raw` for data)."""
+
+
+TextureReader = Callable[[str, str], "TextureSample | str"]
+"""(resolved path, source colour space token) -> the sample, or a one-line error."""
+ColorConverter = Callable[[RGB, str], RGB]
+"""(rgb, its colour space name) -> rgb in the rendering space."""
+PrimvarLookup = Callable[[str], "PrimvarMean | None"]
+
+
+@dataclass(frozen=True, slots=True)
+class MaterialEnv:
+    """What normalizing a material needs from outside: textures, colours, primvars."""
+
+    read_texture: TextureReader
+    to_rendering: ColorConverter
+    rendering_space: str = "lin_rec709_scene"
+    primvar: PrimvarLookup = lambda _name: None
+
+
+# --- results -------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class TextureUse:
+    """A texture node the surface reads, and what came of reading it."""
+
+    node: str
+    """The texture shader's path."""
+    feeds: tuple[str, ...]
+    """The surface inputs it contributes to, e.g. ('diffuseColor',)."""
+    authored: str | None
+    """The `file` asset path as authored (None when no file is authored)."""
+    resolved: str | None
+    source_color_space: str
+    """As authored (`auto`, `sRGB`, `raw`, a named space) or the MaterialX colorSpace."""
+    status: str
+    """`read`, `unresolved` (the asset does not resolve), `unreadable`, `no-file`."""
+    error: str | None = None
+    color_space: str | None = None
+    """The colour space it was decoded from when read (`Raw` for data)."""
+    mean: Vec | None = None
+    """The value the node outputs on average (after scale/bias), or its fallback."""
+    size: tuple[int, int] | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "node": self.node,
+            "feeds": list(self.feeds),
+            "file": self.authored,
+            "resolved": self.resolved,
+            "source_color_space": self.source_color_space,
+            "color_space": self.color_space,
+            "status": self.status,
+            "error": self.error,
+            "mean": list(self.mean) if self.mean is not None else None,
+            "size": list(self.size) if self.size is not None else None,
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class InputProblem:
+    """A surface input whose value is out of its range or not finite."""
+
+    node: str
+    input: str
+    value: str
+    """The offending value as text (it may be NaN)."""
+    low: float
+    high: float
+    used: Vec
+    """What the normalizer used instead (clamped value or fallback)."""
+    nonfinite: bool = False
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "node": self.node,
+            "input": self.input,
+            "value": self.value,
+            "range": [self.low, self.high if math.isfinite(self.high) else None],
+            "used": list(self.used),
+            "nonfinite": self.nonfinite,
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class NormalizedMaterial:
+    """One entry of the `materials` list of `usdlight.scene/1`."""
+
+    path: str
+    source: str
+    """One of SOURCES."""
+    ka: RGB
+    kd: RGB
+    ks: RGB
+    p: float
+    """Phong exponent for (R·e)^p."""
+    p_blinn: float
+    """Blinn exponent for (n·h)^p."""
+    emission: RGB
+    opacity: float
+    approximations: tuple[str, ...] = ()
+    opacity_threshold: float = 0.0
+    opacity_mode: str = "transparent"
+    workflow: str | None = None
+    """`metallic` or `specular` for surfaces, None for fallbacks."""
+    shader: str | None = None
+    shader_id: str | None = None
+    render_context: str | None = None
+    textures: tuple[TextureUse, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "path": self.path,
+            "source": self.source,
+            "ka": list(self.ka),
+            "kd": list(self.kd),
+            "ks": list(self.ks),
+            "p": self.p,
+            "p_blinn": self.p_blinn,
+            "emission": list(self.emission),
+            "opacity": self.opacity,
+            "opacity_threshold": self.opacity_threshold,
+            "opacity_mode": self.opacity_mode,
+            "workflow": self.workflow,
+            "shader": self.shader,
+            "shader_id": self.shader_id,
+            "render_context": self.render_context,
+            "textures": [t.to_dict() for t in self.textures],
+            "approximations": list(self.approximations),
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class UnsupportedSurface:
+    context: str
+    """The render context ('' universal, 'mtlx', 'arnold', ...)."""
+    shader: str
+    shader_id: str | None
+
+
+@dataclass(frozen=True, slots=True)
+class MaterialNormalization:
+    """A Material, what it normalizes to, and everything that went wrong on the way."""
+
+    raw: RawMaterial
+    material: NormalizedMaterial
+    unsupported: tuple[UnsupportedSurface, ...] = ()
+    """Surfaces found in render contexts that usdlight cannot map (all of them when no
+    supported surface exists; otherwise the ones ignored in favour of the supported one)."""
+    unconnected: bool = False
+    """No render context's surface output is connected to anything."""
+    dangling: tuple[str, ...] = ()
+    """Connections to prims that do not exist (or are not shading nodes)."""
+    problems: tuple[InputProblem, ...] = ()
+    textures: tuple[TextureUse, ...] = ()
+
+    @property
+    def path(self) -> str:
+        return self.raw.path
+
+    @property
+    def usable(self) -> bool:
+        """Whether a surface was found and mapped (else meshes fall back to displayColor)."""
+        return self.material.source not in ("unsupported", "fallback")
+
+    def location(self, prop: str | None = None) -> Location:
+        return self.raw.location(prop)
+
+
+# --- UsdPreviewSurface -> Phong -------------------------------------------------------------
+
+
+def _clamp(x: float, lo: float, hi: float) -> float:
+    return min(max(x, lo), hi)
+
+
+def fresnel_f0(ior: float) -> float:
+    """Normal-incidence reflectance ((n − 1)/(n + 1))² of a dielectric; 0 at n = 1.
+
+    Requires n > 0; tends to 1 as n grows (and as n → 0). Symmetric: f0(n) = f0(1/n)."""
+    r = (ior - 1.0) / (ior + 1.0)
+    return r * r
+
+
+def blinn_exponent(roughness: float) -> float:
+    """MODEL.md §4: `p_blinn = min(2/α² − 2, 1e6)`, `α = r²`, `r = clamp(roughness, 0.001, 1)`.
+
+    Roughness 1 gives exactly 0; roughness 0 gives the cap. Never NaN for finite input."""
+    r = _clamp(roughness, ROUGHNESS_FLOOR, 1.0)
+    alpha = r * r
+    return min(max(2.0 / (alpha * alpha) - 2.0, 0.0), MAX_BLINN_EXPONENT)
+
+
+@dataclass(frozen=True, slots=True)
+class PreviewInputs:
+    """UsdPreviewSurface inputs after evaluation and range checks (all finite, in range)."""
+
+    diffuse_color: RGB = (0.18, 0.18, 0.18)
+    emissive_color: RGB = (0.0, 0.0, 0.0)
+    use_specular_workflow: bool = False
+    specular_color: RGB = (0.0, 0.0, 0.0)
+    metallic: float = 0.0
+    roughness: float = 0.5
+    clearcoat: float = 0.0
+    opacity: float = 1.0
+    opacity_threshold: float = 0.0
+    opacity_mode: str = "transparent"
+    ior: float = 1.5
+    occlusion: float = 1.0
+
+
+@dataclass(frozen=True, slots=True)
+class PhongTerms:
+    ka: RGB
+    kd: RGB
+    ks: RGB
+    p: float
+    p_blinn: float
+    emission: RGB
+    opacity: float
+
+
+def preview_to_phong(s: PreviewInputs) -> PhongTerms:
+    """MODEL.md §4, both workflows.
+
+    Metallic: `F0 = mix(F0_ior, diffuseColor, metallic)`; specular: `F0 = specularColor`,
+    metallic 0. `k_d = diffuse · (1 − metallic) · (1 − F0) · occlusion`, `k_s = F0 ·
+    occlusion`, `k_a = k_d`, `p = p_blinn / 4`.
+    """
+    if s.use_specular_workflow:
+        metallic = 0.0
+        f0: RGB = s.specular_color
+    else:
+        metallic = s.metallic
+        base = fresnel_f0(s.ior)
+        f0 = tuple(base + (d - base) * metallic for d in s.diffuse_color)  # type: ignore[assignment]
+    kd: RGB = tuple(
+        d * (1.0 - metallic) * (1.0 - f) * s.occlusion
+        for d, f in zip(s.diffuse_color, f0, strict=True)
+    )  # type: ignore[assignment]
+    ks: RGB = tuple(f * s.occlusion for f in f0)  # type: ignore[assignment]
+    p_blinn = blinn_exponent(s.roughness)
+    return PhongTerms(
+        ka=kd,
+        kd=kd,
+        ks=ks,
+        p=p_blinn / 4.0,
+        p_blinn=p_blinn,
+        emission=s.emissive_color,
+        opacity=s.opacity,
+    )
+
+
+def fallback_material(
+    path: str, source: str, kd: RGB, opacity: float, approximations: Sequence[str] = ()
+) -> NormalizedMaterial:
+    """MODEL.md §4 fallbacks: `k_d` given, `k_s = 0`, `p = p_blinn = 0`, emission 0."""
+    return NormalizedMaterial(
+        path=path,
+        source=source,
+        ka=kd,
+        kd=kd,
+        ks=(0.0, 0.0, 0.0),
+        p=0.0,
+        p_blinn=0.0,
+        emission=(0.0, 0.0, 0.0),
+        opacity=opacity,
+        approximations=tuple(approximations),
+    )
+
+
+# --- network evaluation ---------------------------------------------------------------------
+
+_TYPE_WIDTHS = {
+    "float": 1, "integer": 1, "int": 1, "boolean": 1, "bool": 1,
+    "color3": 3, "color4": 4, "vector2": 2, "vector3": 3, "vector4": 4,
+    "float2": 2, "float3": 3, "float4": 4, "normal": 3, "point": 3, "vector": 3,
+}  # fmt: skip
+_TYPE_NAME_WIDTHS = {
+    "float": 1, "double": 1, "half": 1, "int": 1, "bool": 1,
+    "float2": 2, "double2": 2, "half2": 2, "texCoord2f": 2,
+    "float3": 3, "double3": 3, "half3": 3, "color3f": 3, "color3d": 3, "color3h": 3,
+    "normal3f": 3, "point3f": 3, "vector3f": 3,
+    "float4": 4, "double4": 4, "half4": 4, "color4f": 4, "color4d": 4, "color4h": 4,
+}  # fmt: skip
+_SWIZZLE = {"r": 0, "g": 1, "b": 2, "a": 3, "x": 0, "y": 1, "z": 2, "w": 3}
+
+
+def _output_width(shader_id: str) -> int | None:
+    """The output width a MaterialX / UsdPrimvarReader id names (its last type token)."""
+    width = None
+    for token in re.split(r"_", shader_id):
+        stripped = re.sub(r"(FA|I)$", "", token) if token not in _TYPE_WIDTHS else token
+        if stripped in _TYPE_WIDTHS:
+            width = _TYPE_WIDTHS[stripped]
+    return width
+
+
+def _as_vec(value: Any) -> Vec | None:
+    """A numeric value (scalar, tuple, bool) as a tuple of floats; None for anything else."""
+    if isinstance(value, bool):
+        return (1.0 if value else 0.0,)
+    if isinstance(value, int | float):
+        return (float(value),)
+    if (
+        isinstance(value, tuple)
+        and value
+        and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+    ):
+        return tuple(float(v) for v in value)
+    return None
+
+
+def fit(vec: Vec, width: int) -> Vec:
+    """`vec` adapted to `width` as MaterialX's convert does: a scalar is repeated, longer
+    vectors are cut, a colour3 -> colour4 gets alpha 1."""
+    if len(vec) == width:
+        return vec
+    if len(vec) == 1:
+        return vec * width
+    if len(vec) > width:
+        return vec[:width]
+    return vec + (1.0,) * (width - len(vec))
+
+
+def _mean(vec: Vec) -> float:
+    return sum(vec) / len(vec)
+
+
+def _fmt(vec: Vec) -> str:
+    if len(vec) == 1:
+        return f"{vec[0]:g}"
+    return "(" + ", ".join(f"{v:g}" for v in vec) + ")"
+
+
+@dataclass
+class _Evaluator:
+    """Evaluates one material network's inputs to plain values, collecting what it skipped."""
+
+    raw: RawMaterial
+    env: MaterialEnv
+    notes: list[str] = field(default_factory=list)
+    problems: list[InputProblem] = field(default_factory=list)
+    textures: dict[str, TextureUse] = field(default_factory=dict)
+    dangling: list[str] = field(default_factory=list)
+    feeding: str = ""
+    varying: bool = False
+    """Whether the value being evaluated comes from a texture or primvar (not a constant)."""
+
+    def note(self, text: str) -> None:
+        if text not in self.notes:
+            self.notes.append(text)
+
+    # values ---------------------------------------------------------------------------
+
+    def node(self, path: str) -> ShaderNode | None:
+        node = self.raw.nodes.get(path)
+        if node is None and path not in self.dangling:
+            self.dangling.append(path)
+        return node
+
+    def authored(self, inp: ShaderInput) -> Any:
+        """An authored input value, colours converted into the rendering space."""
+        value = inp.value
+        vec = _as_vec(value)
+        if vec is not None and inp.type_name.startswith("color") and len(vec) >= 3:
+            space = inp.color_space or "lin_rec709_scene"
+            if all(math.isfinite(v) for v in vec[:3]):
+                rgb = self.env.to_rendering((vec[0], vec[1], vec[2]), space)
+                return rgb + vec[3:]
+        return value
+
+    def input_value(self, node: ShaderNode, name: str, depth: int = 0) -> Any:
+        """The value of `node`'s input `name`: connected source, else authored, else None."""
+        inp = node.inputs.get(name)
+        if inp is None:
+            return None
+        for conn in inp.connections[:1]:
+            value = self.connection_value(conn, depth + 1)
+            if value is not None:
+                return value
+            return self.authored(inp) if inp.value is not None else None
+        return self.authored(inp) if inp.value is not None else None
+
+    def connection_value(self, conn: Connection, depth: int) -> Any:
+        if depth > _MAX_DEPTH:
+            self.note(f"connection chain at {conn.source} is too deep (a cycle?): cut")
+            return None
+        src = self.node(conn.source)
+        if src is None:
+            return None
+        if conn.kind == "input":  # an interface input of a NodeGraph or the Material
+            return self.input_value(src, conn.name, depth)
+        if src.kind != "Shader":  # a NodeGraph (or Material) output: follow it inside
+            for inner in src.outputs.get(conn.name, ())[:1]:
+                return self.connection_value(inner, depth + 1)
+            return None
+        return self.shader_output(src, conn.name, depth)
+
+    def number(self, node: ShaderNode, name: str, default: Vec, depth: int) -> Vec:
+        vec = _as_vec(self.input_value(node, name, depth))
+        return fit(vec, len(default)) if vec is not None else default
+
+    # shader nodes ---------------------------------------------------------------------
+
+    def shader_output(self, node: ShaderNode, output: str, depth: int) -> Any:
+        sid = node.shader_id or ""
+        if sid == "UsdUVTexture":
+            return self.uv_texture(node, output, depth)
+        if sid.startswith("UsdPrimvarReader_"):
+            name = self.input_value(node, "varname", depth)
+            fallback = _as_vec(self.input_value(node, "fallback", depth))
+            return self.primvar(str(name) if name else "", fallback, _output_width(sid) or 1)
+        if sid == "UsdTransform2d":
+            return self.input_value(node, "in", depth)
+        if sid in PASS_THROUGH:
+            through, default = PASS_THROUGH[sid]
+            value = self.input_value(node, through, depth)
+            return value if value is not None else self.input_value(node, default, depth)
+        if sid.startswith("ND_"):
+            return self.mtlx_node(node, sid, depth)
+        self.note(
+            f"{self.feeding or 'an input'} is connected to {sid or 'an untyped shader'} "
+            f"({node.path}), which usdlight does not evaluate: its fallback is used"
+        )
+        return None
+
+    def primvar(self, name: str, fallback: Vec | None, width: int) -> Vec | None:
+        pv = self.env.primvar(name) if name else None
+        if pv is not None and pv.count > 0 and pv.mean:
+            self.varying = True
+            self.note(
+                f"{self.feeding}: primvar {name!r} read as its mean over {pv.count} "
+                "element(s) of the bound meshes"
+            )
+            return fit(pv.mean, width)
+        self.note(f"{self.feeding}: primvar {name!r} not found on the bound meshes: fallback used")
+        return fit(fallback, width) if fallback is not None else (0.0,) * width
+
+    def texture(
+        self, node: ShaderNode, asset: Any, space: str, fallback: Vec, scale: Vec, bias: Vec
+    ) -> Vec:
+        """A texture's mean RGBA (scale and bias applied to texels) or its fallback."""
+        feeds = (self.feeding,) if self.feeding else ()
+        previous = self.textures.get(node.path)
+        if previous is not None:
+            self.textures[node.path] = _add_feed(previous, self.feeding)
+            if previous.status == "read" and previous.mean is not None:
+                self.varying = True
+                return previous.mean
+            return fallback
+        authored = asset.authored if isinstance(asset, AssetValue) else None
+        resolved = asset.resolved if isinstance(asset, AssetValue) else None
+        use = TextureUse(
+            node=node.path,
+            feeds=feeds,
+            authored=authored,
+            resolved=resolved,
+            source_color_space=space,
+            status="no-file",
+            mean=fallback,
+        )
+        if not authored:
+            self.note(f"{self.feeding}: texture {node.path} has no file: fallback used")
+        elif resolved is None:
+            use = _replace(use, status="unresolved", error="does not resolve")
+        else:
+            sample = self.env.read_texture(resolved, space)
+            if isinstance(sample, str):
+                use = _replace(use, status="unreadable", error=sample)
+            else:
+                alpha = sample.mean_alpha if sample.mean_alpha is not None else 1.0
+                rgba = (*sample.mean_rgb, alpha)
+                mean = tuple(v * s + b for v, s, b in zip(rgba, scale, bias, strict=True))
+                use = _replace(
+                    use,
+                    status="read",
+                    color_space=sample.color_space,
+                    mean=mean,
+                    size=(sample.width, sample.height),
+                )
+                self.varying = True
+                if self.feeding not in _IGNORED_INPUTS:
+                    self.note(
+                        f"{self.feeding}: texture @{authored}@ ({sample.width}x{sample.height}) "
+                        "read as its mean"
+                    )
+        self.textures[node.path] = use
+        return use.mean if use.mean is not None else fallback
+
+    def uv_texture(self, node: ShaderNode, output: str, depth: int) -> Vec | None:
+        asset = self.input_value(node, "file", depth)
+        space = self.input_value(node, "sourceColorSpace", depth) or "auto"
+        fallback = self.number(node, "fallback", (0.0, 0.0, 0.0, 1.0), depth)
+        scale = self.number(node, "scale", (1.0, 1.0, 1.0, 1.0), depth)
+        bias = self.number(node, "bias", (0.0, 0.0, 0.0, 0.0), depth)
+        rgba = self.texture(node, asset, str(space), fallback, scale, bias)
+        if output == "rgb":
+            return rgba[:3]
+        if output in _SWIZZLE and output in "rgba":
+            return (rgba[_SWIZZLE[output]],)
+        return rgba
+
+    def mtlx_node(self, node: ShaderNode, sid: str, depth: int) -> Vec | None:
+        width = _output_width(sid) or 3
+        kind = sid.split("_")[1] if "_" in sid else ""
+        if kind == "image" or kind == "tiledimage":
+            asset = self.input_value(node, "file", depth)
+            file_input = node.inputs.get("file")
+            space = (file_input.color_space if file_input else None) or "raw"
+            default = self.number(node, "default", (0.0,) * width, depth)
+            rgba = self.texture(node, asset, space, fit(default, 4), (1.0,) * 4, (0.0,) * 4)
+            return fit(rgba, width) if width != 4 else rgba
+        if kind == "geompropvalue":
+            name = self.input_value(node, "geomprop", depth)
+            fallback = _as_vec(self.input_value(node, "default", depth))
+            return self.primvar(str(name) if name else "", fallback, width)
+        if kind in ("constant", "dot"):
+            vec = _as_vec(self.input_value(node, "value" if kind == "constant" else "in", depth))
+            return fit(vec, width) if vec is not None else None
+        if kind == "convert":
+            vec = _as_vec(self.input_value(node, "in", depth))
+            return fit(vec, width) if vec is not None else None
+        if kind == "swizzle":
+            vec = _as_vec(self.input_value(node, "in", depth))
+            channels = str(self.input_value(node, "channels", depth) or "")
+            if vec is None:
+                return None
+            out = [
+                vec[_SWIZZLE[c]] if c in _SWIZZLE and _SWIZZLE[c] < len(vec) else float(c == "1")
+                for c in channels
+            ]
+            return fit(tuple(out) or vec, width)
+        if kind in ("multiply", "add", "subtract", "divide", "mix"):
+            return self.mtlx_math(node, kind, width, depth)
+        self.note(
+            f"{self.feeding or 'an input'} is connected to {sid} ({node.path}), which "
+            "usdlight does not evaluate: its fallback is used"
+        )
+        return None
+
+    def mtlx_math(self, node: ShaderNode, kind: str, width: int, depth: int) -> Vec | None:
+        names = ("bg", "fg", "mix") if kind == "mix" else ("in1", "in2")
+        defaults = {
+            "mix": (0.0,),
+            "in1": (0.0,),
+            "in2": (1.0,) if kind in ("multiply", "divide") else (0.0,),
+            "bg": (0.0,),
+            "fg": (0.0,),
+        }
+        before = self.varying
+        parts: list[Vec] = []
+        varying = 0
+        for name in names:
+            self.varying = False
+            vec = _as_vec(self.input_value(node, name, depth))
+            varying += self.varying
+            parts.append(fit(vec if vec is not None else defaults[name], width))
+        self.varying = before or varying > 0
+        if varying > 1:
+            self.note(
+                f"{self.feeding}: {kind} of two varying values ({node.path}) taken as the "
+                f"{kind} of their means"
+            )
+        a, b = parts[0], parts[1]
+        if kind == "multiply":
+            return tuple(x * y for x, y in zip(a, b, strict=True))
+        if kind == "add":
+            return tuple(x + y for x, y in zip(a, b, strict=True))
+        if kind == "subtract":
+            return tuple(x - y for x, y in zip(a, b, strict=True))
+        if kind == "divide":
+            return tuple(x / y if y != 0.0 else 0.0 for x, y in zip(a, b, strict=True))
+        m = parts[2]
+        return tuple(x * (1.0 - t) + y * t for x, y, t in zip(a, b, m, strict=True))
+
+    # surface inputs -------------------------------------------------------------------
+
+    def surface_input(
+        self, node: ShaderNode, name: str, default: Any, family: str
+    ) -> tuple[Any, bool]:
+        """A surface input's value (range-checked for numbers) and whether it varies."""
+        self.feeding, self.varying = name, False
+        raw = self.input_value(node, name)
+        varying = self.varying
+        self.feeding = ""
+        if isinstance(default, str):
+            return (str(raw) if isinstance(raw, str) and raw else default), False
+        vec = _as_vec(raw)
+        want = len(default) if isinstance(default, tuple) else 1
+        fallback: Vec = default if isinstance(default, tuple) else (float(default),)
+        if vec is None:
+            return (default, varying)
+        vec = fit(vec, want)
+        rng = RANGES[family].get(name)
+        # A constant is judged as authored, in its own colour space: a saturated ACEScg red
+        # is a valid colour even though it is outside Rec.709 once converted.
+        inp = node.inputs.get(name)
+        as_authored = _as_vec(inp.value) if inp and not inp.connections else None
+        judged = fit(as_authored, want) if as_authored is not None else vec
+        if not all(math.isfinite(v) for v in judged + vec):
+            low, high = rng or (-_INF, _INF)
+            self.problems.append(InputProblem(node.path, name, _fmt(judged), low, high,
+                                              fallback, True))  # fmt: skip
+            vec = fallback
+        elif rng is not None:
+            lo, hi = rng
+            clamped = tuple(_clamp(v, lo, hi) for v in vec)
+            if _outside(name, judged, lo, hi):
+                used = fallback if name in _EXCLUSIVE_LOW else clamped
+                self.problems.append(InputProblem(node.path, name, _fmt(judged), lo, hi, used))
+                vec = used
+            elif _outside(name, vec, lo, hi):
+                self.note(f"{name} {_fmt(vec)} is outside the rendering gamut: clamped")
+                vec = fallback if name in _EXCLUSIVE_LOW else clamped
+        return (vec if isinstance(default, tuple) else vec[0]), varying
+
+    def connected(self, node: ShaderNode, name: str) -> bool:
+        inp = node.inputs.get(name)
+        return bool(inp and inp.connections)
+
+
+def _outside(name: str, vec: Vec, lo: float, hi: float) -> bool:
+    if name in _EXCLUSIVE_LOW:
+        return any(v <= lo or v > hi for v in vec)
+    return any(v < lo or v > hi for v in vec)
+
+
+def _replace(use: TextureUse, **changes: Any) -> TextureUse:
+    from dataclasses import replace
+
+    return replace(use, **changes)
+
+
+def _add_feed(use: TextureUse, feeding: str) -> TextureUse:
+    if not feeding or feeding in use.feeds:
+        return use
+    return _replace(use, feeds=(*use.feeds, feeding))
+
+
+# --- surfaces -------------------------------------------------------------------------------
+
+
+def _preview_inputs(ev: _Evaluator, node: ShaderNode) -> PreviewInputs:
+    def get(name: str) -> Any:
+        return ev.surface_input(node, name, PREVIEW_FALLBACKS[name], "preview")[0]
+
+    workflow = get("useSpecularWorkflow")
+    inputs = PreviewInputs(
+        diffuse_color=get("diffuseColor"),
+        emissive_color=get("emissiveColor"),
+        use_specular_workflow=bool(round(workflow)) if isinstance(workflow, float) else False,
+        specular_color=get("specularColor"),
+        metallic=get("metallic"),
+        roughness=get("roughness"),
+        clearcoat=get("clearcoat"),
+        opacity=get("opacity"),
+        opacity_threshold=get("opacityThreshold"),
+        opacity_mode=get("opacityMode"),
+        ior=get("ior"),
+        occlusion=get("occlusion"),
+    )
+    if inputs.clearcoat > 0.0:
+        ev.note(f"clearcoat {inputs.clearcoat:g} ignored: the model has one specular lobe")
+    for name, what in (("normal", "normal map"), ("displacement", "displacement")):
+        if ev.connected(node, name):
+            ev.feeding = name
+            ev.input_value(node, name)  # records the texture (MAT203, MAT207)
+            ev.feeding = ""
+            ev.note(f"{what} ignored: the model shades with the mesh normals")
+    return inputs
+
+
+def _mtlx_inputs(
+    ev: _Evaluator, node: ShaderNode, family: str, defaults: Mapping[str, Any]
+) -> dict[str, Any]:
+    return {
+        name: ev.surface_input(node, name, default, family)[0] for name, default in defaults.items()
+    }
+
+
+def _mix3(a: Vec, b: Vec, t: float) -> Vec:
+    return tuple(x * (1.0 - t) + y * t for x, y in zip(a, b, strict=True))
+
+
+def _standard_to_preview(ev: _Evaluator, s: Mapping[str, Any]) -> PreviewInputs:
+    """MaterialX's `NG_standard_surface_to_UsdPreviewSurface`, input for input."""
+    coat_attenuation = _mix3((1.0, 1.0, 1.0), s["coat_color"], s["coat"])
+    diffuse = tuple(
+        c * s["base"] * a for c, a in zip(s["base_color"], coat_attenuation, strict=True)
+    )
+    clearcoat = _mean(tuple(c * s["coat"] for c in s["coat_color"]))
+    if s["specular"] != 1.0 or s["specular_color"] != (1.0, 1.0, 1.0):
+        ev.note("specular weight and colour are not mapped (MaterialX's translation drops them)")
+    for name in ("transmission", "subsurface", "sheen", "thin_film_thickness"):
+        if s.get(name, 0.0) > 0.0:
+            ev.note(f"{name} ignored: local illumination has no such lobe")
+    if clearcoat > 0.0:
+        ev.note(f"coat {clearcoat:g} ignored: the model has one specular lobe")
+    return PreviewInputs(
+        diffuse_color=diffuse,
+        emissive_color=tuple(c * s["emission"] for c in s["emission_color"]),
+        metallic=s["metalness"],
+        roughness=s["specular_roughness"],
+        clearcoat=clearcoat,
+        opacity=_mean(s["opacity"]),
+        ior=s["specular_IOR"],
+    )
+
+
+def _openpbr_to_standard(ev: _Evaluator, o: Mapping[str, Any]) -> dict[str, Any]:
+    """MaterialX's `NG_open_pbr_surface_to_standard_surface` for the inputs read here."""
+    for name in ("transmission_weight", "subsurface_weight", "fuzz_weight", "thin_film_weight"):
+        if o[name] > 0.0:
+            ev.note(f"{name} ignored: local illumination has no such lobe")
+    return {
+        "base": o["base_weight"],
+        "base_color": o["base_color"],
+        "metalness": o["base_metalness"],
+        "specular": o["specular_weight"],
+        "specular_color": o["specular_color"],
+        "specular_roughness": o["specular_roughness"] * (1.0 - o["coat_weight"])
+        + o["coat_roughness"] * o["coat_weight"],
+        "specular_IOR": o["specular_ior"],
+        "coat": o["coat_weight"],
+        "coat_color": o["coat_color"],
+        "coat_roughness": o["coat_roughness"],
+        "emission": o["emission_luminance"],
+        "emission_color": o["emission_color"],
+        "opacity": (o["geometry_opacity"],) * 3,
+    }
+
+
+def maya_blinn_exponent(eccentricity: float) -> float:
+    """Maya blinn's eccentricity `e` as a Blinn exponent: `4 (1 − e²) / e²`, capped at 1e6.
+
+    Maya's blinn uses the Trowbridge-Reitz distribution `D = (e² / (1 − (1 − e²) cos²α))²`;
+    near its peak `D ≈ 1 − 2 (1 − e²)/e² · α²`, and `cos^n α ≈ 1 − n α²/2`, so the exponent
+    with the same curvature at the peak is `n = 4 (1 − e²)/e²` (0.3 gives 40.4)."""
+    e = _clamp(eccentricity, MIN_ECCENTRICITY, 1.0)
+    return min(4.0 * (1.0 - e * e) / (e * e), MAX_BLINN_EXPONENT)
+
+
+def _maya_terms(ev: _Evaluator, node: ShaderNode, sid: str) -> PhongTerms:
+    """maya-usd's lambert / phong / blinn: the lecture's model as Maya evaluates it.
+
+    `k_d = color · diffuse`, `k_s = specularColor` (no Fresnel), phong's `cosinePower` is the
+    Phong exponent itself (`p_blinn = 4 p`), blinn's eccentricity becomes `p_blinn` by
+    `maya_blinn_exponent`, `emission = incandescence`, `opacity = 1 − mean(transparency)`."""
+    names = ["color", "diffuse", "incandescence", "transparency"]
+    if sid != MAYA_LAMBERT:
+        names += ["specularColor", "cosinePower" if sid == MAYA_PHONG else "eccentricity"]
+    v = {name: ev.surface_input(node, name, MAYA_DEFAULTS[name], "maya")[0] for name in names}
+    kd: RGB = tuple(c * v["diffuse"] for c in v["color"])
+    opacity = 1.0 - _mean(v["transparency"])
+    if sid == MAYA_LAMBERT:
+        ks: RGB = (0.0, 0.0, 0.0)
+        p = p_blinn = 0.0
+    elif sid == MAYA_PHONG:
+        ks = v["specularColor"]
+        p = min(v["cosinePower"], MAX_BLINN_EXPONENT / 4.0)
+        p_blinn = 4.0 * p
+    else:
+        ks = v["specularColor"]
+        p_blinn = maya_blinn_exponent(v["eccentricity"])
+        p = p_blinn / 4.0
+        ev.note("blinn eccentricity read as a Blinn exponent; specularRollOff ignored")
+    if sid != MAYA_LAMBERT:
+        ev.note(
+            "Maya's specular is not energy-normalized: compare with the lecture-exact evaluation"
+        )
+    return PhongTerms(kd, kd, ks, p, p_blinn, v["incandescence"], opacity)
+
+
+def _find_surface(
+    raw: RawMaterial, ev: _Evaluator
+) -> tuple[ShaderNode | None, str | None, list[UnsupportedSurface], bool]:
+    """(supported surface shader, its context, unsupported ones, whether any was connected)."""
+    contexts = [c for c in _CONTEXT_ORDER if c in raw.surface_outputs]
+    contexts += sorted(c for c in raw.surface_outputs if c not in _CONTEXT_ORDER)
+    chosen: tuple[ShaderNode, str] | None = None
+    unsupported: list[UnsupportedSurface] = []
+    connected = False
+    for context in contexts:
+        for conn in raw.surface_outputs[context][:1]:
+            connected = True
+            node = _follow_to_shader(raw, conn, ev)
+            if node is None:
+                continue
+            if node.shader_id in SUPPORTED_SURFACES:
+                if chosen is None:
+                    chosen = (node, context)
+            else:
+                unsupported.append(UnsupportedSurface(context, node.path, node.shader_id))
+    if chosen is None:
+        return None, None, unsupported, connected
+    return chosen[0], chosen[1], unsupported, connected
+
+
+def _follow_to_shader(raw: RawMaterial, conn: Connection, ev: _Evaluator) -> ShaderNode | None:
+    for _ in range(_MAX_DEPTH):
+        node = ev.node(conn.source)
+        if node is None:
+            return None
+        if node.kind == "Shader":
+            return node
+        nxt = node.outputs.get(conn.name, ())
+        if not nxt:
+            return None
+        conn = nxt[0]
+    return None
+
+
+def normalize_material(raw: RawMaterial, env: MaterialEnv) -> MaterialNormalization:
+    """One Material -> its Phong terms (MODEL.md §4) with every approximation named."""
+    ev = _Evaluator(raw, env)
+    shader, context, unsupported, connected = _find_surface(raw, ev)
+    if shader is None:
+        if unsupported:
+            ids = ", ".join(sorted({u.shader_id or "(no id)" for u in unsupported}))
+            why = f"surface shader {ids} cannot be mapped: meshes fall back to displayColor"
+        elif connected:
+            why = "the surface output leads to no shader: meshes fall back to displayColor"
+        else:
+            why = "no surface shader is connected: meshes fall back to displayColor"
+        material = fallback_material(
+            raw.path,
+            "unsupported",
+            (DEFAULT_DIFFUSE,) * 3,
+            1.0,
+            [why],
+        )
+        return MaterialNormalization(
+            raw=raw,
+            material=material,
+            unsupported=tuple(unsupported),
+            unconnected=not connected,
+            dangling=tuple(ev.dangling),
+        )
+    sid = shader.shader_id or ""
+    source = PREVIEW_SURFACE if sid == PREVIEW_SURFACE else "MaterialX"
+    if sid in MAYA_SURFACES:
+        terms = _maya_terms(ev, shader, sid)
+        inputs = PreviewInputs(use_specular_workflow=True, opacity=terms.opacity)
+    else:
+        if sid in (PREVIEW_SURFACE, MTLX_PREVIEW):
+            inputs = _preview_inputs(ev, shader)
+        elif sid == MTLX_STANDARD:
+            values = _mtlx_inputs(ev, shader, "standard_surface", STANDARD_SURFACE_DEFAULTS)
+            inputs = _standard_to_preview(ev, values)
+        else:
+            values = _mtlx_inputs(ev, shader, "open_pbr_surface", OPENPBR_DEFAULTS)
+            inputs = _standard_to_preview(ev, _openpbr_to_standard(ev, values))
+        terms = preview_to_phong(inputs)
+    for u in unsupported:
+        ev.note(f"{u.context or 'universal'} surface {u.shader_id} ignored for {sid}")
+    if inputs.opacity_threshold > 0.0:
+        ev.note(f"opacityThreshold {inputs.opacity_threshold:g}: cut-out where opacity is below it")
+    material = NormalizedMaterial(
+        path=raw.path,
+        source=source,
+        ka=terms.ka,
+        kd=terms.kd,
+        ks=terms.ks,
+        p=terms.p,
+        p_blinn=terms.p_blinn,
+        emission=terms.emission,
+        opacity=terms.opacity,
+        approximations=tuple(ev.notes),
+        opacity_threshold=inputs.opacity_threshold,
+        opacity_mode=inputs.opacity_mode,
+        workflow="specular" if inputs.use_specular_workflow else "metallic",
+        shader=shader.path,
+        shader_id=sid,
+        render_context=context,
+        textures=tuple(ev.textures.values()),
+    )
+    return MaterialNormalization(
+        raw=raw,
+        material=material,
+        unsupported=tuple(unsupported),
+        dangling=tuple(ev.dangling),
+        problems=tuple(ev.problems),
+        textures=tuple(ev.textures.values()),
+    )
+
+
+# --- meshes -> materials --------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class SubsetShading:
+    path: str
+    family: str
+    binding: BindingRecord | None
+    material: str | None
+    """The bound material used for the subset's faces (None: not bound or unresolved)."""
+    faces: int
+    counts: bool
+    """Whether the subset is honoured by renderers (family `materialBind`, face elements)."""
+
+
+@dataclass(frozen=True, slots=True)
+class MeshShading:
+    """Which material each part of a mesh gets, and the fallback it needs, if any."""
+
+    mesh: MeshRecord
+    binding: BindingRecord | None
+    material: str | None
+    """The `meshes[].material` of CONTRACT.md: the usable bound material, or None."""
+    bound_material: str | None
+    """The bound Material (usable or not), None when nothing resolves."""
+    subsets: tuple[SubsetShading, ...]
+    uncovered_faces: int
+    """Faces that get neither the mesh's usable material nor a subset's."""
+    fallback: NormalizedMaterial | None
+    """The displayColor / default entry (path = the mesh's path) for uncovered faces."""
+
+    @property
+    def path(self) -> str:
+        return self.mesh.path
+
+    def location(self, prop: str | None = None) -> Location:
+        return self.mesh.location(prop)
+
+
+def display_color_material(mesh: MeshRecord, to_rendering: ColorConverter) -> NormalizedMaterial:
+    """MODEL.md §4: `k_d = displayColor` (constant or mean), else 0.18; opacity likewise."""
+    notes: list[str] = []
+    dc = mesh.primvar_means.get("displayColor")
+    opacity = 1.0
+    do = mesh.primvar_means.get("displayOpacity")
+    if do is not None and do.count > 0 and do.mean:
+        opacity = _clamp(do.mean[0], 0.0, 1.0)
+        if do.count > 1:
+            notes.append(f"displayOpacity: the mean of {do.count} values")
+    if dc is not None and dc.count > 0 and len(dc.mean) >= 3:
+        rgb = to_rendering((dc.mean[0], dc.mean[1], dc.mean[2]), "lin_rec709_scene")
+        kd: RGB = (_clamp(rgb[0], 0.0, 1.0), _clamp(rgb[1], 0.0, 1.0), _clamp(rgb[2], 0.0, 1.0))
+        if dc.count > 1:
+            notes.append(f"displayColor: the mean of {dc.count} values")
+        return fallback_material(mesh.path, "displayColor", kd, opacity, notes)
+    grey: RGB = (DEFAULT_DIFFUSE, DEFAULT_DIFFUSE, DEFAULT_DIFFUSE)
+    return fallback_material(mesh.path, "fallback", grey, opacity, notes)
+
+
+def _subset_faces(mesh: MeshRecord, subset_indices: Any) -> set[int]:
+    n = mesh.n_faces
+    return {int(i) for i in subset_indices if 0 <= int(i) < n}
+
+
+def mesh_shading(
+    mesh: MeshRecord,
+    materials: Mapping[str, MaterialNormalization],
+    to_rendering: ColorConverter,
+) -> MeshShading:
+    """Resolve which material each face of `mesh` gets (CONTRACT.md `meshes[].material`)."""
+
+    def usable(path: str | None) -> str | None:
+        norm = materials.get(path) if path else None
+        return path if norm is not None and norm.usable else None
+
+    bound = mesh.binding.material if mesh.binding else None
+    own = usable(bound)
+    subsets: list[SubsetShading] = []
+    covered: set[int] = set()
+    for s in mesh.subsets:
+        honoured = s.family == "materialBind" and s.element_type == "face"
+        faces = _subset_faces(mesh, s.indices) if honoured else set()
+        sub_material = usable(s.material)
+        if honoured and sub_material is not None:
+            covered |= faces
+        subsets.append(SubsetShading(s.path, s.family, s.binding, s.material, len(faces), honoured))
+    uncovered = 0 if own is not None else mesh.n_faces - len(covered)
+    fallback = display_color_material(mesh, to_rendering) if uncovered > 0 else None
+    return MeshShading(
+        mesh=mesh,
+        binding=mesh.binding,
+        material=own,
+        bound_material=bound,
+        subsets=tuple(subsets),
+        uncovered_faces=uncovered,
+        fallback=fallback,
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class SceneMaterials:
+    """Every material of a scene normalized, and every mesh's resolved shading."""
+
+    materials: Mapping[str, MaterialNormalization]
+    meshes: tuple[MeshShading, ...]
+
+    def listed(self) -> list[NormalizedMaterial]:
+        """CONTRACT.md's `materials`: every material bound to a mesh or subset, and the
+        fallback entries, sorted by path."""
+        bound: set[str] = set()
+        out: list[NormalizedMaterial] = []
+        for m in self.meshes:
+            if m.bound_material:
+                bound.add(m.bound_material)
+            bound.update(s.material for s in m.subsets if s.material)
+            if m.fallback is not None:
+                out.append(m.fallback)
+        out.extend(self.materials[p].material for p in bound if p in self.materials)
+        return sorted(out, key=lambda n: n.path)
+
+
+def _merge_means(means: Sequence[PrimvarMean]) -> PrimvarMean | None:
+    usable = [m for m in means if m.count > 0 and m.mean]
+    if not usable:
+        return None
+    width = min(len(m.mean) for m in usable)
+    total = sum(m.count for m in usable)
+    mean = tuple(sum(m.mean[i] * m.count for m in usable) / total for i in range(width))
+    return PrimvarMean(name=usable[0].name, mean=mean, count=total)
+
+
+def normalize_scene_materials(
+    scene: Scene,
+    read_texture: TextureReader,
+    to_rendering: ColorConverter,
+    rendering_space: str,
+) -> SceneMaterials:
+    """Normalize every Material of `scene` and resolve every mesh's material."""
+    users: dict[str, list[MeshRecord]] = {}
+    for mesh in scene.meshes:
+        targets = {mesh.material, *(s.material for s in mesh.subsets)}
+        for path in targets:
+            if path:
+                users.setdefault(path, []).append(mesh)
+    cache: dict[tuple[str, str], TextureSample | str] = {}
+
+    def cached_read(path: str, space: str) -> TextureSample | str:
+        key = (path, space)
+        if key not in cache:
+            cache[key] = read_texture(path, space)
+        return cache[key]
+
+    materials: dict[str, MaterialNormalization] = {}
+    for raw in sorted(scene.materials, key=lambda m: m.path):
+        bound_meshes = users.get(raw.path, [])
+
+        def lookup(name: str, meshes: list[MeshRecord] = bound_meshes) -> PrimvarMean | None:
+            return _merge_means([m.primvar_means[name] for m in meshes if name in m.primvar_means])
+
+        env = MaterialEnv(cached_read, to_rendering, rendering_space, lookup)
+        materials[raw.path] = normalize_material(raw, env)
+    meshes = tuple(
+        mesh_shading(m, materials, to_rendering) for m in sorted(scene.meshes, key=lambda m: m.path)
+    )
+    return SceneMaterials(materials=materials, meshes=meshes)
