@@ -23,6 +23,7 @@ from usdlight.rules.base import RuleContext
 from usdlight.rules.internal import RuleCrash
 from usdlight.scene.lights import LightNormalization
 from usdlight.scene.materials import MaterialNormalization, MeshShading
+from usdlight.scene.mesh_checks import MeshChecks
 from usdlight.scene.model import (
     CameraRecord,
     MeshRecord,
@@ -65,6 +66,13 @@ def _mesh_shading(scene: Scene) -> Iterable[Any]:
     return normalized_materials(scene).meshes
 
 
+def _checked_meshes(scene: Scene) -> Iterable[Any]:
+    from usdlight.scene.normalize import checked_meshes
+
+    return checked_meshes(scene)
+
+
+_SOURCES[MeshChecks] = _checked_meshes
 _SOURCES[LightNormalization] = _normalized_lights
 _SOURCES[MaterialNormalization] = _normalized_materials
 _SOURCES[MeshShading] = _mesh_shading

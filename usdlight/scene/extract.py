@@ -74,11 +74,14 @@ def _matrix(m: Gf.Matrix4d) -> np.ndarray[Any, Any]:
 
 
 def _ints(value: Any) -> np.ndarray[Any, Any]:
-    """An int array attribute value as (n,) int64; anything else (None, wrong type) as empty."""
+    """An int array attribute value as (n,) signed ints, int32 as USD holds it (no copy);
+    anything else (None, wrong type) as empty."""
     arr = _vectors(value, None)
     if arr is None or arr.dtype.kind not in "iu":
-        return np.zeros((0,), dtype=np.int64)
-    return arr.astype(np.int64, copy=False)
+        return np.zeros((0,), dtype=np.int32)
+    if arr.dtype.kind == "u" or arr.dtype.itemsize > 8:
+        return arr.astype(np.int64)
+    return arr
 
 
 class _Context:

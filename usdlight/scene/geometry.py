@@ -14,6 +14,7 @@ emit numpy floating-point warnings, and never return NaN.
 
 from __future__ import annotations
 
+import itertools
 from typing import Final
 
 import numpy as np
@@ -343,8 +344,50 @@ def face_normals(
             f"face_vertex_counts add up to {int(counts.sum())} corners "
             f"but there are {fvi.shape[0]} face_vertex_indices"
         )
-    fid, starts, nxt, _ = _corner_topology(counts)
-    return _face_normals_from(pts, counts, fvi, starts, fid, nxt)
+    normals = np.zeros((counts.shape[0], 3), dtype=np.float64)
+    areas = np.zeros(counts.shape[0], dtype=np.float64)
+    for f0, f1, c0, c1 in face_chunks(counts):
+        fid, starts, nxt, _ = _corner_topology(counts[f0:f1])
+        normals[f0:f1], areas[f0:f1] = _face_normals_from(
+            pts, counts[f0:f1], fvi[c0:c1], starts, fid, nxt
+        )
+    return normals, areas
+
+
+CHUNK_CORNERS: Final = 1 << 20
+"""Corners processed at once by the chunked functions: (2^20, 3) float64 temporaries are
+24 MiB, so a 4M-triangle mesh never holds a dozen 288 MiB corner arrays at the same time."""
+
+
+def face_chunks(
+    face_vertex_counts: IntArray, max_corners: int = CHUNK_CORNERS
+) -> list[tuple[int, int, int, int]]:
+    """Split the faces into runs of about `max_corners` corners (whole faces only).
+
+    Returns
+    -------
+    chunks : list of (f0, f1, c0, c1)
+      Faces ``f0:f1`` own corners ``c0:c1``; the runs cover every face in order. A face with
+      more corners than `max_corners` is a run of its own.
+    """
+    counts = _as_counts(face_vertex_counts)
+    n_faces = counts.shape[0]
+    if n_faces == 0:
+        return []
+    ends = np.cumsum(np.maximum(counts, 0))  # corner index after each face
+    total = int(ends[-1])
+    cuts = [0]
+    target = max_corners
+    while cuts[-1] < n_faces:
+        f = int(np.searchsorted(ends, target, side="right"))
+        f = max(f, cuts[-1] + 1)  # at least one face per run
+        f = min(f, n_faces)
+        cuts.append(f)
+        target = int(ends[f - 1]) + max_corners
+        if int(ends[f - 1]) >= total:
+            cuts[-1] = n_faces
+    starts = np.concatenate([[0], ends]).astype(np.int64)
+    return [(a, b, int(starts[a]), int(starts[b])) for a, b in itertools.pairwise(cuts)]
 
 
 def expected_count(interpolation: str, n_points: int, n_faces: int, n_corners: int) -> int | None:

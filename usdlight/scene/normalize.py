@@ -13,7 +13,8 @@ from typing import Any, TypeVar
 
 from usdlight.scene.lights import RGB, LightNormalization, normalize_scene_lights
 from usdlight.scene.materials import SceneMaterials, TextureSample, normalize_scene_materials
-from usdlight.scene.model import Scene
+from usdlight.scene.mesh_checks import MeshChecks
+from usdlight.scene.model import MeshRecord, Scene
 
 T = TypeVar("T")
 _memo = threading.local()
@@ -97,3 +98,16 @@ def _materials(scene: Scene) -> SceneMaterials:
 def normalized_materials(scene: Scene) -> SceneMaterials:
     """Every material normalized (MODEL.md §4) and every mesh's material resolved."""
     return _memoized("materials", scene, _materials)
+
+
+def checked_meshes(scene: Scene) -> tuple[MeshChecks, ...]:
+    """Every mesh's GEO facts (`scene.mesh_checks.check_mesh`), sorted by path."""
+    from usdlight.scene.mesh_checks import check_mesh
+
+    return _memoized(
+        "meshes", scene, lambda s: tuple(check_mesh(m) for m in sorted(s.meshes, key=_path))
+    )
+
+
+def _path(mesh: MeshRecord) -> str:
+    return mesh.path

@@ -1,0 +1,349 @@
+"""Linting one large mesh against bare opening and reading: time and peak memory, per size.
+
+Builds, per size N (a triangle count), one ``.usdc`` stage holding a single UsdGeomMesh
+``/World/Grid``: a triangulated regular grid over the height field z = 0.1 sin(x) cos(y),
+``subdivisionScheme = "none"``, float32 points, an ``extent``, and faceVarying
+``primvars:normals`` holding area-weighted averaged vertex normals (unit length, computed
+with numpy from the stored float32 points). Stage metadata: upAxis Z, metersPerUnit 1,
+defaultPrim /World. Then measures, each as its own child process (so each has its own peak
+resident set, read from ``os.wait4``), alternating, ``--repeat`` times each:
+
+- ``bare``: import pxr and numpy, ``Usd.Stage.Open``, and ``np.array(attr.Get())`` (a copy)
+  of every mesh's points, faceVertexCounts, faceVertexIndices and normals primvar: the floor
+  any linter that reads the mesh pays. A copy, because the array USD returns for a ``.usdc``
+  maps the file and ``np.asarray`` of it reads nothing until touched: timing views alone would
+  time a read that never happened (the ``views`` line shows that figure too);
+- ``lint``: ``python -m usdlight lint STAGE --format json`` (stdout kept in a file and checked
+  for ``INT000``; exit 0 or 1 is a result, anything else a failure of the tool).
+
+Reports the median wall time and the largest peak RSS of each, and their ratios against the
+targets. On Linux a child's ``ru_maxrss`` can never read below its launcher's own peak (exec
+carries the old address space's high-water mark over, and subprocess spawns with vfork), so
+this process imports neither numpy nor pxr and builds each stage in a child of its own; the
+``floor`` line (``python -c pass``) shows what is left of that effect.
+
+Exits 0 whether or not a target is met (this is a measurement), and 2 when a child fails: a
+non-zero exit (other than lint's 1), a traceback, a timeout or an INT000 finding.
+
+    python benchmarks/lint_mesh.py [--sizes 1000000 4000000] [--keep DIR] [--repeat 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import math
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import numpy as np
+
+MIB = 1024 * 1024
+REPO = Path(__file__).resolve().parent.parent
+EXTENT = 20.0  # grid side along x, in metres (a few periods of sin x)
+
+BARE = """\
+import sys
+import numpy as np
+from pxr import Usd, UsdGeom
+stage = Usd.Stage.Open(sys.argv[1])
+if stage is None:
+    raise SystemExit(f"cannot open {sys.argv[1]}")
+kept = []
+for prim in stage.Traverse():
+    if not prim.IsA(UsdGeom.Mesh):
+        continue
+    mesh = UsdGeom.Mesh(prim)
+    normals = UsdGeom.PrimvarsAPI(prim).GetPrimvar("normals")
+    read = np.asarray if len(sys.argv) > 2 and sys.argv[2] == "views" else np.array
+    kept.append((
+        read(mesh.GetPointsAttr().Get()),
+        read(mesh.GetFaceVertexCountsAttr().Get()),
+        read(mesh.GetFaceVertexIndicesAttr().Get()),
+        read(normals.Get()) if normals else None,
+    ))
+print(sum(a.size for arrays in kept for a in arrays if a is not None))
+"""
+
+
+class ChildFailed(Exception):
+    """A measured child process did not finish as a measurement should."""
+
+
+@dataclass(frozen=True, slots=True)
+class Run:
+    seconds: float
+    peak_mib: float
+    stdout: str
+
+
+@dataclass(frozen=True, slots=True)
+class Summary:
+    seconds: float  # median wall time
+    peak_mib: float  # largest peak RSS over the runs
+
+    @classmethod
+    def of(cls, runs: list[Run]) -> Summary:
+        return cls(statistics.median(r.seconds for r in runs), max(r.peak_mib for r in runs))
+
+
+def grid_shape(triangles: int) -> tuple[int, int]:
+    """(nx, ny) quads with 2 * nx * ny == triangles when a not-too-thin grid allows it.
+
+    Otherwise (odd counts, counts whose halves have no divisor near their square root) the
+    nearest square grid is used; the caller reports the count actually built.
+    """
+    quads = max(1, triangles // 2)
+    root = math.isqrt(quads)
+    if triangles % 2 == 0:
+        for ny in range(root, 0, -1):
+            if quads % ny == 0:
+                if quads // ny <= 8 * ny:
+                    return quads // ny, ny
+                break
+    side = max(1, round(math.sqrt(quads)))
+    return side, side
+
+
+def grid_arrays(nx: int, ny: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The height-field grid and its faceVarying normals.
+
+    numpy and pxr are imported here, not at the top: the measuring process must stay small.
+
+    Returns
+    -------
+    points : ((nx + 1) * (ny + 1), 3) float32
+    indices : (2 * nx * ny * 3,) int32
+        Triangles wound counter-clockwise seen from +z (right-handed: normals point up).
+    normals : (2 * nx * ny * 3, 3) float32
+        Per face-vertex, the unit area-weighted average of the face normals at that vertex.
+    """
+    import numpy as np
+
+    xs = np.linspace(0.0, EXTENT, nx + 1)
+    ys = np.linspace(0.0, EXTENT * ny / nx, ny + 1)
+    x, y = np.meshgrid(xs, ys)  # (ny + 1, nx + 1): row j, column i
+    points = np.stack([x, y, 0.1 * np.sin(x) * np.cos(y)], axis=-1).reshape(-1, 3)
+    points = points.astype(np.float32)
+    del x, y
+
+    row = nx + 1
+    v00 = (np.arange(ny, dtype=np.int32)[:, None] * row + np.arange(nx, dtype=np.int32)).ravel()
+    v10, v01, v11 = v00 + 1, v00 + row, v00 + row + 1
+    tris = np.stack([v00, v10, v11, v00, v11, v01], axis=-1).reshape(-1, 3)
+    del v00, v10, v01, v11
+
+    p = points.astype(np.float64)  # normals of the points as stored, computed in float64
+    p0 = p[tris[:, 0]]
+    face = np.cross(p[tris[:, 1]] - p0, p[tris[:, 2]] - p0)  # length = 2 * area
+    del p, p0
+    corners = tris.ravel()
+    vertex = np.stack(
+        [
+            np.bincount(corners, weights=np.repeat(face[:, k], 3), minlength=len(points))
+            for k in range(3)
+        ],
+        axis=-1,
+    )
+    del face
+    vertex /= np.linalg.norm(vertex, axis=1, keepdims=True)
+    normals = vertex.astype(np.float32)[corners]
+    return points, np.ascontiguousarray(corners), normals
+
+
+def write_stage(path: Path, triangles: int) -> int:
+    """Write the grid stage; returns the number of triangles actually built."""
+    import numpy as np
+    from pxr import Gf, Sdf, Usd, UsdGeom, Vt
+
+    nx, ny = grid_shape(triangles)
+    points, indices, normals = grid_arrays(nx, ny)
+    faces = len(indices) // 3
+    lo, hi = points.min(axis=0), points.max(axis=0)
+
+    stage = Usd.Stage.CreateNew(str(path))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    world = UsdGeom.Xform.Define(stage, "/World")
+    stage.SetDefaultPrim(world.GetPrim())
+    mesh = UsdGeom.Mesh.Define(stage, "/World/Grid")
+    mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+    mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(points))
+    mesh.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(*map(float, lo)), Gf.Vec3f(*map(float, hi))]))
+    del points
+    mesh.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(np.full(faces, 3, dtype=np.int32)))
+    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(indices))
+    del indices
+    primvar = UsdGeom.PrimvarsAPI(mesh).CreatePrimvar(
+        "normals", Sdf.ValueTypeNames.Normal3fArray, UsdGeom.Tokens.faceVarying
+    )
+    primvar.Set(Vt.Vec3fArray.FromNumpy(normals))
+    del normals
+    stage.GetRootLayer().Save()
+    return faces
+
+
+def run_child(label: str, argv: list[str], timeout: float, ok_codes: tuple[int, ...]) -> Run:
+    """Run one child; its own wall time and peak RSS (``ru_maxrss``, KiB on Linux)."""
+    env = dict(os.environ, USDLIGHT_DEBUG="1", NO_COLOR="1")
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")]))
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        start = time.perf_counter()
+        # cwd: a folder with no pyproject.toml above it, so lint runs with its defaults
+        proc = subprocess.Popen(
+            argv,
+            stdin=subprocess.DEVNULL,
+            stdout=out,
+            stderr=err,
+            cwd=tempfile.gettempdir(),
+            env=env,
+        )
+        timer = threading.Timer(timeout, proc.kill)
+        timer.start()
+        try:
+            _, status, usage = os.wait4(proc.pid, 0)
+        finally:
+            timer.cancel()
+        seconds = time.perf_counter() - start
+        proc.returncode = code = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        err.seek(0)
+        stdout = out.read().decode(errors="replace")
+        stderr = err.read().decode(errors="replace")
+    if code not in ok_codes or "Traceback" in stderr:
+        why = f"killed after {timeout:.0f} s" if seconds >= timeout else f"exit code {code}"
+        raise ChildFailed(f"{label}: {why}\n{stderr.rstrip()}")
+    return Run(seconds, usage.ru_maxrss * 1024 / MIB, stdout)
+
+
+def lint_findings(stdout: str) -> Counter[str]:
+    """Finding codes in a ``usdlight lint --format json`` report (one stage or several)."""
+    document = json.loads(stdout)
+    stages = document.get("stages", [document])
+    return Counter(f["code"] for stage in stages for f in stage.get("findings", []))
+
+
+def measure(
+    path: Path, repeat: int, timeout: float
+) -> tuple[Summary, Summary, Summary, Counter[str]]:
+    bare_argv = [sys.executable, "-c", BARE, str(path)]
+    view_argv = [*bare_argv, "views"]
+    lint_argv = [sys.executable, "-m", "usdlight", "lint", str(path), "--format", "json"]
+    bare: list[Run] = []
+    views: list[Run] = []
+    lint: list[Run] = []
+    for _ in range(repeat):
+        bare.append(run_child("bare", bare_argv, timeout, (0,)))
+        views.append(run_child("views", view_argv, timeout, (0,)))
+        lint.append(run_child("lint", lint_argv, timeout, (0, 1)))
+    codes = lint_findings(lint[-1].stdout)
+    if codes["INT000"]:
+        raise ChildFailed(f"lint {path.name}: a rule raised (INT000)\n{lint[-1].stdout}")
+    return Summary.of(bare), Summary.of(views), Summary.of(lint), codes
+
+
+def build(n: int, path: Path, timeout: float) -> tuple[int, float, float]:
+    """Build one stage in a child: (triangles built, seconds inside the child, peak RSS MiB)."""
+    argv = [sys.executable, str(Path(__file__).resolve()), "--build", str(n), str(path)]
+    run = run_child("build", argv, timeout, (0,))
+    result = json.loads(run.stdout)
+    return int(result["triangles"]), float(result["seconds"]), run.peak_mib
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--sizes",
+        type=int,
+        nargs="+",
+        default=[1_000_000, 4_000_000],
+        metavar="N",
+        help="triangle counts (1000000 4000000)",
+    )
+    parser.add_argument("--keep", type=Path, metavar="DIR", help="write stages here and keep them")
+    parser.add_argument("--repeat", type=int, default=3, help="runs of each child (3)")
+    parser.add_argument("--timeout", type=float, default=600.0, help="seconds per child (600)")
+    parser.add_argument("--time-target", type=float, default=3.0, help="lint/bare time (3)")
+    parser.add_argument("--memory-target", type=float, default=2.0, help="lint/bare RSS (2)")
+    parser.add_argument("--build", nargs=2, metavar=("N", "PATH"), help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.build is not None:  # the builder child: one stage, then its own timing as JSON
+        for module in ("numpy", "pxr.Usd", "pxr.UsdGeom"):  # imported before the clock starts
+            importlib.import_module(module)
+        start = time.perf_counter()
+        built = write_stage(Path(args.build[1]), int(args.build[0]))
+        print(json.dumps({"triangles": built, "seconds": time.perf_counter() - start}))
+        return 0
+    if args.repeat < 1 or any(n < 2 for n in args.sizes):
+        parser.error("--repeat must be >= 1 and every size >= 2")
+
+    if args.keep is not None:
+        args.keep.mkdir(parents=True, exist_ok=True)
+        folder = args.keep
+    else:
+        folder = Path(tempfile.mkdtemp(prefix="usdlight-bench-"))
+    worst_time = worst_memory = 0.0
+    try:
+        floor = run_child("floor", [sys.executable, "-c", "pass"], args.timeout, (0,))
+        print(f"floor:      python -c pass {floor.peak_mib:.0f} MiB (lowest child peak)")
+        stages: list[tuple[int, Path]] = []
+        for n in args.sizes:
+            path = folder / f"grid_{n}.usdc"
+            built, seconds, peak = build(n, path, args.timeout)
+            size_mib = path.stat().st_size / MIB
+            print(
+                f"stage:      {path.name}, {built} triangles, {size_mib:.0f} MiB, "
+                f"built in {seconds:.2f} s, builder peak {peak:.0f} MiB"
+            )
+            stages.append((built, path))
+
+        for built, path in stages:
+            bare, views, lint, codes = measure(path, args.repeat, args.timeout)
+            time_ratio = lint.seconds / bare.seconds
+            memory_ratio = lint.peak_mib / bare.peak_mib
+            worst_time, worst_memory = max(worst_time, time_ratio), max(worst_memory, memory_ratio)
+            found = ", ".join(f"{c} x{k}" for c, k in sorted(codes.items())) or "none"
+            print(
+                f"{built} triangles: bare {bare.seconds:.2f} s, {bare.peak_mib:.0f} MiB | "
+                f"lint {lint.seconds:.2f} s, {lint.peak_mib:.0f} MiB | "
+                f"ratio time x{time_ratio:.2f} (target <= {args.time_target:g}), "
+                f"memory x{memory_ratio:.2f} (target <= {args.memory_target:g}) | "
+                f"findings: {found}"
+            )
+            print(
+                f"{'':>{len(str(built))}} views: bare without touching the data (np.asarray) "
+                f"{views.seconds:.2f} s, {views.peak_mib:.0f} MiB"
+            )
+    except ChildFailed as exc:
+        print(f"child failed: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if args.keep is None:
+            shutil.rmtree(folder, ignore_errors=True)
+
+    verdict = {True: "PASS", False: "FAIL"}
+    print(
+        f"time:       {verdict[worst_time <= args.time_target]} "
+        f"(worst x{worst_time:.2f}, target <= {args.time_target:g})"
+    )
+    print(
+        f"memory:     {verdict[worst_memory <= args.memory_target]} "
+        f"(worst x{worst_memory:.2f}, target <= {args.memory_target:g})"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

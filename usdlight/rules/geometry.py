@@ -1,0 +1,445 @@
+"""GEO3xx: mesh normals and topology, one counted finding per prim and defect."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Any
+
+from usdlight.findings import Finding, Severity
+from usdlight.rules.base import RuleContext, rule
+from usdlight.scene.mesh_checks import EdgeSet, Elements, MeshChecks
+from usdlight.tolerances import (
+    NORMAL_UNIT_TOLERANCE,
+    NORMAL_ZERO_LENGTH,
+    SMOOTHING_MAX_ANGLE_DEG,
+)
+
+_FIX = "Run `usdlight fix STAGE --output FIX.usda` for an override layer with the repair."
+
+
+def _normals_prop(m: MeshChecks) -> str | None:
+    return m.mesh.normals.name if m.mesh.normals is not None else None
+
+
+def _shaded_normals(m: MeshChecks) -> bool:
+    """Normals a renderer uses: authored, readable, on a polygonal (not subdivided) mesh."""
+    n = m.mesh.normals
+    return n is not None and n.type_error is None and m.mesh.subdivision_scheme == "none"
+
+
+def _of(e: Elements, what: str) -> str:
+    return f"{e.count} of {e.total} {what}"
+
+
+def _edge_data(e: EdgeSet) -> dict[str, Any]:
+    return {"count": e.count, "total": e.total, "first_edges": [list(p) for p in e.first]}
+
+
+@rule(code="GEO301", name="mesh-normals-not-unit", target=MeshChecks, severity="warning",
+      fixable=True)  # fmt: skip
+def mesh_normals_not_unit(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
+    """Normals whose length differs from 1 beyond tolerance.
+
+    ## What it does
+    Counts the authored normals (points, faces or face-vertices, as the interpolation says;
+    values for an indexed primvar) whose length differs from 1 by more than 0.1 %, and
+    reports the largest deviation. Zero-length and non-finite normals are GEO302's.
+
+    ## Why it matters
+    Shaders that do not renormalize (many real-time ones, and Gouraud shading everywhere)
+    scale N·L by the length: a normal of length 2 shades the vertex twice as bright.
+
+    ## Example
+    ```usda
+    normal3f[] primvars:normals = [(0, 0, 2), (0, 0, 2), (0, 0, 2)]
+    ```
+
+    ## Fix
+    Renormalize the normals; `usdlight fix` writes them renormalized into an override layer.
+    """
+    e = m.normals_not_unit
+    if not e or not _shaded_normals(m):
+        return
+    yield ctx.finding(
+        m.location(_normals_prop(m)),
+        f"{_of(e, m.normals_element + 's')} normals are not unit length (off by up to "
+        f"{m.max_unit_error:.3g}; tolerance {NORMAL_UNIT_TOLERANCE:g})",
+        data={**e.to_data(m.normals_element), "max_error": m.max_unit_error},
+        fix=_FIX,
+    )
+
+
+@rule(code="GEO302", name="mesh-normals-degenerate", target=MeshChecks, severity="error",
+      fixable=True)  # fmt: skip
+def mesh_normals_degenerate(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
+    """Zero-length or non-finite (NaN, infinite) normals.
+
+    ## What it does
+    Counts the authored normals that are NaN or infinite, and those shorter than 1e-6 (a
+    zero vector, or a cancelled average), separately.
+
+    ## Why it matters
+    A zero or NaN normal has no direction: renderers produce black or NaN pixels, and a
+    single NaN can poison a denoiser or a whole mip chain.
+
+    ## Example
+    ```usda
+    normal3f[] normals = [(0, 0, 0), (nan, 0, 1), (0, 0, 1)]
+    ```
+
+    ## Fix
+    Recompute the affected normals from the faces around them; `usdlight fix` does, flat or
+    smooth as the rest of the mesh is.
+    """
+    zero, bad = m.normals_zero, m.normals_nonfinite
+    if not (zero or bad) or not _shaded_normals(m):
+        return
+    parts = []
+    if bad:
+        parts.append(f"{bad.count} non-finite")
+    if zero:
+        parts.append(f"{zero.count} zero-length (< {NORMAL_ZERO_LENGTH:g})")
+    total = zero.total or bad.total
+    first = sorted(set(zero.first) | set(bad.first))[: max(len(zero.first), len(bad.first))]
+    yield ctx.finding(
+        m.location(_normals_prop(m)),
+        f"{' and '.join(parts)} normals of {total} {m.normals_element}s",
+        data={
+            "count": zero.count + bad.count,
+            "total": total,
+            "element": m.normals_element,
+            "first_indices": first,
+            "nonfinite": bad.count,
+            "zero_length": zero.count,
+        },
+        fix=_FIX,
+    )
+
+
+@rule(code="GEO303", name="mesh-normals-count-mismatch", target=MeshChecks, severity="error",
+      fixable=True)  # fmt: skip
+def mesh_normals_count_mismatch(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
+    """Normals whose count does not match their interpolation, or indices out of range.
+
+    ## What it does
+    Checks the number of normals (after indexing) against what the interpolation needs:
+    1 for constant, one per face for uniform, one per point for vertex and varying, one per
+    face-vertex for faceVarying; and that every index of an indexed primvar is in range.
+
+    ## Why it matters
+    Renderers reject such normals or read past the array: the mesh renders faceted,
+    garbled, or not at all, differently in every tool.
+
+    ## Example
+    ```usda
+    normal3f[] normals = [(0, 0, 1)] (interpolation = "vertex")   # 4 points
+    ```
+
+    ## Fix
+    Re-export the normals with the interpolation they were computed for, or let `usdlight
+    fix` recompute them.
+    """
+    if m.normals_count_error is None or m.mesh.subdivision_scheme != "none":
+        return
+    yield ctx.finding(
+        m.location(_normals_prop(m)),
+        m.normals_count_error,
+        data={"reason": m.normals_count_error},
+        fix=_FIX,
+    )
+
+
+@rule(code="GEO304", name="mesh-normals-flipped", target=MeshChecks, severity="error",
+      fixable=True)  # fmt: skip
+def mesh_normals_flipped(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
+    """Normals opposing the geometric normal given by the winding and `orientation`.
+
+    ## What it does
+    For every face, compares the sum of its corners' normals with the normal its winding
+    gives (right-hand rule, negated for `orientation = "leftHanded"`) and counts the faces
+    where they point more than 90° apart. Faces are judged one by one, so a mesh with one
+    flipped face among a million is caught with the count 1. A mirroring transform is
+    correct (renderers flip the front face with it) and does not fire.
+
+    ## Why it matters
+    Flipped faces are lit from behind and culled as back faces: dark patches, holes with
+    backface culling, and wrong refraction.
+
+    ## Example
+    A cube exported with the normals of one side pointing inwards.
+
+    ## Fix
+    Recompute the normals of those faces (`usdlight fix`), or reverse the face winding if
+    the normals are right and the winding is not.
+    """
+    e = m.flipped_faces
+    if not e or not _shaded_normals(m):
+        return
+    yield ctx.finding(
+        m.location(_normals_prop(m)),
+        f"{_of(e, 'faces')} have normals opposing their winding "
+        f"({'orientation leftHanded' if m.mesh.orientation == 'leftHanded' else 'rightHanded'})",
+        data=e.to_data("face"),
+        fix=_FIX,
+    )
+
+
+@rule(code="GEO305", name="mesh-normals-ignored-on-subdiv", target=MeshChecks,
+      severity="warning")  # fmt: skip
+def mesh_normals_ignored_on_subdiv(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
+    """Normals authored on a subdivision surface, which renderers ignore.
+
+    ## What it does
+    Reports a mesh whose `subdivisionScheme` is not `none` (the fallback is `catmullClark`)
+    and that authors `normals` or `primvars:normals`.
+
+    ## Why it matters
+    Subdivision surfaces get their normals from the limit surface; the authored ones are
+    dropped, so a look that depends on them (hard edges, custom normals) silently
+    disappears. Usually the exporter forgot `subdivisionScheme = "none"` on a polygon mesh.
+
+    ## Example
+    ```usda
+    def Mesh "Body" {   # no subdivisionScheme: catmullClark
+        normal3f[] normals = [...]
+    }
+    ```
+
+    ## Fix
+    Author `uniform token subdivisionScheme = "none"` for a polygonal mesh, or remove the
+    normals from a subdivision surface.
+    """
+    if m.mesh.normals is None or m.mesh.subdivision_scheme == "none":
+        return
+    yield ctx.finding(
+        m.location(_normals_prop(m)),
+        f"normals are authored but subdivisionScheme is {m.mesh.subdivision_scheme!r}: "
+        "renderers ignore them",
+        data={"subdivision_scheme": m.mesh.subdivision_scheme},
+        fix='Author subdivisionScheme = "none" for a polygonal mesh, or drop the normals.',
+    )
+
+
+@rule(code="GEO306", name="mesh-normals-missing", target=MeshChecks, severity="info")
+def mesh_normals_missing(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
+    """A polygonal mesh (`subdivisionScheme = "none"`) without normals.
+
+    ## What it does
+    Reports polygonal meshes with faces and neither `primvars:normals` nor `normals`.
+
+    ## Why it matters
+    Renderers compute normals themselves, each its own way (flat in some, smooth in
+    others): the asset's look then depends on the tool. Info, because it is often intended.
+
+    ## Example
+    ```usda
+    def Mesh "Floor" { uniform token subdivisionScheme = "none" }   # no normals
+    ```
+
+    ## Fix
+    Export normals (flat or smooth as intended) with the mesh.
+    """
+    if m.mesh.normals is not None or m.mesh.subdivision_scheme != "none" or not m.mesh.n_faces:
+        return
+    yield ctx.finding(
+        m.location(),
+        "polygonal mesh without normals: each renderer computes its own",
+        data={"faces": m.mesh.n_faces},
+        fix="Export normals with the mesh.",
+    )
+
+
+@rule(code="GEO307", name="mesh-normals-inconsistent-smoothing", target=MeshChecks,
+      severity="warning")  # fmt: skip
+def mesh_normals_inconsistent_smoothing(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
+    """Normals neither flat nor averaged where the topology says they should be.
+
+    ## What it does
+    Counts the face-vertices whose normal is more than 45° from its face's normal and from
+    every standard average (unweighted, area- and angle-weighted) of the normals of the
+    faces around its point: no smoothing, hard-edged or not, produces them.
+
+    ## Why it matters
+    These corners shade as if the surface were turned: dark or bright streaks that follow
+    the tessellation, visible in Gouraud and Phong shading alike. Typical causes are normals
+    left over from before a deformation or a topology change.
+
+    ## Example
+    A plane whose vertex normals all point along +X.
+
+    ## Fix
+    Recompute the normals (smooth, with hard edges where wanted).
+    """
+    e = m.smoothing_outliers
+    if not e or not _shaded_normals(m):
+        return
+    yield ctx.finding(
+        m.location(_normals_prop(m)),
+        f"{_of(e, 'face-vertices')} have normals more than {SMOOTHING_MAX_ANGLE_DEG:g}° "
+        f"from their face and from every average around their point (up to "
+        f"{m.max_smoothing_deg:.0f}°)",
+        data={**e.to_data("face-vertex"), "max_angle_deg": m.max_smoothing_deg},
+        fix="Recompute the normals from the faces.",
+    )
+
+
+@rule(code="GEO308", name="mesh-degenerate-faces", target=MeshChecks, severity="warning")
+def mesh_degenerate_faces(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
+    """Zero-area faces, faces with fewer than 3 vertices, out-of-range indices.
+
+    ## What it does
+    Counts faces with fewer than 3 corners, corners whose point index is outside the
+    points array, and faces of 3 or more corners with no area (collinear or repeated
+    points), in one finding per mesh. Counts that do not add up to the indices, fewer than
+    3 corners and bad indices are errors; zero-area faces alone are a warning.
+
+    ## Why it matters
+    Out-of-range indices crash some importers and read garbage in others; zero-area faces
+    have no normal, break smoothing, UV unwrapping and physics.
+
+    ## Example
+    ```usda
+    int[] faceVertexCounts = [3, 2]
+    int[] faceVertexIndices = [0, 1, 7, 1, 2]   # 7 is past the last point
+    ```
+
+    ## Fix
+    Clean up the mesh in the DCC (merge by distance, delete degenerate geometry).
+    """
+    if m.counts_mismatch is not None:
+        yield ctx.finding(
+            m.location("faceVertexCounts"),
+            m.counts_mismatch,
+            data={"reason": m.counts_mismatch},
+            severity=Severity.ERROR,
+            fix="Re-export the mesh: its topology arrays do not agree.",
+        )
+        return
+    parts, data = [], {}
+    for e, what, key in (
+        (m.small_faces, "faces with fewer than 3 vertices", "small_faces"),
+        (m.bad_indices, "face-vertices with an out-of-range point index", "bad_indices"),
+        (m.zero_area, "zero-area faces", "zero_area_faces"),
+    ):
+        if e:
+            parts.append(f"{e.count} {what}")
+            data[key] = e.to_data("face-vertex" if key == "bad_indices" else "face")
+    if not parts:
+        return
+    hard = bool(m.small_faces or m.bad_indices)
+    first = (m.small_faces or m.bad_indices or m.zero_area)
+    yield ctx.finding(
+        m.location("faceVertexIndices"),
+        f"{'; '.join(parts)} (of {m.mesh.n_faces} faces)",
+        data={
+            "count": m.small_faces.count + m.bad_indices.count + m.zero_area.count,
+            "total": m.mesh.n_faces,
+            "first_indices": list(first.first),
+            **data,
+        },
+        severity=Severity.ERROR if hard else None,
+        fix="Delete degenerate faces and fix the indices in the DCC.",
+    )
+
+
+@rule(code="GEO309", name="mesh-non-manifold", target=MeshChecks, severity="warning")
+def mesh_non_manifold(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
+    """Non-manifold edges or vertices, or inconsistent winding between neighbours.
+
+    ## What it does
+    Counts edges shared by more than two faces, points where separate fans of faces meet
+    (a bow-tie, two closed shells touching at a point), and edges whose two faces traverse
+    them in the same direction (the neighbours' winding disagrees).
+
+    ## Why it matters
+    Smoothing, subdivision, booleans, remeshing and simulation assume a manifold surface;
+    inconsistent winding flips the front face of half the neighbours, so backface culling
+    and normals computed by the renderer disagree across the edge.
+
+    ## Example
+    Three quads sharing one edge (a T-junction fin), or a face whose winding was reversed.
+
+    ## Fix
+    Split the non-manifold geometry in the DCC; "conform normals" / "unify winding" fixes
+    the winding.
+    """
+    e, v, w = m.nonmanifold_edges, m.nonmanifold_vertices, m.winding_flips
+    if not (e or v or w):
+        return
+    parts = []
+    if e:
+        parts.append(f"{e.count} non-manifold edges (shared by 3+ faces)")
+    if v:
+        parts.append(f"{v.count} non-manifold vertices")
+    if w:
+        parts.append(f"{w.count} edges with inconsistent winding")
+    yield ctx.finding(
+        m.location("faceVertexIndices"),
+        f"{'; '.join(parts)} (of {max(e.total, w.total)} edges, {v.total} points)",
+        data={
+            "count": e.count + v.count + w.count,
+            "total": max(e.total, w.total),
+            "nonmanifold_edges": _edge_data(e),
+            "nonmanifold_vertices": v.to_data("point"),
+            "inconsistent_winding": _edge_data(w),
+        },
+        fix="Split the non-manifold geometry and unify the winding in the DCC.",
+    )
+
+
+@rule(code="GEO310", name="mesh-unused-points", target=MeshChecks, severity="info")
+def mesh_unused_points(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
+    """Points no face uses.
+
+    ## What it does
+    Counts the points that no face-vertex index refers to.
+
+    ## Why it matters
+    They inflate the file, the bounds (`extent`) and vertex-interpolated primvars, and
+    often betray geometry deleted without cleaning up.
+
+    ## Example
+    A mesh with 8 points whose only face uses 3 of them.
+
+    ## Fix
+    Delete loose vertices in the DCC before exporting.
+    """
+    e = m.unused_points
+    if not e or not m.topology_ok or not m.mesh.n_faces:
+        return
+    yield ctx.finding(
+        m.location("points"),
+        f"{_of(e, 'points')} are used by no face",
+        data=e.to_data("point"),
+        fix="Delete loose vertices before exporting.",
+    )
+
+
+@rule(code="GEO311", name="mesh-normals-wrong-type", target=MeshChecks, severity="error")
+def mesh_normals_wrong_type(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
+    """Normals authored with a type that cannot hold normals (e.g. `int[]`).
+
+    ## What it does
+    Reports `normals` or `primvars:normals` whose value is not an array of 3-component
+    numbers (an `int[]`, a `float[]`, a `float2[]`, ...).
+
+    ## Why it matters
+    USD reads them as no normals at all (renderers compute their own), or an importer
+    rejects the mesh; the author clearly meant something else.
+
+    ## Example
+    ```usda
+    int[] normals = [0, 0, 1]
+    ```
+
+    ## Fix
+    Author the normals as `normal3f[]`.
+    """
+    if m.normals_type_error is None:
+        return
+    yield ctx.finding(
+        m.location(_normals_prop(m)),
+        f"normals are {m.normals_type_error}",
+        data={"type": m.mesh.normals.type_name if m.mesh.normals else None},
+        fix="Author the normals as normal3f[].",
+    )

@@ -1,0 +1,957 @@
+"""Every fact the GEO rules need about one mesh, computed once, vectorized and counted.
+
+Pure numpy on a `MeshRecord`: topology (faces with fewer than 3 corners, out-of-range
+indices, zero-area faces, non-manifold edges and vertices, inconsistent winding, unused
+points) and normals (count, non-finite, zero-length, not unit, flipped per face, smoothing far
+from anything the topology implies). Nothing loops over elements in Python. Faces are
+processed in runs of about a million corners (`geometry.face_chunks`), so a 4M-triangle mesh
+never holds more than a few corner-sized float64 arrays; meshes whose faces all have the
+same number of corners (all triangles, all quads) take a faster path for the face normals.
+
+Comparisons are made in the mesh's local space: a mirroring (negative-determinant) world
+transform flips both the winding's normal and the transformed normals, and renderers flip
+the front face with it, so local agreement is world agreement.
+
+Edges are found by sorting one int64 key per half-edge (`(lo * n_points + hi) * 2 + dir`).
+Non-manifold vertices are counted from the fans around each point: with every incident edge
+shared by at most two faces, a point with `e` distinct edges and `k` corners has `e − k` open
+fans, so `e − k >= 2` is a bow-tie (two or more sheets meeting at the point). Points on a
+non-manifold edge are that edge's finding. Two *closed* fans meeting at one point (two shells
+touching at a vertex, every edge manifold) leave `e − k` unchanged and are not detected on
+this path; telling them apart needs the fans' connectivity (see `tests`, which check the
+counts against pymeshlab).
+"""
+
+from __future__ import annotations
+
+import math
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field, replace
+from typing import Any, Final
+
+import numpy as np
+
+from usdlight.findings import Location
+from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
+from usdlight.scene.geometry import (
+    _normalize_rows,
+    expected_count,
+    face_chunks,
+    face_normals,
+)
+from usdlight.scene.model import MeshRecord
+from usdlight.tolerances import (
+    MAX_SAMPLE_INDICES,
+    NORMAL_FLIP_COS,
+    NORMAL_UNIT_TOLERANCE,
+    NORMAL_ZERO_LENGTH,
+    SLIVER_REL,
+    SMOOTHING_MAX_ANGLE_DEG,
+)
+
+ELEMENT_OF: Final = {
+    "constant": "mesh",
+    "uniform": "face",
+    "varying": "point",
+    "vertex": "point",
+    "faceVarying": "face-vertex",
+}
+"""What one authored normal stands for, by interpolation."""
+
+_DEGENERATE_REL: Final = 1e-12
+"""A face has no area when its Newell vector is shorter than this times the sum of its
+squared edge lengths (the same scale-free test as `geometry.face_normals`)."""
+
+_DEGENERATE_REL32: Final = 1e-6
+"""The same test for float32 points computed in float32: 16 float32 epsilons (6e-8 each) of
+the squared size, below which a float32 cross product is rounding noise, not a direction."""
+
+_CHUNK: Final = 1 << 20
+"""Corners handled at once on the general path: (2^20, 3) float64 blocks are 24 MiB."""
+_FACE_CHUNK: Final = 1 << 16
+"""Faces handled at once on the uniform path: a dozen 512 KiB float64 columns, which stay
+in the processor's cache (measured: 64K faces a run is faster than 256K or 1M)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Elements:
+    """A counted set of bad elements: how many, out of how many, and the first few."""
+
+    count: int = 0
+    total: int = 0
+    first: tuple[int, ...] = ()
+
+    @staticmethod
+    def of(mask: BoolArray) -> Elements:
+        count = int(np.count_nonzero(mask))
+        if count == 0:
+            return Elements(0, int(mask.shape[0]))
+        first = np.flatnonzero(mask[: _first_window(mask, MAX_SAMPLE_INDICES)])
+        return Elements(count, int(mask.shape[0]), tuple(int(i) for i in first))
+
+    def __bool__(self) -> bool:
+        return self.count > 0
+
+    def to_data(self, element: str) -> dict[str, Any]:
+        return {
+            "count": self.count,
+            "total": self.total,
+            "element": element,
+            "first_indices": list(self.first),
+        }
+
+
+def _first_window(mask: BoolArray, want: int) -> int:
+    """A prefix length of `mask` holding its first `want` True values (or all of them)."""
+    size = 1 << 12
+    while size < mask.shape[0] and int(np.count_nonzero(mask[:size])) < want:
+        size <<= 2
+    return size
+
+
+@dataclass(frozen=True, slots=True)
+class EdgeSet:
+    """Counted edges, each named by its two point indices."""
+
+    count: int = 0
+    total: int = 0
+    first: tuple[tuple[int, int], ...] = ()
+
+    def __bool__(self) -> bool:
+        return self.count > 0
+
+
+@dataclass(frozen=True, slots=True)
+class MeshChecks:
+    """The topology and normals facts of one mesh (see the module docstring)."""
+
+    mesh: MeshRecord
+    counts_mismatch: str | None = None
+    """Set when faceVertexCounts do not add up to faceVertexIndices (nothing else is checked)."""
+    small_faces: Elements = field(default_factory=Elements)
+    """Faces with fewer than 3 corners (negative counts included)."""
+    bad_indices: Elements = field(default_factory=Elements)
+    """Corners whose point index is outside [0, n_points)."""
+    zero_area: Elements = field(default_factory=Elements)
+    """Faces with 3 or more valid corners and no area (collinear or repeated points)."""
+    nonmanifold_edges: EdgeSet = field(default_factory=EdgeSet)
+    nonmanifold_vertices: Elements = field(default_factory=Elements)
+    winding_flips: EdgeSet = field(default_factory=EdgeSet)
+    """Edges whose two faces traverse them in the same direction."""
+    unused_points: Elements = field(default_factory=Elements)
+    normals_type_error: str | None = None
+    normals_count_error: str | None = None
+    """Why the normals cannot be matched to the topology (count, indices, interpolation)."""
+    normals_nonfinite: Elements = field(default_factory=Elements)
+    normals_zero: Elements = field(default_factory=Elements)
+    normals_not_unit: Elements = field(default_factory=Elements)
+    max_unit_error: float = 0.0
+    flipped_faces: Elements = field(default_factory=Elements)
+    smoothing_outliers: Elements = field(default_factory=Elements)
+    """Face-vertices whose normal is far from its face's normal and from every standard
+    average of the normals of the faces around its point."""
+    max_smoothing_deg: float = 0.0
+
+    @property
+    def path(self) -> str:
+        return self.mesh.path
+
+    @property
+    def normals_element(self) -> str:
+        n = self.mesh.normals
+        if n is None:
+            return "normal"
+        if n.indices is not None:
+            return "value"
+        return ELEMENT_OF.get(n.interpolation, "normal")
+
+    @property
+    def topology_ok(self) -> bool:
+        return self.counts_mismatch is None and not self.bad_indices and not self.small_faces
+
+    def location(self, prop: str | None = None) -> Location:
+        return self.mesh.location(prop)
+
+
+# --- faces -------------------------------------------------------------------------------
+
+
+def _chunks(counts: IntArray, k: int | None) -> list[tuple[int, int, int, int]]:
+    """`geometry.face_chunks`, computed directly when every face has k corners."""
+    if k is None:
+        return face_chunks(counts, _CHUNK)
+    n_faces = counts.shape[0]
+    step = max(1, _CHUNK // k)
+    return [(f0, min(f0 + step, n_faces), f0 * k, min(f0 + step, n_faces) * k)
+            for f0 in range(0, n_faces, step)]  # fmt: skip
+
+
+def _uniform_size(counts: IntArray) -> int | None:
+    """The common corner count when every face has the same one (>= 3), else None."""
+    if counts.shape[0] == 0:
+        return None
+    k = int(counts[0])
+    if k < 3 or not bool(np.all(counts == k)):
+        return None
+    return k
+
+
+def _uniform_face_normals(
+    pts: FloatArray, columns: IntArray, k: int, n_faces: int
+) -> tuple[FloatArray, BoolArray, BoolArray]:
+    """Unit Newell normals (float32) and whether each face has area, for k-gons, chunked.
+
+    Corners are taken relative to each face's first corner, in float64, so small faces far
+    from the origin keep their precision. Columns are gathered one coordinate at a time
+    (`np.take` on contiguous columns is several times faster than row fancy-indexing)."""
+    normals = np.zeros((n_faces, 3), dtype=np.float32)
+    alive = np.zeros(n_faces, dtype=np.bool_)
+    sound = np.zeros(n_faces, dtype=np.bool_)
+    # Work in the points' own precision: float32 points are subtracted exactly when near
+    # each other (Sterbenz), and their cross products resolve a face down to an area of
+    # _DEGENERATE_REL32 of its squared size, the most float32 can tell from zero.
+    single = pts.dtype == np.float32
+    rel = _DEGENERATE_REL32 if single else _DEGENERATE_REL
+    cols = [np.ascontiguousarray(pts[:, j], dtype=np.float32 if single else np.float64)
+            for j in range(3)]  # fmt: skip
+    with np.errstate(all="ignore"):
+        for f0 in range(0, n_faces, _FACE_CHUNK):
+            f1 = min(f0 + _FACE_CHUNK, n_faces)
+            idx = [columns[i, f0:f1] for i in range(k)]
+            origin = [np.take(c, idx[0]) for c in cols]
+            p = [np.take(c, idx[1]) - o for c, o in zip(cols, origin, strict=True)]
+            nx = np.zeros(f1 - f0, dtype=cols[0].dtype)
+            ny = np.zeros(f1 - f0, dtype=cols[0].dtype)
+            nz = np.zeros(f1 - f0, dtype=cols[0].dtype)
+            edge_sq = p[0] * p[0] + p[1] * p[1] + p[2] * p[2]
+            for i in range(2, k):
+                q = [np.take(c, idx[i]) - o for c, o in zip(cols, origin, strict=True)]
+                nx += p[1] * q[2] - p[2] * q[1]
+                ny += p[2] * q[0] - p[0] * q[2]
+                nz += p[0] * q[1] - p[1] * q[0]
+                d = [b - a for a, b in zip(p, q, strict=True)]
+                edge_sq += d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+                p = q
+            edge_sq += p[0] * p[0] + p[1] * p[1] + p[2] * p[2]
+            length = np.sqrt(nx * nx + ny * ny + nz * nz)
+            ok = (length > rel * edge_sq) & np.isfinite(length) & np.isfinite(edge_sq)
+            inv = np.where(ok, 1.0 / np.where(ok, length, 1.0), 0.0)
+            normals[f0:f1, 0] = nx * inv
+            normals[f0:f1, 1] = ny * inv
+            normals[f0:f1, 2] = nz * inv
+            alive[f0:f1] = ok
+            sound[f0:f1] = ok & (length >= SLIVER_REL * edge_sq)
+    return normals, alive, sound
+
+
+def _face_normals(
+    pts: FloatArray, counts: IntArray, fvi: IntArray, k: int | None, columns: IntArray | None
+) -> tuple[FloatArray, BoolArray, BoolArray]:
+    """Unit face normals (float32), faces with an area, and faces that are not slivers."""
+    if k is not None and columns is not None:
+        return _uniform_face_normals(pts, columns, k, counts.shape[0])
+    c = np.maximum(counts, 0)
+    normals, areas = face_normals(pts, c, fvi)
+    edge_sq = np.zeros(counts.shape[0], dtype=np.float64)
+    with np.errstate(all="ignore"):
+        for f0, f1, c0, c1 in face_chunks(c, _CHUNK):
+            here = pts[fvi[c0:c1]].astype(np.float64)
+            d = pts[fvi[c0:c1][_next_in_face(c, f0, f1, None)]] - here
+            edge_sq[f0:f1] = np.bincount(_corner_faces(c, f0, f1, None),
+                                         weights=np.einsum("ij,ij->i", d, d),
+                                         minlength=f1 - f0)  # fmt: skip
+        alive = areas > 0.0
+        sound = alive & (2.0 * areas >= SLIVER_REL * edge_sq)
+    return normals.astype(np.float32), alive, sound
+
+
+def _corner_faces(counts: IntArray, f0: int, f1: int, k: int | None) -> IntArray:
+    """Face index (local to f0) of each corner of faces f0:f1."""
+    m = f1 - f0
+    if k is not None:
+        return np.repeat(np.arange(m, dtype=np.int64), k)
+    return np.repeat(np.arange(m, dtype=np.int64), np.maximum(counts[f0:f1], 0))
+
+
+def _next_in_face(counts: IntArray, f0: int, f1: int, k: int | None) -> IntArray:
+    """Local index of the next corner of the same face for every corner of faces f0:f1."""
+    if k is not None:
+        local = np.arange((f1 - f0) * k, dtype=np.int64).reshape(-1, k)
+        return np.roll(local, -1, axis=1).reshape(-1)
+    c = np.maximum(counts[f0:f1], 0)
+    ends = np.cumsum(c)
+    nxt = np.arange(int(ends[-1]) if ends.size else 0, dtype=np.int64) + 1
+    starts = ends - c
+    has = c > 0
+    nxt[ends[has] - 1] = starts[has]
+    return nxt
+
+
+# --- edges -------------------------------------------------------------------------------
+
+
+def _half_edges(
+    fvi: IntArray, counts: IntArray, k: int | None, columns: IntArray | None
+) -> list[tuple[IntArray, IntArray, IntArray | tuple[int, int], IntArray | None]]:
+    """(from point, to point, from corners, faces) of every half-edge, in blocks.
+
+    For equal-sized faces the from corners are `range(i, n_corners, k)` (given as the
+    (start, step) pair) and the faces `0 .. n_faces` (None)."""
+    if k is not None and columns is not None:
+        return [(columns[i], columns[(i + 1) % k], (i, k), None) for i in range(k)]
+    blocks: list[tuple[IntArray, IntArray, IntArray | tuple[int, int], IntArray | None]] = []
+    for f0, f1, c0, c1 in face_chunks(counts, _CHUNK):
+        a = fvi[c0:c1]
+        local = _corner_faces(counts, f0, f1, k)
+        blocks.append((a, a[_next_in_face(counts, f0, f1, k)],
+                       np.arange(c0, c1, dtype=np.int64), local + f0))  # fmt: skip
+    return blocks
+
+
+def _next_corner(counts: IntArray, k: int | None, corners: IntArray) -> IntArray:
+    """The next corner of the same face, for the given corners."""
+    if k is not None:
+        last = corners % k == k - 1
+        following = corners + 1
+        following[last] -= k
+        return following
+    c = np.maximum(counts, 0).astype(np.int64)
+    ends = np.cumsum(c)
+    face = np.searchsorted(ends, corners, side="right")
+    start = ends[face] - c[face]
+    general = np.asarray(start + (corners - start + 1) % c[face], dtype=np.int64)
+    return general.astype(corners.dtype, copy=False)
+
+
+@dataclass
+class _SortedEdges:
+    key: IntArray
+    order: IntArray | None
+    shift: int
+    corner_bits: int
+    span: np.int64
+    ok_face: BoolArray
+
+
+def _edges(
+    fvi: IntArray,
+    counts: IntArray,
+    face_ok: BoolArray,
+    k: int | None,
+    n_points: int,
+    columns: IntArray | None,
+    pool: ThreadPoolExecutor | None = None,
+) -> tuple[EdgeSet, EdgeSet, BoolArray]:
+    """`_sort_half_edges` then `_edge_facts` (see them)."""
+    prepared = _sort_half_edges(fvi, counts, face_ok, k, n_points, columns)
+    return _edge_facts(prepared, fvi, counts, k, n_points, columns, pool)
+
+
+def _sort_half_edges(
+    fvi: IntArray,
+    counts: IntArray,
+    face_ok: BoolArray,
+    k: int | None,
+    n_points: int,
+    columns: IntArray | None,
+) -> _SortedEdges:
+    """Non-manifold edges, inconsistently wound edges, and non-manifold points (exact).
+
+    One int64 per half-edge packs `(edge, direction, from-corner)`, the edge as
+    `lo * D + (hi - lo)` with D one more than the mesh's largest index gap (a well-ordered
+    mesh needs few bits); one in-place sort then puts the two half-edges of every edge side
+    by side. Runs of three or more are non-manifold edges; runs of two whose direction bits
+    agree are wound the same way by both faces. Each corner is then linked to the corner at
+    the same point across its next edge, and one walk per point (`_count_fans`) finds the
+    points whose faces form more than one fan. Points on a non-manifold or inconsistently
+    wound edge are those edges' findings and not counted. When the packed key would not fit
+    63 bits, the same is done with an argsort. Everything after the sort runs in chunks, so
+    the only corner-sized arrays are the keys, a bool per half-edge and the links: on this
+    kind of machine every MiB of peak memory costs about 1.5 ms of page faults."""
+    n_corners = fvi.shape[0]
+    blocks = _half_edges(fvi, counts, k, columns)
+    ok_face = face_ok.copy()
+    gap = 0
+    for a, b, _, face in blocks:
+        for i in range(0, a.shape[0], _CHUNK):
+            aa, bb = a[i : i + _CHUNK], b[i : i + _CHUNK]
+            self_edge = aa == bb
+            if bool(np.any(self_edge)):
+                where = np.flatnonzero(self_edge) + i
+                ok_face[where if face is None else face[where]] = False
+            d = aa - bb  # int32 indices of a valid mesh: the difference fits
+            gap = max(gap, int(d.max(initial=0)), -int(d.min(initial=0)))
+    span = np.int64(gap + 1)
+    edge_bits = max(1, (max(n_points, 1) * (gap + 1) - 1).bit_length())
+    corner_bits = max(1, max(n_corners - 1, 1).bit_length())
+    packed = edge_bits + 1 + corner_bits <= 63
+    shift = corner_bits + 1 if packed else 1
+    key = np.zeros(n_corners, dtype=np.int64)
+    pos = 0
+    for a, b, corner, face in blocks:
+        for i in range(0, a.shape[0], _CHUNK):
+            aa, bb = a[i : i + _CHUNK], b[i : i + _CHUNK]
+            m = aa.shape[0]
+            seg = key[pos : pos + m]
+            lo = np.minimum(aa, bb)
+            np.multiply(lo, span, out=seg)
+            seg += np.maximum(aa, bb)
+            seg -= lo
+            seg <<= 1
+            seg += aa > bb
+            if packed:
+                seg <<= corner_bits
+                if isinstance(corner, tuple):
+                    seg += np.arange(corner[0] + i * corner[1], corner[0] + (i + m) * corner[1],
+                                     corner[1])  # fmt: skip
+                else:
+                    seg += corner[i : i + m]
+            bad = ~(ok_face[i : i + m] if face is None else ok_face[face[i : i + m]])
+            if bool(np.any(bad)):
+                seg[bad] = -1
+            pos += m
+    del blocks
+    order = None
+    if packed:
+        key.sort()
+    else:
+        order = np.argsort(key, kind="stable")
+        key = key[order]
+    start = int(np.searchsorted(key, 0))
+    key = key[start:]
+    if order is not None:
+        order = order[start:]
+    return _SortedEdges(key, order, shift, corner_bits, span, ok_face)
+
+
+def _edge_facts(
+    prepared: _SortedEdges,
+    fvi: IntArray,
+    counts: IntArray,
+    k: int | None,
+    n_points: int,
+    columns: IntArray | None,
+    pool: ThreadPoolExecutor | None,
+) -> tuple[EdgeSet, EdgeSet, BoolArray]:
+    """Edges and fans from the sorted half-edges, chunk by chunk (on `pool` when given)."""
+    key, order, shift, span = prepared.key, prepared.order, prepared.shift, prepared.span
+    corner_bits, ok_face = prepared.corner_bits, prepared.ok_face
+    n_corners = fvi.shape[0]
+    run = pool.map if pool is not None else map
+    m = key.shape[0]
+    if m == 0:
+        return EdgeSet(), EdgeSet(), np.zeros(n_points, dtype=np.bool_)
+    eq = np.zeros(m + 2, dtype=np.bool_)  # eq[i]: half-edge i continues i-1's edge
+
+    def compare(i: int, key: IntArray = key, eq: BoolArray = eq) -> None:
+        j = min(i + _CHUNK, m - 1)
+        np.equal(key[i + 1 : j + 1] >> shift, key[i:j] >> shift, out=eq[i + 1 : j + 1])
+
+    list(run(compare, range(0, m - 1, _CHUNK)))
+    n_edges = m - int(np.count_nonzero(eq))
+
+    def ends(e: IntArray) -> tuple[IntArray, IntArray]:
+        lo = e // span
+        return lo, lo + e % span
+
+    def named(found: list[IntArray]) -> tuple[tuple[int, int], ...]:
+        picked = np.concatenate(found)[:MAX_SAMPLE_INDICES] if found else np.zeros(0, np.int64)
+        lo, hi = ends(picked)
+        return tuple((int(x), int(y)) for x, y in zip(lo, hi, strict=True))
+
+    index_type = np.int32 if n_corners < (1 << 31) else np.int64
+    step: IntArray = np.arange(n_corners, dtype=index_type)
+    has_prev = np.zeros(n_corners, dtype=np.bool_)  # a partner across the edge to its previous
+    cut = np.zeros(n_points, dtype=np.bool_)
+    mask = np.int64((1 << corner_bits) - 1)
+
+    def link(
+        i: int, key: IntArray = key, eq: BoolArray = eq, order: IntArray | None = order
+    ) -> tuple[int, IntArray, int, IntArray]:
+        """Non-manifold runs and same-direction pairs found in half-edges i..i+CHUNK, and
+        the links of the other pairs written into `step` / `has_prev` (each corner is in one
+        pair only, so chunks never write the same element)."""
+        j = min(i + _CHUNK, m)
+        alone, then, third = ~eq[i:j], eq[i + 1 : j + 1], eq[i + 2 : j + 2]
+        runs = np.flatnonzero(alone & then & third) + i  # the first of 3+ half-edges
+        pairs = np.flatnonzero(alone & then & ~third) + i  # the first of exactly two
+        nm = key[runs] >> shift
+        lo, hi = ends(nm)
+        cut[lo] = True
+        cut[hi] = True
+        k1, k2 = key[pairs], key[pairs + 1]
+        same = ((k1 >> (shift - 1)) & 1) == ((k2 >> (shift - 1)) & 1)
+        flipped = k1[same] >> shift
+        lo, hi = ends(flipped)
+        cut[lo] = True
+        cut[hi] = True
+        if order is None:
+            c1, c2 = k1[~same] & mask, k2[~same] & mask
+        else:
+            keep = pairs[~same]
+            c1 = _from_corner(order[keep], counts, k, columns)
+            c2 = _from_corner(order[keep + 1], counts, k, columns)
+        # c1 runs v -> w in its face, c2 runs w -> v: at v, c1's partner across the edge
+        # to its next corner is next(c2), and at w c2's is next(c1).
+        c1, c2 = c1.astype(index_type), c2.astype(index_type)
+        n1, n2 = _next_corner(counts, k, c1), _next_corner(counts, k, c2)
+        step[c1], step[c2] = n2, n1
+        has_prev[n1] = True
+        has_prev[n2] = True
+        return (int(nm.shape[0]), nm[:MAX_SAMPLE_INDICES], int(flipped.shape[0]),
+                flipped[:MAX_SAMPLE_INDICES])  # fmt: skip
+
+    found = list(run(link, range(0, m, _CHUNK)))
+    del compare, link, key, eq, order, prepared
+    n_nonmanifold = sum(f[0] for f in found)
+    n_flips = sum(f[2] for f in found)
+    nm_first = [f[1] for f in found if f[0]]
+    flip_first = [f[3] for f in found if f[2]]
+    nonmanifold = EdgeSet(n_nonmanifold, n_edges, named(nm_first))
+    flips = EdgeSet(n_flips, n_edges, named(flip_first))
+    corner_ok = (
+        np.repeat(ok_face, k) if k is not None else np.repeat(ok_face, np.maximum(counts, 0))
+    )
+    fans = _count_fans(fvi, step, has_prev, corner_ok, n_points, pool, k)
+    return nonmanifold, flips, (fans >= 2) & ~cut
+
+
+def _count_fans(
+    fvi: IntArray,
+    step: IntArray,
+    has_prev: BoolArray,
+    corner_ok: BoolArray,
+    n_points: int,
+    pool: ThreadPoolExecutor | None = None,
+    k: int | None = None,
+) -> IntArray:
+    """1 for every point whose corners form one fan, 2 where they form more (0 if unused).
+
+    Walks one fan per point, all points at once: from a corner with no partner across its
+    previous edge (the start of an open fan) where the point has one, else from any corner
+    (a closed fan is a cycle). A corner of an ok face the walks never reach belongs to
+    another fan of its point."""
+    n_corners = fvi.shape[0]
+    rep = np.full(n_points, -1, dtype=step.dtype)
+    if bool(np.all(corner_ok)) and k is not None:
+        # Any corner will do: the first corner of each face covers most points; the corners
+        # of the points it misses are found with one pass over a bool per corner.
+        first_corners = np.arange(0, n_corners, k, dtype=step.dtype)
+        rep[fvi[::k]] = first_corners
+        missing = rep < 0
+        if bool(np.any(missing)):
+            extra = np.flatnonzero(missing[fvi]).astype(step.dtype)
+            rep[fvi[extra]] = extra
+        starts = np.flatnonzero(~has_prev).astype(step.dtype)
+    elif bool(np.all(corner_ok)):
+        rep[fvi] = np.arange(n_corners, dtype=step.dtype)
+        starts = np.flatnonzero(~has_prev).astype(step.dtype)
+    else:
+        ok_corners = np.flatnonzero(corner_ok).astype(step.dtype)
+        rep[fvi[ok_corners]] = ok_corners
+        starts = ok_corners[~has_prev[ok_corners]]
+        del ok_corners
+    rep[fvi[starts]] = starts
+    del starts
+    first = rep[rep >= 0]
+    visited = np.zeros(n_corners, dtype=np.bool_)
+    visited[first] = True
+
+    def walk(part: IntArray) -> None:  # walks of distinct points visit distinct corners
+        cur, origin = part, part
+        while cur.size:
+            nxt = step[cur]
+            going = (nxt != cur) & (nxt != origin) & ~visited[nxt]
+            cur, origin = nxt[going], origin[going]
+            visited[cur] = True
+
+    half = first.shape[0] // 2
+    list((pool.map if pool is not None else map)(walk, (first[:half], first[half:])))
+    fans = np.zeros(n_points, dtype=np.int64)
+    fans[fvi[first]] = 1
+    others = np.flatnonzero(corner_ok & ~visited)
+    fans[fvi[others]] = 2
+    return fans
+
+
+def _from_corner(
+    order: IntArray, counts: IntArray, k: int | None, columns: IntArray | None
+) -> IntArray:
+    """The from-corner of each half-edge, given its position in `_half_edges`' layout."""
+    if k is not None and columns is not None:
+        n_faces = counts.shape[0]
+        out: IntArray = (order % n_faces) * k + order // n_faces
+        return out
+    return order  # the general layout is corner order
+
+
+# --- normals -----------------------------------------------------------------------------
+
+
+_FACTS: Final = ("nonfinite", "zero", "not_unit")
+
+
+@dataclass
+class _Facts:
+    """Counts and first indices of the per-value normal facts, accumulated chunk by chunk."""
+
+    total: int
+    counted: dict[str, int] = field(default_factory=lambda: dict.fromkeys(_FACTS, 0))
+    found: dict[str, list[int]] = field(default_factory=lambda: {f: [] for f in _FACTS})
+    worst: float = 0.0
+
+    def add_unit_chunk(self, v: FloatArray) -> bool:
+        """True (and the chunk recorded) when every row of `v` is a unit vector within
+        NORMAL_UNIT_TOLERANCE; False, recording nothing, otherwise."""
+        with np.errstate(all="ignore"):
+            v32 = np.asarray(v, dtype=np.float32)
+            sq = (v32 * v32) @ _ONES32
+        if sq.size == 0:
+            return True
+        low, high = float(sq.min()), float(sq.max())  # NaN propagates into both
+        if not (low >= _UNIT_SQ_LOW and high <= _UNIT_SQ_HIGH):
+            return False
+        self.worst = max(self.worst, abs(math.sqrt(low) - 1.0), abs(math.sqrt(high) - 1.0))
+        return True
+
+    def add(self, length: FloatArray, offset: int) -> bool:
+        """Record the chunk; True when every length in it is a clean unit length."""
+        if length.size == 0:
+            return True
+        low, high = float(length.min()), float(length.max())  # NaN propagates into both
+        if low > NORMAL_ZERO_LENGTH and abs(low - 1.0) <= NORMAL_UNIT_TOLERANCE and abs(
+            high - 1.0
+        ) <= NORMAL_UNIT_TOLERANCE:
+            self.worst = max(self.worst, abs(low - 1.0), abs(high - 1.0))
+            return True
+        self._add_slow(length, offset)
+        return False
+
+    def _add_slow(self, length: FloatArray, offset: int) -> None:
+        nonfinite = np.isnan(length)
+        zero = length <= NORMAL_ZERO_LENGTH
+        error = np.abs(length - np.float32(1.0))
+        good = ~nonfinite & ~zero
+        if bool(np.any(good)):
+            self.worst = max(self.worst, float(np.max(error, where=good, initial=0.0)))
+        for name, mask in (
+            ("nonfinite", nonfinite),
+            ("zero", zero),
+            ("not_unit", good & (error > NORMAL_UNIT_TOLERANCE)),
+        ):
+            hits = np.flatnonzero(mask)
+            self.counted[name] += int(hits.shape[0])
+            if len(self.found[name]) < MAX_SAMPLE_INDICES:
+                self.found[name].extend(int(h) + offset for h in hits[:MAX_SAMPLE_INDICES])
+
+    def elements(self, name: str) -> Elements:
+        return Elements(
+            self.counted[name], self.total, tuple(self.found[name][:MAX_SAMPLE_INDICES])
+        )
+
+
+_ONES32: Final = np.ones(3, dtype=np.float32)
+_UNIT_SQ_LOW: Final = (1.0 - NORMAL_UNIT_TOLERANCE) ** 2
+_UNIT_SQ_HIGH: Final = (1.0 + NORMAL_UNIT_TOLERANCE) ** 2
+
+
+def _lengths_of(v: FloatArray) -> FloatArray:
+    """float32 row lengths of (m, 3) values (NaN where a component is not finite).
+
+    float32 carries the length to 6e-8 relative, far inside NORMAL_UNIT_TOLERANCE; rows whose
+    float32 square overflows (components beyond 1.8e19) are redone in float64."""
+    with np.errstate(all="ignore"):
+        v32 = np.asarray(v, dtype=np.float32)
+        out = np.sqrt((v32 * v32) @ _ONES32)
+        bad = np.flatnonzero(~np.isfinite(out))
+        if bad.size:
+            rows = np.asarray(v[bad], dtype=np.float64)
+            finite = np.all(np.isfinite(rows), axis=1)
+            _, length, _ = _normalize_rows(np.where(finite[:, None], rows, 0.0))
+            out[bad] = np.where(finite, np.minimum(length, np.finfo(np.float32).max), np.nan)
+    return out
+
+
+def _shape_error(mesh: MeshRecord, n_corners: int) -> str | None:
+    """Why the normals cannot be expanded to the corners, or None."""
+    n = mesh.normals
+    assert n is not None
+    required = expected_count(n.interpolation, mesh.n_points, mesh.n_faces, n_corners)
+    if required is None:
+        return f"unknown interpolation {n.interpolation!r}"
+    if n.indices is not None:
+        idx = n.indices
+        out = (idx < 0) | (idx >= n.values.shape[0])
+        if bool(np.any(out)):
+            return (
+                f"{int(np.count_nonzero(out))} of {idx.shape[0]} normal indices are outside "
+                f"[0, {n.values.shape[0]})"
+            )
+    have = n.element_count
+    if have != required:
+        element = ELEMENT_OF[n.interpolation]
+        return (
+            f"{have} normals for {n.interpolation} interpolation, which needs {required} "
+            f"(one per {element})"
+        )
+    return None
+
+
+def _element_of_corners(
+    interpolation: str,
+    indices: IntArray | None,
+    corners: IntArray,
+    faces: IntArray,
+    points: IntArray,
+) -> IntArray:
+    """Index into the normals' values of the given corners (with their faces and points)."""
+    if interpolation == "constant":
+        idx: IntArray = np.zeros(corners.shape[0], dtype=np.int64)
+    elif interpolation == "uniform":
+        idx = faces
+    elif interpolation in ("vertex", "varying"):
+        idx = points
+    else:
+        idx = corners
+    return indices[idx] if indices is not None else idx
+
+
+def _unit_rows(v: FloatArray) -> FloatArray:
+    """float64 unit rows; zero rows where not finite or shorter than NORMAL_ZERO_LENGTH."""
+    with np.errstate(all="ignore"):
+        length = np.sqrt(np.einsum("ij,ij->i", v, v))
+        ok = np.isfinite(length) & (length > NORMAL_ZERO_LENGTH)
+        return np.where(ok[:, None], v / np.where(ok, length, 1.0)[:, None], 0.0)
+
+
+def _normals_pass(
+    mesh: MeshRecord,
+    counts: IntArray,
+    fvi: IntArray,
+    k: int | None,
+    geometric: FloatArray,
+    alive: BoolArray,
+    orient: bool,
+) -> tuple[_Facts, BoolArray | None, BoolArray | None]:
+    """Per-value facts; with `orient`, also the flipped faces and the smoothing candidates
+    (corners more than SMOOTHING_MAX_ANGLE_DEG from their own face's normal).
+
+    FaceVarying, non-indexed normals on a mesh of equal-sized faces are read once, chunk by
+    chunk, for everything; other layouts compute the values' lengths first and gather them
+    per corner."""
+    n = mesh.normals
+    assert n is not None
+    values = n.values.reshape(-1, 3)
+    facts = _Facts(values.shape[0])
+    direct = k is not None and n.interpolation == "faceVarying" and n.indices is None
+    lengths = None
+    if not (direct and orient):
+        lengths = np.zeros(values.shape[0], dtype=np.float32)
+        for i in range(0, values.shape[0], _CHUNK):
+            lengths[i : i + _CHUNK] = _lengths_of(values[i : i + _CHUNK])
+            facts.add(lengths[i : i + _CHUNK], i)
+    if not orient:
+        return facts, None, None
+    limit = math.cos(math.radians(SMOOTHING_MAX_ANGLE_DEG))
+    flipped = np.zeros(counts.shape[0], dtype=np.bool_)
+    candidate = np.zeros(fvi.shape[0], dtype=np.bool_)
+    size = k or 1
+    with np.errstate(all="ignore"):
+        for f0, f1, c0, c1 in _chunks(counts, k):
+            if direct and k is not None:
+                v = values[c0:c1]
+                if facts.add_unit_chunk(v):
+                    # Every normal of the chunk is unit within NORMAL_UNIT_TOLERANCE: its dot
+                    # products are its cosines (to 0.1 %, what a renderer that does not
+                    # renormalize uses), so no lengths, masks or divisions are needed.
+                    cos = np.einsum("fkj,fj->fk", v.reshape(-1, k, 3), geometric[f0:f1])
+                    live = alive[f0:f1]
+                    score = cos[:, 0] + cos[:, 1]
+                    for i in range(2, k):
+                        score += cos[:, i]
+                    flipped[f0:f1] = live & (score < NORMAL_FLIP_COS)
+                    candidate[c0:c1] = ((cos < limit) & live[:, None]).reshape(-1)
+                    continue
+            local = _corner_faces(counts, f0, f1, k)
+            if direct:
+                v = values[c0:c1]
+                length = _lengths_of(v)
+            else:
+                assert lengths is not None
+                corners = np.arange(c0, c1, dtype=np.int64)
+                elem = _element_of_corners(n.interpolation, n.indices, corners, local + f0,
+                                           fvi[c0:c1])  # fmt: skip
+                v, length = np.take(values, elem, axis=0), np.take(lengths, elem)
+            if k is not None:
+                dots = np.einsum("fkj,fj->fk", v.reshape(-1, size, 3), geometric[f0:f1])
+                dots = dots.reshape(-1)
+            else:
+                dots = np.einsum("ij,ij->i", v, geometric[f0:f1][local])
+            ok = np.isfinite(length) & (length > NORMAL_ZERO_LENGTH)
+            cos = np.where(ok, dots / np.where(ok, length, np.float32(1.0)), np.float32(0.0))
+            if k is not None:
+                score = cos.reshape(-1, size).sum(axis=1)
+            else:
+                score = np.bincount(local, weights=cos, minlength=f1 - f0)
+            flipped[f0:f1] = alive[f0:f1] & (score < NORMAL_FLIP_COS)
+            candidate[c0:c1] = ok & alive[f0:f1][local] & (cos < limit)
+    return facts, flipped, candidate
+
+
+def _smoothing_outliers(
+    mesh: MeshRecord,
+    counts: IntArray,
+    fvi: IntArray,
+    pts: FloatArray,
+    geometric: FloatArray,
+    alive: BoolArray,
+    candidate: BoolArray,
+    values: FloatArray,
+) -> tuple[BoolArray, float]:
+    """Among the candidate corners, those also far from every standard average (unweighted,
+    area- and angle-weighted) of the face normals around their point; and the worst angle.
+
+    Only the corners of the candidate points are read, so a mesh with a handful of odd
+    normals costs a handful of corners here."""
+    n = mesh.normals
+    assert n is not None
+    n_points = pts.shape[0]
+    at_candidate = np.zeros(n_points, dtype=np.bool_)
+    at_candidate[fvi[candidate]] = True
+    near = np.flatnonzero(at_candidate[fvi])
+    starts = np.zeros(counts.shape[0], dtype=np.int64)
+    if counts.shape[0] > 1:
+        starts[1:] = np.cumsum(np.maximum(counts, 0))[:-1]
+    face = np.searchsorted(starts, near, side="right") - 1
+    size = np.maximum(counts[face], 1)
+    first = starts[face]
+    nxt = first + np.mod(near - first + 1, size)
+    prv = first + np.mod(near - first - 1, size)
+    g = geometric[face].astype(np.float64)
+    here = pts[fvi[near]]
+    with np.errstate(all="ignore"):
+        to_next, to_prev = pts[fvi[nxt]] - here, pts[fvi[prv]] - here
+        cross = np.cross(to_next, to_prev)
+        angle = np.arctan2(np.einsum("ij,ij->i", cross, g), np.einsum("ij,ij->i", to_next, to_prev))
+        area = 0.5 * np.sqrt(np.einsum("ij,ij->i", cross, cross))
+    live = alive[face]
+    weights = (
+        live.astype(np.float64),
+        np.where(live & np.isfinite(area), area, 0.0),
+        np.where(live & np.isfinite(angle), np.mod(angle, 2.0 * np.pi), 0.0),
+    )
+    point = fvi[near].astype(np.int64)
+    elem = _element_of_corners(n.interpolation, n.indices, near, face, fvi[near])
+    unit = _unit_rows(np.asarray(values[elem], dtype=np.float64))
+    best = np.einsum("ij,ij->i", unit, g)
+    for w in weights:
+        summed: FloatArray = np.stack(
+            [np.bincount(point, weights=w * g[:, j], minlength=n_points) for j in range(3)], axis=1
+        ).astype(np.float64)
+        average, _, _ = _normalize_rows(summed)
+        best = np.maximum(best, np.einsum("ij,ij->i", unit, average[point]))
+    limit = math.cos(math.radians(SMOOTHING_MAX_ANGLE_DEG))
+    is_candidate = candidate[near]
+    outlier = np.zeros(fvi.shape[0], dtype=np.bool_)
+    outlier[near[is_candidate & (best < limit)]] = True
+    worst = best[is_candidate]
+    worst_deg = float(np.degrees(np.arccos(np.clip(worst.min(), -1.0, 1.0)))) if worst.size else 0.0
+    return outlier, worst_deg
+
+
+# --- the whole mesh ----------------------------------------------------------------------
+
+
+def check_mesh(mesh: MeshRecord) -> MeshChecks:
+    """Every GEO fact of `mesh` (see `MeshChecks`)."""
+    counts = mesh.face_vertex_counts
+    fvi = mesh.face_vertex_indices
+    n_points, n_faces, n_corners = mesh.n_points, mesh.n_faces, int(fvi.shape[0])
+    n = mesh.normals
+    type_error = n.type_error if n is not None else None
+    small = counts < 3
+    any_small = bool(np.any(small))
+    if not n_faces:
+        total = 0
+    elif any_small:
+        total = int(np.maximum(counts, 0).sum(dtype=np.int64))
+    else:
+        total = int(counts.sum(dtype=np.int64))
+    if total != n_corners:
+        return MeshChecks(
+            mesh=mesh,
+            counts_mismatch=(
+                f"faceVertexCounts add up to {total} corners but there are {n_corners} "
+                "faceVertexIndices"
+            ),
+            small_faces=Elements.of(small),
+            normals_type_error=type_error,
+        )
+    k = _uniform_size(counts)
+    any_bad = bool(fvi.size) and (int(fvi.min()) < 0 or int(fvi.max()) >= n_points)
+    bad_corner = (fvi < 0) | (fvi >= n_points) if any_bad else np.zeros(0, dtype=np.bool_)
+    face_bad = np.zeros(n_faces, dtype=np.bool_)
+    safe_fvi = fvi
+    if any_bad:
+        corner_face = np.repeat(np.arange(n_faces), np.maximum(counts, 0))
+        face_bad[corner_face[bad_corner]] = True
+        del corner_face
+        safe_fvi = np.where(bad_corner, 0, fvi)
+    face_ok = ~small & ~face_bad if any_small or any_bad else np.ones(n_faces, dtype=np.bool_)
+    columns = safe_fvi.reshape(n_faces, k).T if k is not None else None  # (k, n_faces) view
+    pts = np.asarray(mesh.points).reshape(-1, 3)
+    if pts.shape[0] == 0:
+        pts = np.zeros((1, 3), dtype=np.float64)
+    shape_error = _shape_error(mesh, n_corners) if n is not None and type_error is None else None
+    orient = n is not None and type_error is None and shape_error is None and not any_bad
+    orient = orient and not any_small
+    # The edge analysis (a sort) runs beside the face and normals work: numpy releases the
+    # GIL in both, and together they are most of the time on a big mesh.
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        sorting = pool.submit(_sort_half_edges, safe_fvi, counts, face_ok, k, n_points, columns)
+        geometric, alive, sound = _face_normals(pts, counts, safe_fvi, k, columns)
+        if mesh.orientation == "leftHanded":
+            np.negative(geometric, out=geometric)
+        alive &= face_ok
+        sound &= face_ok
+        unused = np.ones(n_points, dtype=np.bool_)
+        unused[safe_fvi[~bad_corner] if any_bad else safe_fvi] = False
+        normals = None
+        if n is not None and type_error is None:
+            normals = _normals_pass(mesh, counts, safe_fvi, k, geometric, sound, orient)
+        nonmanifold, flips, nm_points = _edge_facts(
+            sorting.result(), safe_fvi, counts, k, n_points, columns, pool
+        )
+    del columns
+    checks = MeshChecks(
+        mesh=mesh,
+        small_faces=Elements.of(small),
+        bad_indices=Elements.of(bad_corner) if any_bad else Elements(0, n_corners),
+        zero_area=Elements.of(face_ok & ~alive),
+        nonmanifold_edges=nonmanifold,
+        nonmanifold_vertices=Elements.of(nm_points),
+        winding_flips=flips,
+        unused_points=Elements.of(unused),
+        normals_type_error=type_error,
+    )
+    if normals is None:
+        return checks
+    facts, flipped, candidate = normals
+    checks = replace(
+        checks,
+        normals_count_error=shape_error,
+        normals_nonfinite=facts.elements("nonfinite"),
+        normals_zero=facts.elements("zero"),
+        normals_not_unit=facts.elements("not_unit"),
+        max_unit_error=facts.worst,
+    )
+    if flipped is None or candidate is None:
+        return checks
+    checks = replace(checks, flipped_faces=Elements.of(flipped))
+    if not bool(np.any(candidate)):
+        return checks
+    assert n is not None
+    outliers, worst = _smoothing_outliers(
+        mesh, counts, safe_fvi, pts, geometric, sound, candidate, n.values.reshape(-1, 3)
+    )
+    return replace(checks, smoothing_outliers=Elements.of(outliers), max_smoothing_deg=worst)
