@@ -11,7 +11,9 @@ Layout:
 - `stg/`: stage and composition problems (STG0xx), one problem per stage;
 - `lux/`: light problems (LUX1xx);
 - `mat/`: material and binding problems (MAT2xx), with the small PNG textures they use
-  (written by hand with zlib, so the bytes do not depend on an image library's version).
+  (written by hand with zlib, so the bytes do not depend on an image library's version);
+- `geo/`: mesh normals and topology problems (GEO3xx), one per stage, each on a mesh that
+  is otherwise correct (a display colour stands in for a material).
 """
 
 from __future__ import annotations
@@ -642,9 +644,227 @@ MAT_GENERATORS = (
 )
 
 
+# --------------------------------------------------------------------------- geo (GEO3xx)
+
+
+Vec3 = tuple[float, float, float]
+
+
+def _grid(n: int) -> tuple[list[Vec3], list[int], list[int]]:
+    """An n x n grid of unit quads in the XY plane, facing +Z (counter-clockwise)."""
+    points = [(float(x), float(y), 0.0) for y in range(n + 1) for x in range(n + 1)]
+    indices = []
+    for y in range(n):
+        for x in range(n):
+            a = y * (n + 1) + x
+            indices += [a, a + 1, a + n + 2, a + n + 1]
+    return points, [4] * (n * n), indices
+
+
+def _geo_mesh(
+    stage: Usd.Stage,
+    path: str,
+    points: list[Vec3],
+    counts: list[int],
+    indices: list[int],
+    normals: list[Vec3] | None = None,
+    interpolation: str = "faceVarying",
+    scheme: str = "none",
+) -> UsdGeom.Mesh:
+    mesh = UsdGeom.Mesh.Define(stage, path)
+    mesh.CreatePointsAttr(Vt.Vec3fArray([Gf.Vec3f(*p) for p in points]))
+    mesh.CreateFaceVertexCountsAttr(Vt.IntArray(counts))
+    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray(indices))
+    mesh.CreateSubdivisionSchemeAttr(scheme)
+    mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.constant).Set(
+        Vt.Vec3fArray([Gf.Vec3f(0.5, 0.5, 0.5)])
+    )
+    if normals is not None:
+        pv = UsdGeom.PrimvarsAPI(mesh).CreatePrimvar(
+            "normals", Sdf.ValueTypeNames.Normal3fArray, interpolation
+        )
+        pv.Set(Vt.Vec3fArray([Gf.Vec3f(*v) for v in normals]))
+    return mesh
+
+
+def _geo_world(out: Path, name: str, build: Callable[[Usd.Stage], object]) -> None:
+    stage = _new_stage(out / "geo" / name)
+    _set_metadata(stage)
+    _world(stage)
+    build(stage)
+    _save(stage)
+
+
+def _up_normals(counts: list[int]) -> list[Vec3]:
+    return [(0.0, 0.0, 1.0)] * sum(counts)
+
+
+def geo_bad_normals_scaled(out: Path) -> None:
+    """GEO301: a grid whose first 4 normals are 2 units long (an exporter's unit bug)."""
+
+    def build(stage: Usd.Stage) -> None:
+        points, counts, indices = _grid(4)
+        normals = _up_normals(counts)
+        normals[:4] = [(0.0, 0.0, 2.0)] * 4
+        _geo_mesh(stage, "/World/Floor", points, counts, indices, normals)
+
+    _geo_world(out, "bad_normals_scaled.usda", build)
+
+
+def geo_bad_normals_degenerate(out: Path) -> None:
+    """GEO302: a grid with one zero-length and one NaN normal."""
+
+    def build(stage: Usd.Stage) -> None:
+        points, counts, indices = _grid(4)
+        normals = _up_normals(counts)
+        normals[5] = (0.0, 0.0, 0.0)
+        normals[9] = (float("nan"), 0.0, 1.0)
+        _geo_mesh(stage, "/World/Floor", points, counts, indices, normals)
+
+    _geo_world(out, "bad_normals_degenerate.usda", build)
+
+
+def geo_bad_normals_count(out: Path) -> None:
+    """GEO303: vertex-interpolated normals with one value too few."""
+
+    def build(stage: Usd.Stage) -> None:
+        points, counts, indices = _grid(2)
+        _geo_mesh(stage, "/World/Floor", points, counts, indices,
+                  [(0.0, 0.0, 1.0)] * (len(points) - 1), "vertex")  # fmt: skip
+
+    _geo_world(out, "bad_normals_count.usda", build)
+
+
+def geo_bad_one_face_flipped(out: Path) -> None:
+    """GEO304: a 10 x 10 grid where exactly one face's normals point down."""
+
+    def build(stage: Usd.Stage) -> None:
+        points, counts, indices = _grid(10)
+        normals = _up_normals(counts)
+        face = 57
+        normals[face * 4 : face * 4 + 4] = [(0.0, 0.0, -1.0)] * 4
+        _geo_mesh(stage, "/World/Floor", points, counts, indices, normals)
+
+    _geo_world(out, "bad_one_face_flipped.usda", build)
+
+
+def geo_bad_subdiv_normals(out: Path) -> None:
+    """GEO305: normals authored on a mesh left at the catmullClark fallback."""
+
+    def build(stage: Usd.Stage) -> None:
+        points, counts, indices = _grid(2)
+        mesh = _geo_mesh(stage, "/World/Blob", points, counts, indices, _up_normals(counts))
+        mesh.GetSubdivisionSchemeAttr().Clear()
+
+    _geo_world(out, "bad_subdiv_normals.usda", build)
+
+
+def geo_bad_no_normals(out: Path) -> None:
+    """GEO306 (info): a polygonal mesh without normals."""
+
+    def build(stage: Usd.Stage) -> None:
+        points, counts, indices = _grid(2)
+        _geo_mesh(stage, "/World/Floor", points, counts, indices)
+
+    _geo_world(out, "bad_no_normals.usda", build)
+
+
+def geo_bad_stale_normals(out: Path) -> None:
+    """GEO307: a grid whose vertex normals all point along +X (left over from before an edit)."""
+
+    def build(stage: Usd.Stage) -> None:
+        points, counts, indices = _grid(2)
+        _geo_mesh(stage, "/World/Floor", points, counts, indices,
+                  [(1.0, 0.0, 0.0)] * len(points), "vertex")  # fmt: skip
+
+    _geo_world(out, "bad_stale_normals.usda", build)
+
+
+def geo_bad_degenerate_faces(out: Path) -> None:
+    """GEO308: a grid plus a two-vertex face and a collinear triangle."""
+
+    def build(stage: Usd.Stage) -> None:
+        points, counts, indices = _grid(2)
+        points += [(3.0, 0.0, 0.0), (4.0, 0.0, 0.0), (5.0, 0.0, 0.0)]
+        counts += [2, 3]
+        indices += [0, 1, 9, 10, 11]
+        _geo_mesh(stage, "/World/Floor", points, counts, indices, _up_normals(counts))
+
+    _geo_world(out, "bad_degenerate_faces.usda", build)
+
+
+def geo_bad_non_manifold(out: Path) -> None:
+    """GEO309: three quads sharing one edge (a fin glued onto a floor)."""
+
+    def build(stage: Usd.Stage) -> None:
+        points = [(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (1.0, 1.0, 0.0), (0.0, 1.0, 0.0),
+                  (-1.0, 1.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, 1.0, 1.0)]  # fmt: skip
+        counts = [4, 4, 4]
+        indices = [0, 1, 2, 3, 5, 0, 3, 4, 0, 6, 7, 3]
+        normals = [(0.0, 0.0, 1.0)] * 8 + [(-1.0, 0.0, 0.0)] * 4  # the fin faces -X
+        _geo_mesh(stage, "/World/Fin", points, counts, indices, normals)
+
+    _geo_world(out, "bad_non_manifold.usda", build)
+
+
+def geo_bad_unused_points(out: Path) -> None:
+    """GEO310 (info): a grid carrying 3 loose points no face uses."""
+
+    def build(stage: Usd.Stage) -> None:
+        points, counts, indices = _grid(2)
+        points += [(9.0, 9.0, 0.0)] * 3
+        _geo_mesh(stage, "/World/Floor", points, counts, indices, _up_normals(counts))
+
+    _geo_world(out, "bad_unused_points.usda", build)
+
+
+def geo_bad_normals_wrong_type(out: Path) -> None:
+    """GEO311: normals authored as int[] (a broken exporter)."""
+
+    def build(stage: Usd.Stage) -> None:
+        points, counts, indices = _grid(1)
+        mesh = _geo_mesh(stage, "/World/Floor", points, counts, indices)
+        # USD refuses the wrong type through the schema; the layer takes it as written.
+        spec = stage.GetRootLayer().GetPrimAtPath(mesh.GetPath())
+        attr = Sdf.AttributeSpec(spec, "normals", Sdf.ValueTypeNames.IntArray)
+        attr.default = Vt.IntArray([0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1])
+
+    _geo_world(out, "bad_normals_wrong_type.usda", build)
+
+
+def clean_mirrored_left_handed(out: Path) -> None:
+    """A leftHanded grid (clockwise winding, normals +Z) under a mirroring transform: correct,
+    so zero findings (winding is judged in local space, with orientation)."""
+    stage = _new_stage(out / "clean" / "mirrored_left_handed.usda")
+    _set_metadata(stage)
+    _world(stage)
+    points, counts, indices = _grid(3)
+    clockwise = [i for q in range(0, len(indices), 4) for i in reversed(indices[q : q + 4])]
+    mesh = _geo_mesh(stage, "/World/Mirror", points, counts, clockwise, _up_normals(counts))
+    mesh.CreateOrientationAttr(UsdGeom.Tokens.leftHanded)
+    UsdGeom.Xformable(mesh).AddScaleOp().Set(Gf.Vec3f(-1.0, 1.0, 1.0))
+    _save(stage)
+
+
+GEO_GENERATORS = (
+    geo_bad_normals_scaled,
+    geo_bad_normals_degenerate,
+    geo_bad_normals_count,
+    geo_bad_one_face_flipped,
+    geo_bad_subdiv_normals,
+    geo_bad_no_normals,
+    geo_bad_stale_normals,
+    geo_bad_degenerate_faces,
+    geo_bad_non_manifold,
+    geo_bad_unused_points,
+    geo_bad_normals_wrong_type,
+    clean_mirrored_left_handed,
+)
+
+
 def generate(out: Path = HERE) -> None:
     """Write every sample stage under `out`."""
-    for make in (*GENERATORS, *LUX_GENERATORS, *MAT_GENERATORS):
+    for make in (*GENERATORS, *LUX_GENERATORS, *MAT_GENERATORS, *GEO_GENERATORS):
         make(out)
 
 

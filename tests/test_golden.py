@@ -73,6 +73,17 @@ EXPECTED: dict[str, tuple[str, str, str | None]] = {
     "mat/bad_binding_api_missing.usda": ("MAT209", "warning", "/World/Geo/Cube"),
     "mat/bad_textured.usda": ("MAT210", "info", "/World/Looks/Checker"),
     "mat/bad_subset_family.usda": ("MAT211", "warning", "/World/Geo/Cube/Top"),
+    "geo/bad_normals_scaled.usda": ("GEO301", "warning", "/World/Floor"),
+    "geo/bad_normals_degenerate.usda": ("GEO302", "error", "/World/Floor"),
+    "geo/bad_normals_count.usda": ("GEO303", "error", "/World/Floor"),
+    "geo/bad_one_face_flipped.usda": ("GEO304", "error", "/World/Floor"),
+    "geo/bad_subdiv_normals.usda": ("GEO305", "warning", "/World/Blob"),
+    "geo/bad_no_normals.usda": ("GEO306", "info", "/World/Floor"),
+    "geo/bad_stale_normals.usda": ("GEO307", "warning", "/World/Floor"),
+    "geo/bad_degenerate_faces.usda": ("GEO308", "error", "/World/Floor"),
+    "geo/bad_non_manifold.usda": ("GEO309", "warning", "/World/Fin"),
+    "geo/bad_unused_points.usda": ("GEO310", "info", "/World/Floor"),
+    "geo/bad_normals_wrong_type.usda": ("GEO311", "error", "/World/Floor"),
 }
 """Checked by hand against each stage: the finding its `bad_*` name promises."""
 

@@ -75,6 +75,22 @@ def build_parser() -> argparse.ArgumentParser:
     norm.add_argument("--format", choices=["json", "text"], default="json")
     norm.add_argument("--output", metavar="FILE")
 
+    fix = sub.add_parser("fix", help="write an override layer that repairs a stage's normals")
+    fix.add_argument("stage", metavar="STAGE")
+    fix.add_argument(
+        "--output",
+        required=True,
+        metavar="OVERRIDE",
+        help="the new layer (.usda/.usd/.usdc); the stage is never written",
+    )
+    fix.add_argument("--time", type=_time, metavar="T", help="time code (default: earliest)")
+    fix.add_argument(
+        "--select",
+        action="append",
+        metavar="CODES",
+        help="only these of GEO301,GEO302,GEO303,GEO304,GEO311 (default: all)",
+    )
+
     sub.add_parser("rules", help="list every rule")
     one = sub.add_parser("rule", help="show one rule's documentation")
     one.add_argument("code", metavar="CODE")
@@ -157,9 +173,31 @@ def _cmd_rule(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_fix(args: argparse.Namespace) -> int:
+    from usdlight.fix import FIXABLE, FixError, fix_stage
+    from usdlight.stage import StageOpenError
+
+    codes: tuple[str, ...] = FIXABLE
+    if args.select:
+        wanted = {c.strip().upper() for group in args.select for c in group.split(",") if c.strip()}
+        unknown = sorted(wanted - set(FIXABLE))
+        if unknown:
+            raise UsageError(f"fix repairs {', '.join(FIXABLE)}; not {', '.join(unknown)}")
+        codes = tuple(c for c in FIXABLE if c in wanted)
+    try:
+        result = fix_stage(args.stage, args.output, args.time, codes)
+    except StageOpenError as exc:
+        raise UsageError(f"{exc.path}: cannot be opened as a USD stage: {exc.reason}") from None
+    except FixError as exc:
+        raise UsageError(str(exc)) from None
+    sys.stdout.write(result.summary())
+    return EXIT_OK
+
+
 _COMMANDS = {
     "lint": _cmd_lint,
     "normalize": _cmd_normalize,
+    "fix": _cmd_fix,
     "rules": _cmd_rules,
     "rule": _cmd_rule,
 }

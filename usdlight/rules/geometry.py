@@ -27,6 +27,13 @@ def _shaded_normals(m: MeshChecks) -> bool:
     return n is not None and n.type_error is None and m.mesh.subdivision_scheme == "none"
 
 
+_PLURAL = {"face-vertex": "face-vertices", "mesh": "meshes"}
+
+
+def _plural(element: str) -> str:
+    return _PLURAL.get(element, element + "s")
+
+
 def _of(e: Elements, what: str) -> str:
     return f"{e.count} of {e.total} {what}"
 
@@ -62,7 +69,7 @@ def mesh_normals_not_unit(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
         return
     yield ctx.finding(
         m.location(_normals_prop(m)),
-        f"{_of(e, m.normals_element + 's')} normals are not unit length (off by up to "
+        f"{_of(e, _plural(m.normals_element))} normals are not unit length (off by up to "
         f"{m.max_unit_error:.3g}; tolerance {NORMAL_UNIT_TOLERANCE:g})",
         data={**e.to_data(m.normals_element), "max_error": m.max_unit_error},
         fix=_FIX,
@@ -103,7 +110,7 @@ def mesh_normals_degenerate(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding
     first = sorted(set(zero.first) | set(bad.first))[: max(len(zero.first), len(bad.first))]
     yield ctx.finding(
         m.location(_normals_prop(m)),
-        f"{' and '.join(parts)} normals of {total} {m.normals_element}s",
+        f"{' and '.join(parts)} normals of {total} {_plural(m.normals_element)}",
         data={
             "count": zero.count + bad.count,
             "total": total,

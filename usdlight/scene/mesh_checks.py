@@ -776,6 +776,7 @@ def _normals_pass(
             if direct:
                 v = values[c0:c1]
                 length = _lengths_of(v)
+                facts.add(length, c0)
             else:
                 assert lengths is not None
                 corners = np.arange(c0, c1, dtype=np.int64)
@@ -948,6 +949,8 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
     if flipped is None or candidate is None:
         return checks
     checks = replace(checks, flipped_faces=Elements.of(flipped))
+    if checks.flipped_faces:  # a flipped face's corners are GEO304's, not GEO307's too
+        candidate &= ~np.repeat(flipped, np.maximum(counts, 0))
     if not bool(np.any(candidate)):
         return checks
     assert n is not None
@@ -955,3 +958,23 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
         mesh, counts, safe_fvi, pts, geometric, sound, candidate, n.values.reshape(-1, 3)
     )
     return replace(checks, smoothing_outliers=Elements.of(outliers), max_smoothing_deg=worst)
+
+
+def flipped_faces(mesh: MeshRecord) -> BoolArray:
+    """Every face GEO304 counts as flipped, as a mask (`check_mesh` keeps only the count and
+    the first few). For a mesh with valid topology and normals; else no face."""
+    counts, fvi = mesh.face_vertex_counts, mesh.face_vertex_indices
+    none = np.zeros(mesh.n_faces, dtype=np.bool_)
+    n = mesh.normals
+    if n is None or n.type_error is not None or _shape_error(mesh, int(fvi.shape[0])):
+        return none
+    if bool(np.any(counts < 3)) or (fvi.size and (fvi.min() < 0 or fvi.max() >= mesh.n_points)):
+        return none
+    k = _uniform_size(counts)
+    columns = fvi.reshape(mesh.n_faces, k).T if k is not None else None
+    pts = np.asarray(mesh.points).reshape(-1, 3)
+    geometric, _, sound = _face_normals(pts, counts, fvi, k, columns)
+    if mesh.orientation == "leftHanded":
+        np.negative(geometric, out=geometric)
+    _, flipped, _ = _normals_pass(mesh, counts, fvi, k, geometric, sound, True)
+    return flipped if flipped is not None else none
