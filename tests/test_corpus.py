@@ -209,3 +209,50 @@ def test_known_corpus_material_findings() -> None:
         assert found, (rel, code)
         if prim is not None:
             assert prim in {f.location.prim for f in found}, (rel, code, found)
+
+
+def test_corpus_geo_errors_are_the_known_defects() -> None:
+    """Every GEO error in the corpus, checked by reading the files: a cube with one constant
+    normal (its bottom face opposes it), arnold's indexed normals whose 4 values serve the -X
+    side with +X normals, and normalsTypes.usda's deliberately mistyped normals."""
+    corpus = corpus_or_skip()
+    expected = {
+        ("OpenUSD/pxr/usdImaging/usdImagingGL/testenv/testUsdImagingGLNormals/testNormals.usda",
+         "GEO304", "/R/Cube_ConstantNormals/M"),
+        ("arnold-usd/testsuite/test_1483/data/test.usda", "GEO304",
+         "/Cubes/PrimvarsNormals/Indexed/PrimvarNormalsIndexedVertexReduced"),
+    }  # fmt: skip
+    found = set()
+    for rel in corpus_entry_stages():
+        for f in lint_file(str(corpus / rel)).findings:
+            if f.code.startswith("GEO") and f.severity.value == "error":
+                if rel.endswith("normalsTypes.usda"):
+                    assert f.code == "GEO311", f
+                    continue
+                found.add((rel, f.code, f.location.prim))
+    assert found == expected
+
+
+def test_corpus_non_manifold_counts_match_pymeshlab() -> None:
+    """The car kit's triangle meshes: non-manifold edges and vertices counted exactly as
+    pymeshlab's topological measures count them (an independent implementation)."""
+    import numpy as np
+    import pymeshlab
+
+    from usdlight.scene.mesh_checks import check_mesh
+
+    corpus = corpus_or_skip()
+    kit = "usd-wg_assets/full_assets/Vehicles/USD_Mini_Car_Kit/assets/vehicles"
+    for rel in ("sedan/geo/sedanGeo.usda", "4wd/geo/4wdGeo.usd", "formula/geo/formulaGeo.usda",
+                "truckFlat/geo/flatTruckGeo.usd"):  # fmt: skip
+        for mesh in scene_from_stage(open_stage(str(corpus / kit / rel))).meshes:
+            if not bool(np.all(mesh.face_vertex_counts == 3)):
+                continue
+            ours = check_mesh(mesh)
+            ms = pymeshlab.MeshSet()
+            tri = np.asarray(mesh.face_vertex_indices, dtype=np.int32).reshape(-1, 3)
+            ms.add_mesh(pymeshlab.Mesh(np.asarray(mesh.points, dtype=np.float64), tri))
+            theirs = ms.get_topological_measures()
+            # pymeshlab's edge count over-counts (see test_mesh_checks): compare "any"
+            assert bool(ours.nonmanifold_edges) == bool(theirs["non_two_manifold_edges"]), rel
+            assert ours.nonmanifold_vertices.count == theirs["non_two_manifold_vertices"], rel

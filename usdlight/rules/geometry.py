@@ -216,8 +216,9 @@ def mesh_normals_ignored_on_subdiv(m: MeshChecks, ctx: RuleContext) -> Iterator[
     Author `uniform token subdivisionScheme = "none"` for a polygonal mesh, or remove the
     normals from a subdivision surface.
     """
-    if m.mesh.normals is None or m.mesh.subdivision_scheme == "none":
-        return
+    n = m.mesh.normals
+    if n is None or n.type_error is not None or m.mesh.subdivision_scheme == "none":
+        return  # wrongly typed normals are GEO311's
     yield ctx.finding(
         m.location(_normals_prop(m)),
         f"normals are authored but subdivisionScheme is {m.mesh.subdivision_scheme!r}: "
@@ -325,23 +326,29 @@ def mesh_degenerate_faces(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     parts, data = [], {}
     for e, what, key in (
         (m.small_faces, "faces with fewer than 3 vertices", "small_faces"),
-        (m.bad_indices, "face-vertices with an out-of-range point index", "bad_indices"),
+        (m.bad_index_faces, "faces with an out-of-range point index", "bad_index_faces"),
+        (m.repeated_vertex, "faces with a repeated vertex", "repeated_vertex_faces"),
         (m.zero_area, "zero-area faces", "zero_area_faces"),
     ):
         if e:
             parts.append(f"{e.count} {what}")
-            data[key] = e.to_data("face-vertex" if key == "bad_indices" else "face")
+            data[key] = e.to_data("face")
     if not parts:
         return
+    if m.bad_indices:
+        data["bad_indices"] = m.bad_indices.to_data("face-vertex")
     hard = bool(m.small_faces or m.bad_indices)
-    first = (m.small_faces or m.bad_indices or m.zero_area)
+    faces = sorted({i for e in (m.small_faces, m.bad_index_faces, m.repeated_vertex,
+                                m.zero_area) for i in e.first})  # fmt: skip
+    count = m.small_faces.count + m.bad_index_faces.count + m.repeated_vertex.count
     yield ctx.finding(
         m.location("faceVertexIndices"),
         f"{'; '.join(parts)} (of {m.mesh.n_faces} faces)",
         data={
-            "count": m.small_faces.count + m.bad_indices.count + m.zero_area.count,
+            "count": count + m.zero_area.count,
             "total": m.mesh.n_faces,
-            "first_indices": list(first.first),
+            "element": "face",
+            "first_indices": faces[:8],
             **data,
         },
         severity=Severity.ERROR if hard else None,
@@ -449,4 +456,34 @@ def mesh_normals_wrong_type(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding
         f"normals are {m.normals_type_error}",
         data={"type": m.mesh.normals.type_name if m.mesh.normals else None},
         fix="Author the normals as normal3f[].",
+    )
+
+
+@rule(code="GEO312", name="mesh-points-non-finite", target=MeshChecks, severity="error")
+def mesh_points_non_finite(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
+    """Points with a NaN or infinite coordinate.
+
+    ## What it does
+    Counts the mesh's points whose position is not finite.
+
+    ## Why it matters
+    Renderers drop or garble every face that uses such a point; bounds (`extent`), framing
+    and physics break, and a single NaN can make a whole BVH build fail.
+
+    ## Example
+    ```usda
+    point3f[] points = [(0, 0, 0), (nan, 0, 0), (0, 1, 0)]
+    ```
+
+    ## Fix
+    Re-export the mesh; the NaN usually comes from a division by zero in a deformer.
+    """
+    e = m.nonfinite_points
+    if not e:
+        return
+    yield ctx.finding(
+        m.location("points"),
+        f"{_of(e, 'points')} have a NaN or infinite coordinate",
+        data=e.to_data("point"),
+        fix="Re-export the mesh with finite point positions.",
     )

@@ -12,14 +12,11 @@ Comparisons are made in the mesh's local space: a mirroring (negative-determinan
 transform flips both the winding's normal and the transformed normals, and renderers flip
 the front face with it, so local agreement is world agreement.
 
-Edges are found by sorting one int64 key per half-edge (`(lo * n_points + hi) * 2 + dir`).
-Non-manifold vertices are counted from the fans around each point: with every incident edge
-shared by at most two faces, a point with `e` distinct edges and `k` corners has `e − k` open
-fans, so `e − k >= 2` is a bow-tie (two or more sheets meeting at the point). Points on a
-non-manifold edge are that edge's finding. Two *closed* fans meeting at one point (two shells
-touching at a vertex, every edge manifold) leave `e − k` unchanged and are not detected on
-this path; telling them apart needs the fans' connectivity (see `tests`, which check the
-counts against pymeshlab).
+Edges are found by sorting one packed int64 key per half-edge (see `_sort_half_edges`), and
+non-manifold vertices by walking the fans of faces around every point (`_count_fans`):
+exact, including two closed shells touching at a point (the tests check the counts against
+pymeshlab). Points on a non-manifold or inconsistently wound edge, or on a face with a
+repeated vertex, are those defects' findings and are not also counted as non-manifold points.
 """
 
 from __future__ import annotations
@@ -87,7 +84,8 @@ class Elements:
         if count == 0:
             return Elements(0, int(mask.shape[0]))
         first = np.flatnonzero(mask[: _first_window(mask, MAX_SAMPLE_INDICES)])
-        return Elements(count, int(mask.shape[0]), tuple(int(i) for i in first))
+        picked = tuple(int(i) for i in first[:MAX_SAMPLE_INDICES])
+        return Elements(count, int(mask.shape[0]), picked)
 
     def __bool__(self) -> bool:
         return self.count > 0
@@ -133,7 +131,13 @@ class MeshChecks:
     bad_indices: Elements = field(default_factory=Elements)
     """Corners whose point index is outside [0, n_points)."""
     zero_area: Elements = field(default_factory=Elements)
-    """Faces with 3 or more valid corners and no area (collinear or repeated points)."""
+    """Faces with 3 or more valid corners, finite points and no area (collinear points)."""
+    repeated_vertex: Elements = field(default_factory=Elements)
+    """Faces that visit the same point twice in a row (an edge from a point to itself)."""
+    bad_index_faces: Elements = field(default_factory=Elements)
+    """Faces with at least one out-of-range point index."""
+    nonfinite_points: Elements = field(default_factory=Elements)
+    """Points with a NaN or infinite coordinate (their faces are drawn by no renderer)."""
     nonmanifold_edges: EdgeSet = field(default_factory=EdgeSet)
     nonmanifold_vertices: Elements = field(default_factory=Elements)
     winding_flips: EdgeSet = field(default_factory=EdgeSet)
@@ -424,6 +428,16 @@ def _sort_half_edges(
     return _SortedEdges(key, order, shift, corner_bits, span, ok_face)
 
 
+@dataclass
+class _Links:
+    nonmanifold: EdgeSet
+    flips: EdgeSet
+    step: IntArray | None
+    has_prev: BoolArray | None
+    cut: BoolArray
+    ok_face: BoolArray
+
+
 def _edge_facts(
     prepared: _SortedEdges,
     fvi: IntArray,
@@ -434,13 +448,50 @@ def _edge_facts(
     pool: ThreadPoolExecutor | None,
 ) -> tuple[EdgeSet, EdgeSet, BoolArray]:
     """Edges and fans from the sorted half-edges, chunk by chunk (on `pool` when given)."""
+    links = _links(prepared, fvi, counts, k, n_points, columns, pool)
+    return _fan_facts(links, fvi, counts, k, n_points, pool)
+
+
+def _fan_facts(
+    links: _Links,
+    fvi: IntArray,
+    counts: IntArray,
+    k: int | None,
+    n_points: int,
+    pool: ThreadPoolExecutor | None,
+) -> tuple[EdgeSet, EdgeSet, BoolArray]:
+    if links.step is None or links.has_prev is None:
+        return links.nonmanifold, links.flips, np.zeros(n_points, dtype=np.bool_)
+    ok_face = links.ok_face
+    corner_ok = (
+        np.repeat(ok_face, k) if k is not None else np.repeat(ok_face, np.maximum(counts, 0))
+    )
+    fans = _count_fans(fvi, links.step, links.has_prev, corner_ok, n_points, pool, k)
+    cut = links.cut
+    if not bool(np.all(corner_ok)):  # points of faces left out of the fans: not judged
+        cut = cut.copy()
+        cut[fvi[~corner_ok]] = True
+    return links.nonmanifold, links.flips, (fans >= 2) & ~cut
+
+
+def _links(
+    prepared: _SortedEdges,
+    fvi: IntArray,
+    counts: IntArray,
+    k: int | None,
+    n_points: int,
+    columns: IntArray | None,
+    pool: ThreadPoolExecutor | None,
+) -> _Links:
+    """Non-manifold and same-direction edges, and every corner's partner across its next
+    edge, from the sorted half-edges (chunk by chunk, on `pool` when given)."""
     key, order, shift, span = prepared.key, prepared.order, prepared.shift, prepared.span
     corner_bits, ok_face = prepared.corner_bits, prepared.ok_face
     n_corners = fvi.shape[0]
     run = pool.map if pool is not None else map
     m = key.shape[0]
     if m == 0:
-        return EdgeSet(), EdgeSet(), np.zeros(n_points, dtype=np.bool_)
+        return _Links(EdgeSet(), EdgeSet(), None, None, np.zeros(n_points, np.bool_), ok_face)
     eq = np.zeros(m + 2, dtype=np.bool_)  # eq[i]: half-edge i continues i-1's edge
 
     def compare(i: int, key: IntArray = key, eq: BoolArray = eq) -> None:
@@ -509,11 +560,20 @@ def _edge_facts(
     flip_first = [f[3] for f in found if f[2]]
     nonmanifold = EdgeSet(n_nonmanifold, n_edges, named(nm_first))
     flips = EdgeSet(n_flips, n_edges, named(flip_first))
-    corner_ok = (
-        np.repeat(ok_face, k) if k is not None else np.repeat(ok_face, np.maximum(counts, 0))
-    )
-    fans = _count_fans(fvi, step, has_prev, corner_ok, n_points, pool, k)
-    return nonmanifold, flips, (fans >= 2) & ~cut
+    return _Links(nonmanifold, flips, step, has_prev, cut, ok_face)
+
+
+def _sort_and_link(
+    fvi: IntArray,
+    counts: IntArray,
+    face_ok: BoolArray,
+    k: int | None,
+    n_points: int,
+    columns: IntArray | None,
+) -> _Links:
+    """The half of the edge analysis that needs no other thread: sort, then link."""
+    prepared = _sort_half_edges(fvi, counts, face_ok, k, n_points, columns)
+    return _links(prepared, fvi, counts, k, n_points, columns, None)
 
 
 def _count_fans(
@@ -619,9 +679,11 @@ class _Facts:
         if length.size == 0:
             return True
         low, high = float(length.min()), float(length.max())  # NaN propagates into both
-        if low > NORMAL_ZERO_LENGTH and abs(low - 1.0) <= NORMAL_UNIT_TOLERANCE and abs(
-            high - 1.0
-        ) <= NORMAL_UNIT_TOLERANCE:
+        if (
+            low > NORMAL_ZERO_LENGTH
+            and abs(low - 1.0) <= NORMAL_UNIT_TOLERANCE
+            and abs(high - 1.0) <= NORMAL_UNIT_TOLERANCE
+        ):
             self.worst = max(self.worst, abs(low - 1.0), abs(high - 1.0))
             return True
         self._add_slow(length, offset)
@@ -829,11 +891,14 @@ def _smoothing_outliers(
     nxt = first + np.mod(near - first + 1, size)
     prv = first + np.mod(near - first - 1, size)
     g = geometric[face].astype(np.float64)
+    winding = -g if mesh.orientation == "leftHanded" else g  # the angle's sign follows it
     here = pts[fvi[near]]
     with np.errstate(all="ignore"):
         to_next, to_prev = pts[fvi[nxt]] - here, pts[fvi[prv]] - here
         cross = np.cross(to_next, to_prev)
-        angle = np.arctan2(np.einsum("ij,ij->i", cross, g), np.einsum("ij,ij->i", to_next, to_prev))
+        angle = np.arctan2(
+            np.einsum("ij,ij->i", cross, winding), np.einsum("ij,ij->i", to_next, to_prev)
+        )
         area = 0.5 * np.sqrt(np.einsum("ij,ij->i", cross, cross))
     live = alive[face]
     weights = (
@@ -909,8 +974,17 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
     # The edge analysis (a sort) runs beside the face and normals work: numpy releases the
     # GIL in both, and together they are most of the time on a big mesh.
     with ThreadPoolExecutor(max_workers=2) as pool:
-        sorting = pool.submit(_sort_half_edges, safe_fvi, counts, face_ok, k, n_points, columns)
+        # sort and link on the worker while this thread does the faces and the normals
+        linking = pool.submit(_sort_and_link, safe_fvi, counts, face_ok, k, n_points, columns)
         geometric, alive, sound = _face_normals(pts, counts, safe_fvi, k, columns)
+        bad_points: BoolArray | None = None
+        if pts.dtype.kind == "f":
+            bad_points = np.asarray(~np.isfinite(pts).all(axis=1), dtype=np.bool_)
+        face_nonfinite = None
+        if bad_points is not None and bool(np.any(bad_points)):
+            touched = bad_points[safe_fvi].astype(np.float64)
+            face_nonfinite = np.bincount(np.repeat(np.arange(n_faces), np.maximum(counts, 0)),
+                                         weights=touched, minlength=n_faces) > 0  # fmt: skip
         if mesh.orientation == "leftHanded":
             np.negative(geometric, out=geometric)
         alive &= face_ok
@@ -920,15 +994,23 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
         normals = None
         if n is not None and type_error is None:
             normals = _normals_pass(mesh, counts, safe_fvi, k, geometric, sound, orient)
-        nonmanifold, flips, nm_points = _edge_facts(
-            sorting.result(), safe_fvi, counts, k, n_points, columns, pool
-        )
+        links = linking.result()
+        nonmanifold, flips, nm_points = _fan_facts(links, safe_fvi, counts, k, n_points, pool)
     del columns
     checks = MeshChecks(
         mesh=mesh,
         small_faces=Elements.of(small),
         bad_indices=Elements.of(bad_corner) if any_bad else Elements(0, n_corners),
-        zero_area=Elements.of(face_ok & ~alive),
+        zero_area=Elements.of(
+            face_ok & ~alive & links.ok_face
+            if face_nonfinite is None
+            else face_ok & ~alive & links.ok_face & ~face_nonfinite
+        ),
+        repeated_vertex=Elements.of(face_ok & ~links.ok_face),
+        bad_index_faces=Elements.of(face_bad) if any_bad else Elements(0, n_faces),
+        nonfinite_points=(
+            Elements.of(bad_points) if bad_points is not None else Elements(0, n_points)
+        ),
         nonmanifold_edges=nonmanifold,
         nonmanifold_vertices=Elements.of(nm_points),
         winding_flips=flips,
