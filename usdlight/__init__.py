@@ -4,6 +4,7 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
+from usdlight.api import NormalizedScene, lint_stage, normalize
 from usdlight.config import Config, ConfigError, load_config
 from usdlight.findings import Finding, Location, Report, Severity, StageResult
 
@@ -12,12 +13,15 @@ __all__ = [
     "ConfigError",
     "Finding",
     "Location",
+    "NormalizedScene",
     "Report",
     "Severity",
     "StageResult",
     "__version__",
     "lint_path",
+    "lint_stage",
     "load_config",
+    "normalize",
 ]
 
 

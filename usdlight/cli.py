@@ -46,7 +46,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     lint = sub.add_parser("lint", help="check stages and folders of stages")
     lint.add_argument("paths", nargs="+", metavar="PATH", help="stage files or folders")
-    lint.add_argument("--format", choices=["text", "json"], default="text")
+    lint.add_argument(
+        "--format", choices=["text", "json", "sarif", "junit", "github"], default="text"
+    )
     lint.add_argument("--output", metavar="FILE", help="write the report here, not stdout")
     lint.add_argument(
         "--select",
@@ -127,6 +129,20 @@ def _cmd_lint(args: argparse.Namespace) -> int:
     report = lint_paths(args.paths, config, args.time)
     if args.format == "json":
         text = dumps(report.to_dict())
+    elif args.format == "sarif":
+        from usdlight.report.sarif import render_sarif
+
+        text = render_sarif(report)
+    elif args.format == "junit":
+        from usdlight.engine import selected_rules
+        from usdlight.report.junit import render_junit
+
+        ran = [r.code for r in selected_rules(config)]
+        text = render_junit(report, fail_on=config.fail_on, rules=ran)
+    elif args.format == "github":
+        from usdlight.report.github import render_github
+
+        text = render_github(report)
     else:
         colour = args.output is None and sys.stdout.isatty() and "NO_COLOR" not in os.environ
         text = render_text(report, colour=colour, show_clean=args.show_clean)

@@ -260,3 +260,65 @@ def load_config(path: str | Path | None = None, start: str | Path | None = None)
             raise ConfigError(f"{file}: has no [tool.usdlight] table")
         table = data
     return config_from_table(table, str(file))
+
+
+def _json_type(value: Any) -> dict[str, Any]:
+    if isinstance(value, bool):
+        return {"type": "boolean"}
+    if isinstance(value, int):
+        return {"type": "integer"}
+    if isinstance(value, float):
+        return {"type": "number"}
+    if isinstance(value, str):
+        return {"type": "string"}
+    if isinstance(value, list | tuple):
+        return {"type": "array", "items": _json_type(value[0]) if value else {}}
+    return {}
+
+
+def config_schema() -> dict[str, Any]:
+    """The JSON Schema of `[tool.usdlight]`, generated from this module and the rule
+    registry (`schemas/config.schema.json` is this; `pytest --update-golden` rewrites it)."""
+    severities = [s.value for s in Severity]
+    code = {"type": "string", "pattern": "^([Aa][Ll][Ll]|[A-Za-z]{3}[0-9]{0,3})$"}
+    rules: dict[str, Any] = {}
+    for rule in all_rules():
+        props = {}
+        for opt, default in sorted(rule.options.items()):
+            props[opt.replace("_", "-")] = {**_json_type(default), "default": default}
+            props[opt] = props[opt.replace("_", "-")]
+        rules[rule.name] = {
+            "type": "object",
+            "description": f"{rule.code}: {rule.summary}",
+            "properties": dict(sorted(props.items())),
+            "additionalProperties": False,
+        }
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$id": "https://usdlight.dev/schemas/config.schema.json",
+        "title": "usdlight configuration ([tool.usdlight] in pyproject.toml)",
+        "type": "object",
+        "additionalProperties": False,
+        "properties": {
+            "select": {"type": "array", "items": code, "default": ["ALL"]},
+            "ignore": {"type": "array", "items": code, "default": []},
+            "fail-on": {"enum": severities, "default": "error"},
+            "max-findings": {"type": "integer", "minimum": 0, "default": 0},
+            "severity": {
+                "type": "object",
+                "propertyNames": code,
+                "additionalProperties": {"enum": severities},
+            },
+            "per-path-ignores": {
+                "type": "object",
+                "additionalProperties": {"type": "array", "items": code},
+            },
+            "rules": {
+                "type": "object",
+                "properties": rules,
+                "additionalProperties": False,
+            },
+            "render": {"type": "object", "description": "reserved for `usdlight render`"},
+        },
+    }
+

@@ -88,6 +88,10 @@ class StageResult:
     findings: tuple[Finding, ...]
     truncated: bool = False
 
+    def fails(self, fail_on: Severity = Severity.ERROR) -> bool:
+        """True when any finding is at `fail_on` or worse (what blocks a publish)."""
+        return any(f.severity.at_least(fail_on) for f in self.findings)
+
     def to_dict(self) -> dict[str, JSONValue]:
         out: dict[str, JSONValue] = {
             "stage": self.stage,

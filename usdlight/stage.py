@@ -160,6 +160,22 @@ def open_stage(path: str | os.PathLike[str]) -> OpenedStage:
     return OpenedStage(stage=stage, path=given, diagnostics=tuple(comp) + tuple(clean))
 
 
+def wrap_stage(stage: Usd.Stage) -> OpenedStage:
+    """An already open `Usd.Stage` (a publish hook's, a DCC's) as an OpenedStage.
+
+    Its composition errors are collected now; USD diagnostics raised when it was opened are
+    gone. The path is the root layer's file, or its identifier for an anonymous layer."""
+    if not isinstance(stage, Usd.Stage):
+        raise TypeError(f"expected a path or a pxr.Usd.Stage, not {type(stage).__name__}")
+    root = stage.GetRootLayer()
+    real = root.realPath
+    folder = Path(real).parent if real else None
+    with trapped_diagnostics() as diags:
+        comp = _composition_diagnostics(stage, folder)
+    path = real or root.identifier
+    return OpenedStage(stage=stage, path=path, diagnostics=tuple(comp) + tuple(diags))
+
+
 def stage_from_text(text: str, name: str = "memory.usda") -> OpenedStage:
     """Build a stage from `.usda` text held in memory (tests and the Python API).
 

@@ -67,8 +67,7 @@ def render_scene_text(doc: dict[str, Any]) -> str:
         where = light.get("position") or light.get("direction")
         at = f" at {_vec(where)}" if where else ""
         lines.append(
-            f"  light {light['path']} [{light['part']}]: {light['form']} "
-            f"{_vec(light['color'])}{at}"
+            f"  light {light['path']} [{light['part']}]: {light['form']} {_vec(light['color'])}{at}"
         )
     for m in doc["materials"]:
         lines.append(

@@ -1,0 +1,132 @@
+"""The Python API for publish hooks, the config schema, and the pre-commit hook."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from conftest import REPO, SAMPLES, validate
+
+import usdlight
+from usdlight.config import ConfigError, config_from_table, config_schema
+
+SCHEMA = REPO / "schemas" / "config.schema.json"
+
+
+def test_lint_stage_on_a_path_and_on_an_open_stage() -> None:
+    from pxr import Usd
+
+    path = SAMPLES / "mat/bad_out_of_range.usda"
+    by_path = usdlight.lint_stage(str(path))
+    by_stage = usdlight.lint_stage(Usd.Stage.Open(str(path)))
+    assert [f.code for f in by_path.findings] == ["MAT204"] * 3
+    assert [(f.code, f.location.prim) for f in by_stage.findings] == [
+        (f.code, f.location.prim) for f in by_path.findings
+    ]
+    assert not by_path.fails(usdlight.Severity.ERROR)
+    assert by_path.fails(usdlight.Severity.WARNING)
+    assert by_path.to_dict()["stage"] == str(path)
+
+
+def test_lint_stage_never_raises_for_a_bad_file(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.usda"
+    bad.write_text("not usd")
+    (finding,) = usdlight.lint_stage(bad).findings
+    assert finding.code == "STG001"
+    with pytest.raises(FileNotFoundError):
+        usdlight.lint_stage(tmp_path / "missing.usda")
+    with pytest.raises(TypeError):
+        usdlight.lint_stage(42)
+
+
+def test_lint_stage_reads_the_config_above_the_stage(tmp_path: Path) -> None:
+    shutil.copy(SAMPLES / "geo/bad_no_normals.usda", tmp_path / "a.usda")
+    assert [f.code for f in usdlight.lint_stage(tmp_path / "a.usda").findings] == ["GEO306"]
+    (tmp_path / "pyproject.toml").write_text('[tool.usdlight]\nignore = ["GEO306"]\n')
+    assert usdlight.lint_stage(tmp_path / "a.usda").findings == ()
+
+
+def test_normalize_returns_typed_objects() -> None:
+    scene = usdlight.normalize(SAMPLES / "clean/showcase.usda")
+    assert {light.form for light in scene.lights} == {"spot", "directional"}
+    (material,) = scene.materials
+    assert material.path == "/World/Looks/Clay"
+    assert material.kd == pytest.approx((0.8 * 0.96, 0.35 * 0.96, 0.2 * 0.96), rel=1e-6)
+    assert scene.meshes[0].material == "/World/Looks/Clay"
+    validate(scene.to_dict(), "scene")
+
+
+def test_config_schema_is_in_sync(request: pytest.FixtureRequest) -> None:
+    generated = json.dumps(config_schema(), indent=2) + "\n"
+    if request.config.getoption("--update-golden"):
+        SCHEMA.write_text(generated)
+    assert SCHEMA.read_text() == generated, "run pytest --update-golden to regenerate it"
+
+
+@pytest.mark.parametrize(
+    "table",
+    [
+        {"select": ["STG", "lux104"], "fail-on": "warning", "max-findings": 10},
+        {"severity": {"MAT206": "error"}, "per-path-ignores": {"legacy/**": ["STG"]}},
+        {"rules": {"light-approximated": {"min-error": 0.05}}},
+    ],
+)
+def test_valid_configs_pass_the_schema_and_the_loader(table: dict) -> None:
+    validate(table, "config")
+    config_from_table(table)
+
+
+@pytest.mark.parametrize(
+    "table",
+    [
+        {"colour": True},
+        {"fail-on": "fatal"},
+        {"max-findings": -1},
+        {"rules": {"light-approximated": {"nonsense": 1}}},
+        {"rules": {"not-a-rule": {}}},
+    ],
+)
+def test_invalid_configs_fail_the_schema_and_the_loader(table: dict) -> None:
+    from jsonschema import ValidationError
+
+    with pytest.raises(ValidationError):
+        validate(table, "config")
+    with pytest.raises(ConfigError):
+        config_from_table(table)
+
+
+def test_pre_commit_hook_runs_on_usd_files_only(tmp_path: Path) -> None:
+    """The manifest validates, and its entry and file pattern do what the README says in a
+    real git repository (run as a local hook so no network install is needed)."""
+    pytest.importorskip("pre_commit")
+    if shutil.which("git") is None:
+        pytest.skip("git is not installed")
+    env = {**os.environ, "PRE_COMMIT_HOME": str(tmp_path / "cache")}
+    pre_commit = [sys.executable, "-m", "pre_commit"]
+    manifest = REPO / ".pre-commit-hooks.yaml"
+    check = subprocess.run([*pre_commit, "validate-manifest", str(manifest)],
+                           capture_output=True, text=True, env=env)  # fmt: skip
+    assert check.returncode == 0, check.stdout + check.stderr
+
+    import yaml
+
+    (hook,) = yaml.safe_load(manifest.read_text())
+    repo = tmp_path / "assets"
+    repo.mkdir()
+    subprocess.run(["git", "init", "-q"], cwd=repo, check=True)
+    local = {**hook, "language": "system", "entry": f"{sys.executable} -m usdlight lint"}
+    config = {"repos": [{"repo": "local", "hooks": [local]}]}
+    (repo / ".pre-commit-config.yaml").write_text(yaml.safe_dump(config))
+    shutil.copy(SAMPLES / "geo/bad_one_face_flipped.usda", repo / "bad.usda")
+    (repo / "notes.txt").write_text("not a stage")
+    subprocess.run(["git", "add", "."], cwd=repo, check=True)
+    run = subprocess.run([*pre_commit, "run", "--all-files"], cwd=repo, capture_output=True,
+                         text=True, env=env)  # fmt: skip
+    assert run.returncode == 1, run.stdout + run.stderr  # GEO304 is an error
+    assert "GEO304" in run.stdout
+    assert "notes.txt" not in run.stdout
