@@ -12,6 +12,7 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from usdlight import __version__
 
@@ -70,6 +71,23 @@ def build_parser() -> argparse.ArgumentParser:
     lint.add_argument("--config", metavar="FILE", help="pyproject.toml or usdlight.toml to use")
     lint.add_argument("--time", type=_time, metavar="T", help="time code (default: earliest)")
     lint.add_argument("--show-clean", action="store_true", help="list stages without findings")
+    lint.add_argument(
+        "--jobs",
+        type=int,
+        metavar="N",
+        help="worker processes for many stages (default: the machine's cores)",
+    )
+    lint.add_argument(
+        "--timeout",
+        type=float,
+        metavar="SECONDS",
+        help="stop a stage that takes longer (an INT000 finding for it)",
+    )
+    lint.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the batch on a Dask cluster, e.g. tcp://host:8786",
+    )
 
     norm = sub.add_parser("normalize", help="print a stage's normalized lights, materials, meshes")
     norm.add_argument("stage", metavar="STAGE")
@@ -126,7 +144,7 @@ def _cmd_lint(args: argparse.Namespace) -> int:
     from usdlight.report.text import render_text
 
     config = load_config(args.config).with_overrides(args.select, args.ignore, args.fail_on)
-    report = lint_paths(args.paths, config, args.time)
+    report = _lint(args, config, lint_paths)
     if args.format == "json":
         text = dumps(report.to_dict())
     elif args.format == "sarif":
@@ -148,6 +166,35 @@ def _cmd_lint(args: argparse.Namespace) -> int:
         text = render_text(report, colour=colour, show_clean=args.show_clean)
     _write(text, args.output, args.paths)
     return EXIT_FINDINGS if report.fails(config.fail_on) else EXIT_OK
+
+
+def _lint(args: argparse.Namespace, config: Any, lint_paths: Any) -> Any:
+    """In this process for one stage or `--jobs 1`; in worker processes (or on a Dask
+    cluster) for a batch, or whenever a timeout or a scheduler is asked for."""
+    from usdlight.batch import BatchError, default_jobs, lint_batch, tty_progress
+    from usdlight.engine import discover
+
+    jobs = args.jobs if args.jobs is not None else default_jobs()
+    if jobs < 1:
+        raise UsageError("--jobs must be at least 1")
+    if args.timeout is not None and not (args.timeout > 0 and math.isfinite(args.timeout)):
+        raise UsageError("--timeout must be a positive number of seconds")
+    many = len(discover(args.paths)) > 1
+    if args.scheduler is None and args.timeout is None and (jobs == 1 or not many):
+        return lint_paths(args.paths, config, args.time)
+    progress = tty_progress(sys.stderr) if sys.stderr.isatty() else None
+    try:
+        return lint_batch(
+            args.paths,
+            config,
+            args.time,
+            jobs=jobs,
+            timeout=args.timeout,
+            scheduler=args.scheduler,
+            progress=progress,
+        )
+    except BatchError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def _cmd_normalize(args: argparse.Namespace) -> int:
