@@ -429,7 +429,8 @@ def mesh_unused_points(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     )
 
 
-@rule(code="GEO311", name="mesh-normals-wrong-type", target=MeshChecks, severity="error")
+@rule(code="GEO311", name="mesh-normals-wrong-type", target=MeshChecks, severity="error",
+      fixable=True)  # fmt: skip
 def mesh_normals_wrong_type(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     """Normals authored with a type that cannot hold normals (e.g. `int[]`).
 

@@ -1,0 +1,602 @@
+"""usdlight's rules as OpenUSD validators: findings through `pxr.UsdValidation` alone.
+
+Two ways in, one set of validators per process:
+
+* **Explicit** (no environment setup): `usdlight.usd_validation.register()` registers one
+  validator per rule, named `usdlight:<PascalName>` (`usdlight:MeshNormalsNotUnit`).
+* **Lazy plugin**: put `validators/usdlightValidators` on `PXR_PLUGINPATH_NAME` and
+  `validators/` (and usdlight) on `PYTHONPATH`. The registry reads `plugInfo.json` at
+  startup and imports the `usdlightValidators` module the first time one of its validators
+  is asked for. UsdValidation names plugin validators `<plugin name>:<key>`, so these are
+  `usdlightValidators:<PascalName>`. When the plugin is on the path, `register()` registers
+  the task functions under those plugin names instead, so a process never holds both sets
+  (a keyword query would otherwise run every rule twice).
+
+Every validator carries the keywords `usdlight` and `usdlight:<FAMILY>` (`usdlight:GEO`),
+doc = the rule's summary line, and is a **stage** validator: UsdValidation rejects
+`schemaTypes` on stage validators, and usdlight's lights and materials are normalized for
+the whole scene, so a prim task would buy nothing but a second traversal
+(`Validator.Validate(prim)` on these validators returns no errors; validate the stage).
+A stage is read and linted once per validation run: the first usdlight validator to run
+on a stage extracts it and lints every rule, each rule on its own so that a crash is
+charged to that rule; the others take their rule's share. A run ends when every usdlight
+validator has answered for the stage, when one asks a second time, when the stage changes
+(`Usd.Notice.ObjectsChanged`) or when its Python object goes away. A time range of one
+time code lints at that time; any other range (the default) lints usdlight's default
+time (the default value, else the first sample).
+
+Errors: name = rule code, type Error / Warn / Info from the finding's severity (after the
+overrides of the `[tool.usdlight]` found above the root layer's file, or the working
+directory's for an in-memory stage), one site = the finding's property, else its prim,
+else the stage (with the finding's layer when it is one of the stage's layers), message =
+the finding's message. The identifier is `usdlight:MeshNormalsNotUnit.GEO301` (explicit)
+or `usdlightValidators:MeshNormalsNotUnit.GEO301` (plugin).
+
+Never silent: UsdValidation re-raises a Python task's exception at the Python caller (one
+raising validator makes `ValidationContext.Validate` raise and lose every other validator's
+errors) and C++ callers get a Tf error and no errors. So nothing escapes a task here: a rule
+that raises, and a stage that cannot be read, come back as `INT000` errors of the
+validator(s) concerned; an invalid `[tool.usdlight]` comes back as a `ConfigError` error.
+Two rules have no validator: STG001 (UsdValidation only ever sees a stage that opened) and
+INT000 itself (reported by each validator under its own name).
+
+Fixers (usd-core >= 26.11 has Python fixers): the validators of the codes `usdlight fix`
+repairs (`usdlight.fix.FIXABLE`) carry a `RepairNormals` fixer for their error. It authors
+`usdlight.scene.repair.repair_normals` on the mesh into the **edit target it is given**
+(normally `stage.GetEditTarget()`): `primvars:normals` (which wins over `normals`) with its
+interpolation, and a blocked `primvars:normals:indices` when the normals were indexed. One
+application repairs everything `repair_normals` finds on that mesh (as `usdlight fix`
+does). It refuses instance proxies, time-sampled normals, edit targets outside the stage's
+local layer stack and edit targets weaker than the layer holding the normals. Note that
+`ValidationFixer.ApplyFix` in 26.11 **saves the edit target's layer** after a successful
+fix: target an override layer (a file that sublayers the asset, as `usdlight fix` writes)
+to keep the asset untouched; with an anonymous layer the edit is made and the save raises.
+
+`python -m usdlight.usd_validation` rewrites `validators/usdlightValidators/plugInfo.json`
+(`--check` only compares).
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import dataclasses
+import json
+import math
+import sys
+import threading
+import weakref
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from pxr import Sdf, Tf, Usd, UsdGeom, UsdValidation, Vt
+
+from usdlight.config import Config, ConfigError, load_config
+from usdlight.engine import lint_scene, selected_rules
+from usdlight.findings import Finding, Location, Severity
+from usdlight.fix import FIXABLE
+from usdlight.rules import Rule, all_rules, get
+from usdlight.rules.base import RuleContext
+from usdlight.rules.internal import RuleCrash
+from usdlight.scene.model import StageFailure
+
+PREFIX = "usdlight"
+"""Explicit validators are `usdlight:<PascalName>`."""
+PLUGIN_NAME = "usdlightValidators"
+"""The plugin's "Name" (and module): its validators are `usdlightValidators:<PascalName>`."""
+KEYWORD = "usdlight"
+"""The keyword every usdlight validator has: `ValidationContext(keywords=["usdlight"])`."""
+FIXER_NAME = "RepairNormals"
+CONFIG_ERROR = "ConfigError"
+"""The error name for an invalid `[tool.usdlight]` (the rules did not run)."""
+PLUGIN_INFO = Path(__file__).resolve().parent.parent / "validators" / PLUGIN_NAME / "plugInfo.json"
+
+_NOT_VALIDATED = (StageFailure, RuleCrash)
+"""Record types UsdValidation never produces: a stage that did not open, a rule crash."""
+
+_ERROR_TYPES = {
+    Severity.ERROR: UsdValidation.ValidationErrorType.Error,
+    Severity.WARNING: UsdValidation.ValidationErrorType.Warn,
+    Severity.INFO: UsdValidation.ValidationErrorType.Info,
+}
+
+
+# --------------------------------------------------------------------------------------
+# names and metadata
+
+
+def validated_rules() -> tuple[Rule, ...]:
+    """The rules that get a validator (every rule but STG001 and INT000), sorted by code."""
+    return tuple(r for r in all_rules() if r.target not in _NOT_VALIDATED)
+
+
+def validator_name(rule: Rule) -> str:
+    """`usdlight:MeshNormalsNotUnit`: the explicit validator's name."""
+    return f"{PREFIX}:{rule.pascal_name}"
+
+
+def plugin_validator_name(rule: Rule) -> str:
+    """`usdlightValidators:MeshNormalsNotUnit`: the name the plugin's plugInfo.json gives."""
+    return f"{PLUGIN_NAME}:{rule.pascal_name}"
+
+
+def keywords(rule: Rule) -> list[str]:
+    """`["usdlight", "usdlight:GEO"]`."""
+    return [KEYWORD, f"{KEYWORD}:{rule.family}"]
+
+
+def validator_doc(rule: Rule) -> str:
+    """The rule's summary line (UsdValidation rejects plugin validators with an empty doc)."""
+    return rule.summary or f"{rule.code} {rule.name}"
+
+
+def plugin_info() -> dict[str, Any]:
+    """The plugInfo.json of the `usdlightValidators` plugin, as data.
+
+    A Python plugin needs only "Type", "Name" (the module imported on first use) and
+    "Info"; no "Root", "LibraryPath" or "ResourcePath". The plugin-wide "keywords" are
+    added to every validator's own, giving the same keywords as explicit registration.
+    """
+    validators: dict[str, Any] = {"keywords": [KEYWORD]}
+    for rule in validated_rules():
+        validators[rule.pascal_name] = {
+            "doc": validator_doc(rule),
+            "keywords": keywords(rule)[1:],
+        }
+    return {
+        "Plugins": [{"Info": {"Validators": validators}, "Name": PLUGIN_NAME, "Type": "python"}]
+    }
+
+
+def plugin_info_text() -> str:
+    """plugInfo.json as written: sorted keys, 4-space indent, final newline."""
+    return json.dumps(plugin_info(), indent=4, sort_keys=True, ensure_ascii=False) + "\n"
+
+
+# --------------------------------------------------------------------------------------
+# registration
+
+_register_lock = threading.Lock()
+
+
+def register() -> list[str]:
+    """Register every usdlight validator (idempotent) and return their names.
+
+    Without the plugin on `PXR_PLUGINPATH_NAME` the names are `usdlight:<PascalName>`;
+    with it, the plugin's `usdlightValidators:<PascalName>` (so keyword queries never
+    find two validators for one rule). A rule the plugInfo.json does not declare (an
+    out-of-date file) is registered explicitly rather than dropped.
+    """
+    registry = UsdValidation.ValidationRegistry()
+    declared = {str(m.name) for m in registry.GetValidatorMetadataForPlugin(PLUGIN_NAME)}
+    names: list[str] = []
+    with _register_lock:
+        for rule in validated_rules():
+            plugin_name = plugin_validator_name(rule)
+            task, fixers = _stage_task(rule.code), _fixers(rule.code)
+            if plugin_name in declared:
+                if not registry.HasValidator(plugin_name):
+                    registry.RegisterPluginStageValidator(plugin_name, task, fixers=fixers)
+                names.append(plugin_name)
+                continue
+            name = validator_name(rule)
+            if not registry.HasValidator(name):
+                metadata = UsdValidation.ValidatorMetadata(
+                    name=name, keywords=keywords(rule), doc=validator_doc(rule)
+                )
+                registry.RegisterStageValidator(metadata, task, fixers=fixers)
+            names.append(name)
+    return names
+
+
+def register_plugin_validators() -> list[str]:
+    """What `validators/usdlightValidators/__init__.py` calls when UsdValidation imports it:
+    the task functions for the plugin's declared validators (same as `register()`)."""
+    return register()
+
+
+# --------------------------------------------------------------------------------------
+# one lint per stage and run
+
+
+@dataclasses.dataclass(frozen=True)
+class _Outcome:
+    """A stage's findings by rule code, or the one problem that stopped every rule."""
+
+    findings: dict[str, tuple[Finding, ...]]
+    problem: tuple[str, str] | None = None
+    """(error name, message) reported by every validator: INT000 or ConfigError."""
+
+
+@dataclasses.dataclass
+class _Run:
+    stage: weakref.ref[Any]
+    """The stage's Python object: a run is only ever reused for that very object."""
+    served: set[str] = dataclasses.field(default_factory=set)
+    outcome: _Outcome | None = None
+    listeners: list[Any] = dataclasses.field(default_factory=list)
+    on_change: Callable[[Any, Any], None] | None = None
+    """Held here: Tf notice listeners keep only a weak reference to their callback."""
+
+
+_RunKey = tuple[int, float | None]
+_MAX_RUNS = 8
+"""Runs kept at once (a run holds findings only, never the stage or its scene)."""
+_runs: collections.OrderedDict[_RunKey, _Run] = collections.OrderedDict()
+_runs_lock = threading.RLock()
+_lint_lock = threading.RLock()
+"""One lint at a time: Python tasks are GIL-bound anyway, and the normalizers' memo is
+per thread, so the rules of one stage are all run on the thread that read it."""
+
+
+def _end_run(key: _RunKey, run: _Run) -> list[Any]:
+    """Forget `run`; returns its listeners, to revoke outside `_runs_lock`."""
+    with _runs_lock:
+        if _runs.get(key) is run:
+            del _runs[key]
+        listeners, run.listeners = run.listeners, []
+    return listeners
+
+
+def _revoke(listeners: Sequence[Any]) -> None:
+    for listener in listeners:
+        listener.Revoke()
+
+
+def _ender(key: _RunKey, run: _Run) -> Callable[..., None]:
+    def end(*_: Any) -> None:
+        _revoke(_end_run(key, run))
+
+    return end
+
+
+def _current(key: _RunKey, stage: Any) -> _Run | None:
+    run = _runs.get(key)
+    if run is None or run.stage() is not stage or getattr(stage, "expired", False):
+        return None
+    return run
+
+
+def _outcome_for(stage: Any, time: float | None, code: str) -> _Outcome:
+    """The run's outcome for `stage` at `time`, linting the stage if this run has not.
+
+    Runs are keyed by the stage's Python object (pxr gives one object per stage while it
+    lives), held weakly: identifiers of anonymous layers are addresses, and are reused.
+    """
+    key: _RunKey = (id(stage), time)
+    stale: list[Any] = []
+    with _runs_lock:
+        run = _current(key, stage)
+        fresh = run is None or code in run.served
+        if fresh:
+            if key in _runs:
+                stale += _end_run(key, _runs[key])
+            run = _Run(stage=weakref.ref(stage))
+            run.on_change = _ender(key, run)
+            run.stage = weakref.ref(stage, run.on_change)  # ends the run when the object dies
+            _runs[key] = run
+            while len(_runs) > _MAX_RUNS:
+                stale += _end_run(*next(iter(_runs.items())))
+        else:
+            _runs.move_to_end(key)
+        assert run is not None
+        run.served.add(code)
+        done = run.served >= {r.code for r in validated_rules()}
+    if done:
+        stale += _end_run(key, run)  # every validator has had its answer
+    elif fresh and run.on_change is not None:
+        listeners = [
+            Tf.Notice.Register(Usd.Notice.ObjectsChanged, run.on_change, stage),
+            Tf.Notice.Register(Usd.Notice.StageContentsChanged, run.on_change, stage),
+        ]
+        with _runs_lock:
+            if _runs.get(key) is run:
+                run.listeners += listeners
+            else:
+                stale += listeners  # the run ended meanwhile
+    _revoke(stale)
+    with _lint_lock:
+        if run.outcome is None:
+            run.outcome = _lint(stage, time)
+        return run.outcome
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def _crash(code: str, exc: BaseException, location: Location) -> Finding:
+    """The INT000 finding for `code` (a rule code, or `extract`) having raised `exc`."""
+    internal = get("INT000")
+    if internal is None:  # pragma: no cover - the rule is always registered
+        raise RuntimeError("the INT000 rule is not registered") from exc
+    crash = RuleCrash(rule_code=code, error=_one_line(exc), location=location)
+    return next(iter(internal.fn(crash, RuleContext(internal, {}))))
+
+
+def _config_for(path: str, anonymous: bool) -> Config:
+    """`[tool.usdlight]` above the stage file (the working directory for in-memory stages)."""
+    if anonymous:
+        return load_config()
+    return load_config(start=Path(path).resolve().parent)
+
+
+def _lint(stage: Any, time: float | None) -> _Outcome:
+    """Every validated rule's findings on `stage`, each rule linted on its own."""
+    from usdlight.scene.extract import scene_from_stage
+    from usdlight.stage import wrap_stage
+
+    path = ""
+    try:
+        opened = wrap_stage(stage)
+        path = opened.path
+        config = _config_for(path, bool(stage.GetRootLayer().anonymous))
+        scene = scene_from_stage(opened, time)
+    except ConfigError as exc:
+        return _Outcome({}, (CONFIG_ERROR, " ".join(str(exc).split())))
+    except Exception as exc:
+        crash = _crash("extract", exc, Location(layer=path or None))
+        return _Outcome({}, (crash.code, crash.message))
+    selected = {r.code for r in selected_rules(config, path)}
+    findings: dict[str, tuple[Finding, ...]] = {}
+    for rule in validated_rules():
+        if rule.code not in selected:
+            continue
+        only = dataclasses.replace(config, select=(rule.code,), max_findings=0)
+        try:
+            findings[rule.code] = lint_scene(scene, only).findings
+        except Exception as exc:  # the engine itself failed: still never silent
+            findings[rule.code] = (_crash(rule.code, exc, scene.stage.location()),)
+    return _Outcome(findings)
+
+
+# --------------------------------------------------------------------------------------
+# findings -> ValidationErrors
+
+
+def _time_of(time_range: Any) -> float | None:
+    """The one time a range names (`ValidationTimeRange(Usd.TimeCode(t))`), else None:
+    usdlight lints one time, the default value else the first sample (`--time` unset)."""
+    interval = time_range.GetInterval()
+    if interval.isEmpty:
+        return None
+    low, high = float(interval.min), float(interval.max)
+    return low if low == high and math.isfinite(low) else None
+
+
+class _Sites:
+    """ValidationErrorSites for findings' locations on one stage."""
+
+    def __init__(self, stage: Any) -> None:
+        self.stage = stage
+        self._layers: dict[str, Any] | None = None
+
+    def _layer(self, label: str | None) -> Any:
+        if label is None:
+            return None
+        if self._layers is None:
+            from usdlight.stage import layer_label
+
+            root = self.stage.GetRootLayer()
+            folder = None if root.anonymous else Path(root.realPath or root.identifier).parent
+            self._layers = {}
+            for layer in self.stage.GetUsedLayers():
+                name = layer_label(layer, folder)
+                if name is not None:
+                    self._layers.setdefault(name, layer)
+        return self._layers.get(label)
+
+    def site(self, location: Location) -> Any:
+        path = Sdf.Path.absoluteRootPath
+        if location.prim and Sdf.Path.IsValidPathString(location.prim):
+            path = Sdf.Path(location.prim)
+            if location.property and Sdf.Path.IsValidNamespacedIdentifier(location.property):
+                path = path.AppendProperty(location.property)
+        layer = self._layer(location.layer)
+        if layer is None:
+            return UsdValidation.ValidationErrorSite(self.stage, path)
+        return UsdValidation.ValidationErrorSite(self.stage, path, layer)
+
+
+def _errors(stage: Any, findings: Sequence[Finding]) -> list[Any]:
+    sites = _Sites(stage)
+    return [
+        UsdValidation.ValidationError(
+            f.code, _ERROR_TYPES[f.severity], [sites.site(f.location)], f.message
+        )
+        for f in findings
+    ]
+
+
+def _problem_error(stage: Any, name: str, message: str) -> Any:
+    try:
+        sites = [UsdValidation.ValidationErrorSite(stage, Sdf.Path.absoluteRootPath)]
+    except Exception:
+        sites = []
+    return UsdValidation.ValidationError(
+        name, UsdValidation.ValidationErrorType.Error, sites, message
+    )
+
+
+def _stage_task(code: str) -> Callable[[Any, Any], list[Any]]:
+    """The stage task of rule `code`. It never raises (see the module docs)."""
+
+    def task(stage: Any, time_range: Any) -> list[Any]:
+        try:
+            outcome = _outcome_for(stage, _time_of(time_range), code)
+            if outcome.problem is not None:
+                return [_problem_error(stage, *outcome.problem)]
+            return _errors(stage, outcome.findings.get(code, ()))
+        except Exception as exc:
+            crash = _crash(code, exc, Location())
+            return [_problem_error(stage, crash.code, crash.message)]
+
+    task.__name__ = task.__qualname__ = f"usdlight_{code}"
+    return task
+
+
+# --------------------------------------------------------------------------------------
+# fixers
+
+
+@dataclasses.dataclass(frozen=True)
+class _Plan:
+    prim: Any
+    layer: Any
+    spec_path: Any
+    repair: Any  # usdlight.scene.repair.NormalsRepair
+
+
+def _site_prim_path(error: Any) -> tuple[Any, Any] | None:
+    """(stage, prim path) of the error's first site on a stage."""
+    for site in error.GetSites():
+        stage = site.GetStage()
+        if not stage:
+            continue
+        if site.IsPrim():
+            return stage, site.GetPrim().GetPath()
+        path = site.GetProperty().GetPath()
+        if path.IsPropertyPath():
+            return stage, path.GetPrimPath()
+    return None
+
+
+def _has_value(spec: Any) -> bool:
+    return bool(spec.HasDefaultValue() or spec.layer.GetNumTimeSamplesForPath(spec.path))
+
+
+def _target_wins(stage: Any, prim: Any, layer: Any, names: Sequence[str]) -> bool:
+    """Whether opinions authored in `layer` win over the strongest existing ones."""
+    stack = list(stage.GetLayerStack(True))  # strongest first
+    index = stack.index(layer)
+    for name in names:
+        attr = prim.GetAttribute(name)
+        if not attr:
+            continue
+        for spec in attr.GetPropertyStack(Usd.TimeCode.Default()):
+            if not _has_value(spec):
+                continue
+            if spec.layer in stack and stack.index(spec.layer) < index:
+                return False
+            break  # only the strongest opinion with a value matters
+    return True
+
+
+def _plan(error: Any, edit_target: Any, time_code: Any) -> _Plan | None:
+    """What RepairNormals would author for `error`, or None when it cannot."""
+    from usdlight.scene.extract import _Context, mesh_from_prim
+    from usdlight.scene.mesh_checks import check_mesh
+    from usdlight.scene.repair import repair_normals
+
+    name = str(error.GetName())
+    where = _site_prim_path(error)
+    if name not in FIXABLE or where is None or not edit_target.IsValid():
+        return None
+    stage, prim_path = where
+    prim = stage.GetPrimAtPath(prim_path)
+    layer = edit_target.GetLayer()
+    if not prim or not prim.IsA(UsdGeom.Mesh) or prim.IsInstanceProxy():
+        return None
+    if not stage.HasLocalLayer(layer):
+        return None
+    primvar = UsdGeom.PrimvarsAPI(prim).GetPrimvar("normals")
+    for attr in (primvar.GetAttr() if primvar else None, UsdGeom.Mesh(prim).GetNormalsAttr()):
+        if attr and attr.ValueMightBeTimeVarying():
+            return None  # the fix writes one value, as `usdlight fix` does
+    time = None if time_code.IsDefault() else float(time_code.GetValue())
+    root = stage.GetRootLayer()
+    folder = None if root.anonymous else Path(root.realPath or root.identifier).parent
+    mesh = mesh_from_prim(prim, _Context(stage, time, folder))
+    repair = repair_normals(mesh, check_mesh(mesh))
+    if repair is None or name not in repair.codes:
+        return None
+    names = ["primvars:normals"] + (["primvars:normals:indices"] if repair.replaces_indices else [])
+    if not _target_wins(stage, prim, layer, names):
+        return None
+    return _Plan(prim, layer, edit_target.MapToSpecPath(prim.GetPath()), repair)
+
+
+def _can_fix(error: Any, edit_target: Any, time_code: Any) -> bool:
+    return _plan(error, edit_target, time_code) is not None
+
+
+def _fix(error: Any, edit_target: Any, time_code: Any) -> bool:
+    plan = _plan(error, edit_target, time_code)
+    if plan is None:
+        return False
+    normal3f = Sdf.ValueTypeNames.Normal3fArray
+    with Sdf.ChangeBlock():
+        spec = plan.layer.GetPrimAtPath(plan.spec_path) or Sdf.CreatePrimInLayer(
+            plan.layer, plan.spec_path
+        )
+        attrs = spec.attributes
+        normals = attrs.get("primvars:normals")
+        if normals is not None and normals.typeName.type != normal3f.type:
+            spec.RemoveProperty(normals)  # a wrong-typed spec here (GEO311): replace it
+            normals = None
+        if normals is None:
+            normals = Sdf.AttributeSpec(spec, "primvars:normals", normal3f)
+        normals.default = Vt.Vec3fArray.FromNumpy(plan.repair.values)
+        normals.SetInfo("interpolation", plan.repair.interpolation)
+        if plan.repair.replaces_indices:
+            key = "primvars:normals:indices"
+            indices = attrs.get(key)
+            if indices is None:
+                indices = Sdf.AttributeSpec(spec, key, Sdf.ValueTypeNames.IntArray)
+            indices.default = Sdf.ValueBlock()
+    return True
+
+
+def _fixers(code: str) -> list[Any]:
+    if code not in FIXABLE:
+        return []
+    return [
+        UsdValidation.ValidationFixer(
+            name=FIXER_NAME,
+            description=(
+                "Author repaired normals (usdlight.scene.repair) on the mesh into the edit "
+                "target: primvars:normals and its interpolation, indices blocked when indexed. "
+                "UsdValidation saves the edit target's layer after the fix."
+            ),
+            fixerImplFn=_fix,
+            canApplyFn=_can_fix,
+            keywords=[KEYWORD],
+            errorName=code,
+        )
+    ]
+
+
+# --------------------------------------------------------------------------------------
+# plugInfo.json
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Write (or `--check`) validators/usdlightValidators/plugInfo.json. Exit 1 when stale."""
+    parser = argparse.ArgumentParser(
+        prog="python -m usdlight.usd_validation",
+        description="Regenerate the usdlightValidators UsdValidation plugin's plugInfo.json.",
+    )
+    parser.add_argument("--output", type=Path, default=PLUGIN_INFO, help="file to write")
+    parser.add_argument(
+        "--check", action="store_true", help="only compare; exit 1 if the file is out of date"
+    )
+    args = parser.parse_args(argv)
+    text = plugin_info_text()
+    output: Path = args.output
+    current = output.read_text(encoding="utf-8") if output.is_file() else None
+    if args.check:
+        if current != text:
+            sys.stderr.write(f"{output} is out of date: run python -m usdlight.usd_validation\n")
+            return 1
+        return 0
+    if current != text:
+        output.parent.mkdir(parents=True, exist_ok=True)
+        output.write_text(text, encoding="utf-8")
+        sys.stderr.write(f"wrote {output}\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
