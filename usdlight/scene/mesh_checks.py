@@ -337,20 +337,6 @@ class _SortedEdges:
     ok_face: BoolArray
 
 
-def _edges(
-    fvi: IntArray,
-    counts: IntArray,
-    face_ok: BoolArray,
-    k: int | None,
-    n_points: int,
-    columns: IntArray | None,
-    pool: ThreadPoolExecutor | None = None,
-) -> tuple[EdgeSet, EdgeSet, BoolArray]:
-    """`_sort_half_edges` then `_edge_facts` (see them)."""
-    prepared = _sort_half_edges(fvi, counts, face_ok, k, n_points, columns)
-    return _edge_facts(prepared, fvi, counts, k, n_points, columns, pool)
-
-
 def _sort_half_edges(
     fvi: IntArray,
     counts: IntArray,
@@ -436,20 +422,6 @@ class _Links:
     has_prev: BoolArray | None
     cut: BoolArray
     ok_face: BoolArray
-
-
-def _edge_facts(
-    prepared: _SortedEdges,
-    fvi: IntArray,
-    counts: IntArray,
-    k: int | None,
-    n_points: int,
-    columns: IntArray | None,
-    pool: ThreadPoolExecutor | None,
-) -> tuple[EdgeSet, EdgeSet, BoolArray]:
-    """Edges and fans from the sorted half-edges, chunk by chunk (on `pool` when given)."""
-    links = _links(prepared, fvi, counts, k, n_points, columns, pool)
-    return _fan_facts(links, fvi, counts, k, n_points, pool)
 
 
 def _fan_facts(
