@@ -111,6 +111,27 @@ def build_parser() -> argparse.ArgumentParser:
         help="only these of GEO301,GEO302,GEO303,GEO304,GEO311 (default: all)",
     )
 
+    ren = sub.add_parser("render", help="render previews and the exact reference of a stage")
+    ren.add_argument("stage", metavar="STAGE")
+    ren.add_argument("--output", required=True, metavar="FOLDER", help="where images go")
+    ren.add_argument(
+        "--mode",
+        action="append",
+        choices=["flat", "gouraud", "phong", "reference", "all"],
+        help="shading mode (repeatable; default: all)",
+    )
+    ren.add_argument("--size", default="512x512", metavar="WxH", help="image size (512x512)")
+    ren.add_argument("--camera", metavar="PATH", help="a UsdGeomCamera (default: frame bounds)")
+    ren.add_argument("--time", type=_time, metavar="T", help="time code (default: earliest)")
+    ren.add_argument("--specular", choices=["phong", "blinn"], default="phong")
+    ren.add_argument(
+        "--lecture-exact",
+        action="store_true",
+        help="k_s as is (default: energy-normalized, (p+2)/2)",
+    )
+    ren.add_argument("--exr", action="store_true", help="also write linear EXR images")
+    ren.add_argument("--view", choices=["un-tone-mapped", "tone-mapped"], default="un-tone-mapped")
+
     sub.add_parser("rules", help="list every rule")
     one = sub.add_parser("rule", help="show one rule's documentation")
     one.add_argument("code", metavar="CODE")
@@ -257,8 +278,51 @@ def _cmd_fix(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise UsageError(f"--size {text}: expected WIDTHxHEIGHT, e.g. 512x512") from None
+    if not (1 <= w <= 16384 and 1 <= h <= 16384):
+        raise UsageError(f"--size {text}: each side must be between 1 and 16384")
+    return w, h
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    from usdlight.render.run import MODES, render_stage
+    from usdlight.stage import StageOpenError
+
+    width, height = _size(args.size)
+    asked = args.mode or ["all"]
+    modes = MODES if "all" in asked else tuple(dict.fromkeys(asked))
+    out = Path(args.output).resolve()
+    if out == Path(args.stage).resolve():
+        raise UsageError(f"--output {args.output} is the stage itself")
+    try:
+        result = render_stage(
+            args.stage,
+            args.output,
+            modes,
+            width=width,
+            height=height,
+            camera=args.camera,
+            time=args.time,
+            specular=args.specular,
+            energy_normalized=not args.lecture_exact,
+            exr=args.exr,
+            view=args.view,
+        )
+    except StageOpenError as exc:
+        raise UsageError(f"{exc.path}: cannot be opened as a USD stage: {exc.reason}") from None
+    except ValueError as exc:  # an unknown camera path, ...
+        raise UsageError(" ".join(str(exc).split())) from None
+    sys.stdout.write(result.summary())
+    return EXIT_OK
+
+
 _COMMANDS = {
     "lint": _cmd_lint,
+    "render": _cmd_render,
     "normalize": _cmd_normalize,
     "fix": _cmd_fix,
     "rules": _cmd_rules,

@@ -321,4 +321,3 @@ def config_schema() -> dict[str, Any]:
             "render": {"type": "object", "description": "reserved for `usdlight render`"},
         },
     }
-

@@ -169,9 +169,7 @@ def _binding(prim: Usd.Prim) -> BindingRecord | None:
     Collections, `bindMaterialAs` strength and bindings on prims without MaterialBindingAPI
     are all resolved by USD itself (it warns about the last; the warning is trapped).
     """
-    material, rel = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial(
-        UsdShade.Tokens.preview
-    )
+    material, rel = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial(UsdShade.Tokens.preview)
     if not rel:
         return None
     name = str(rel.GetName())

@@ -1,0 +1,359 @@
+"""Cameras: a UsdGeomCamera or a framing of the bounds -> VTK's camera model. Pure numpy.
+
+VTK's model (`vtkCamera`) is what `usdlight.shading.scene.Camera` holds: position, focal
+point, view-up, a *vertical* view angle (the image aspect comes from the viewport), a window
+centre (off-axis shift in units of half the window), near/far, or an orthographic parallel
+scale (half the image height). `view_matrix`, `projection_matrix`, `project` and
+`pixel_rays` reproduce vtkCamera's transforms (`ComputeViewTransform`,
+`GetCompositeProjectionTransformMatrix(aspect, -1, 1)`) exactly, so the exact reference and
+the VTK previews agree to the pixel (tests project with vtkCamera and compare).
+
+From a UsdGeomCamera, as GfCamera::GetFrustum and CameraUtilConformWindow do (RENDERING.md):
+
+* the aperture window is ``[-H/2, H/2] x [-V/2, V/2]`` shifted by the aperture offsets,
+  divided by the focal length (perspective; apertures and focal length share units) or
+  scaled by GfCamera's aperture unit, 0.1 (orthographic: apertures in tenths of a scene
+  unit);
+* it is conformed to the image aspect with USD's default policy, `CameraUtilFit` (expand:
+  keep the window's width when it is wider than the image, else its height, and grow the
+  other side about the window's centre);
+* vertical view angle ``2·atan(half height)``, offsets -> window centre, clipping range ->
+  near/far, and the frame from the world matrix (row-vector convention): position = the
+  translation row, the camera looks down ``−Z`` (``−M[2, :3]``) with ``+Y`` (``M[1, :3]``)
+  up; scale and shear are dropped, like GfFrustum's ``SetPositionAndRotationFromMatrix``.
+
+Image convention everywhere: pixel (row j, column i) has its centre at
+``x = i + 0.5, y = j + 0.5`` with row 0 at the **top** of the image.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Final
+
+import numpy as np
+import numpy.typing as npt
+
+from usdlight.scene.arrays import FloatArray
+from usdlight.scene.model import CameraRecord
+from usdlight.shading.scene import Camera
+
+__all__ = [
+    "APERTURE_UNIT",
+    "auto_camera",
+    "camera_frame",
+    "camera_from_record",
+    "configure_vtk_camera",
+    "conform_window_fit",
+    "pixel_rays",
+    "project",
+    "projection_matrix",
+    "view_matrix",
+]
+
+APERTURE_UNIT: Final = 0.1
+"""GfCamera: apertures of an orthographic camera are in tenths of a scene unit."""
+USD_FALLBACKS: Final = {
+    "focal_length": 50.0,
+    "horizontal_aperture": 20.955,
+    "vertical_aperture": 15.2908,
+}
+"""UsdGeomCamera's schema fallbacks, used for non-positive or non-finite values."""
+AUTO_VIEW_ANGLE_DEG: Final = 30.0
+"""Vertical field of view of `auto_camera` (a 50 mm lens on a 24 mm-high sensor is 27°)."""
+AUTO_AZIMUTH_DEG: Final = 30.0
+AUTO_ELEVATION_DEG: Final = 20.0
+"""`auto_camera` looks at the bounds from 30° to the side and 20° above (a product shot)."""
+AUTO_MARGIN: Final = 1.1
+"""`auto_camera` frames the bounding sphere with 10 % to spare on its tighter side."""
+
+
+def _unit3(v: npt.ArrayLike) -> FloatArray | None:
+    a = np.asarray(v, dtype=np.float64).reshape(3)
+    length = float(np.linalg.norm(a)) if np.all(np.isfinite(a)) else 0.0
+    if not length > 0.0:
+        return None
+    out: FloatArray = a / length
+    return out
+
+
+def _tuple3(v: FloatArray) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+def _positive(value: float, fallback: float) -> float:
+    return value if math.isfinite(value) and value > 0.0 else fallback
+
+
+def _clip_range(near: float, far: float) -> tuple[float, float]:
+    if not (math.isfinite(near) and near > 0.0):
+        near = 1e-3 if not (math.isfinite(far) and far > 0.0) else far * 1e-6
+    if not (math.isfinite(far) and far > near):
+        far = near * 1e6
+    return near, far
+
+
+def _frame_from_matrix(m: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Position, unit forward (−Z) and unit up (+Y, orthogonalized) of a row-vector matrix."""
+    mat = np.asarray(m, dtype=np.float64).reshape(4, 4)
+    position = mat[3, :3].copy()
+    if not np.all(np.isfinite(position)):
+        position = np.zeros(3)
+    forward = _unit3(-mat[2, :3])
+    if forward is None:
+        forward = np.array([0.0, 0.0, -1.0])
+    up_raw = mat[1, :3] - float(np.dot(mat[1, :3], forward)) * forward
+    up = _unit3(up_raw)
+    if up is None:
+        up = _any_perpendicular(forward)
+    return position, forward, up
+
+
+def _any_perpendicular(d: FloatArray) -> FloatArray:
+    helper = np.array([0.0, 1.0, 0.0]) if abs(d[1]) < 0.9 else np.array([0.0, 0.0, 1.0])
+    u = helper - float(np.dot(helper, d)) * d
+    out: FloatArray = u / np.linalg.norm(u)
+    return out
+
+
+def conform_window_fit(half_w: float, half_h: float, aspect: float) -> tuple[float, float]:
+    """CameraUtilConformWindow with CameraUtilFit: the half extents of the window grown
+    in one direction to the image aspect `aspect` (width / height)."""
+    if half_w / half_h > aspect:
+        return half_w, half_w / aspect  # MatchHorizontally: keep the width
+    return half_h * aspect, half_h  # MatchVertically: keep the height
+
+
+def camera_from_record(record: CameraRecord, width: int, height: int) -> Camera:
+    """The VTK camera that shows what `record` shows in a `width` x `height` image.
+
+    Non-positive or non-finite focal length / apertures use UsdGeomCamera's fallbacks; an
+    unusable clipping range becomes a positive one (see the module docs for the mapping).
+    """
+    aspect = float(width) / float(height)
+    focal = _positive(record.focal_length, USD_FALLBACKS["focal_length"])
+    h_ap = _positive(record.horizontal_aperture, USD_FALLBACKS["horizontal_aperture"])
+    v_ap = _positive(record.vertical_aperture, USD_FALLBACKS["vertical_aperture"])
+    off_h = record.horizontal_aperture_offset
+    off_v = record.vertical_aperture_offset
+    off_h = off_h if math.isfinite(off_h) else 0.0
+    off_v = off_v if math.isfinite(off_v) else 0.0
+    orthographic = record.projection == "orthographic"
+    scale = APERTURE_UNIT if orthographic else 1.0 / focal
+    half_w, half_h = conform_window_fit(h_ap / 2.0 * scale, v_ap / 2.0 * scale, aspect)
+    center = (off_h * scale / half_w, off_v * scale / half_h)
+    near, far = _clip_range(*record.clipping_range)
+    position, forward, up = _frame_from_matrix(record.world_matrix)
+    distance = math.sqrt(near * far)
+    return Camera(
+        position=_tuple3(position),
+        focal_point=_tuple3(position + forward * distance),
+        view_up=_tuple3(up),
+        view_angle_deg=math.degrees(2.0 * math.atan(half_h)) if not orthographic else 30.0,
+        near=near,
+        far=far,
+        window_center=(float(center[0]), float(center[1])),
+        orthographic=orthographic,
+        parallel_scale=half_h if orthographic else 1.0,
+        source=record.path,
+    )
+
+
+def auto_camera(
+    bounds_lo: npt.ArrayLike,
+    bounds_hi: npt.ArrayLike,
+    up_axis: str,
+    width: int,
+    height: int,
+    *,
+    view_angle_deg: float = AUTO_VIEW_ANGLE_DEG,
+) -> Camera:
+    """A perspective camera framing the box `[bounds_lo, bounds_hi]`.
+
+    It looks at the box centre from `AUTO_AZIMUTH_DEG` to the side of the stage's front
+    (+Z for a Y-up stage, −Y for Z-up) and `AUTO_ELEVATION_DEG` above, far enough that the
+    bounding sphere fits the tighter of the two fields of view with `AUTO_MARGIN`. Near and
+    far enclose the sphere. Empty or non-finite bounds frame the unit sphere at the origin.
+    """
+    lo = np.asarray(bounds_lo, dtype=np.float64).reshape(3)
+    hi = np.asarray(bounds_hi, dtype=np.float64).reshape(3)
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        lo, hi = -np.ones(3), np.ones(3)
+    center = (lo + hi) / 2.0
+    radius = float(np.linalg.norm(hi - lo)) / 2.0
+    if not radius > 0.0:
+        radius = 1.0  # a point (or nothing): the unit sphere around it
+    az, el = math.radians(AUTO_AZIMUTH_DEG), math.radians(AUTO_ELEVATION_DEG)
+    if up_axis.upper() == "Z":
+        up = np.array([0.0, 0.0, 1.0])
+        to_camera = np.array(
+            [math.sin(az) * math.cos(el), -math.cos(az) * math.cos(el), math.sin(el)]
+        )
+    else:
+        up = np.array([0.0, 1.0, 0.0])
+        to_camera = np.array(
+            [math.sin(az) * math.cos(el), math.sin(el), math.cos(az) * math.cos(el)]
+        )
+    aspect = float(width) / float(height)
+    half_v = math.radians(view_angle_deg) / 2.0
+    half_h = math.atan(math.tan(half_v) * aspect)
+    distance = AUTO_MARGIN * radius / math.sin(min(half_v, half_h))
+    position = center + to_camera * distance
+    forward = -to_camera
+    view_up = up - float(np.dot(up, forward)) * forward
+    view_up /= np.linalg.norm(view_up)
+    return Camera(
+        position=_tuple3(position),
+        focal_point=_tuple3(center),
+        view_up=_tuple3(view_up),
+        view_angle_deg=float(view_angle_deg),
+        near=max(distance - 1.05 * radius, distance * 1e-4),
+        far=distance + 1.05 * radius,
+        source="auto",
+    )
+
+
+def camera_frame(camera: Camera) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Unit (right, up, forward) of the camera, as vtkCamera's view transform builds them:
+    forward = focal point − position, right = forward × view-up, up = right × forward."""
+    pos = np.asarray(camera.position, dtype=np.float64)
+    forward = _unit3(np.asarray(camera.focal_point, dtype=np.float64) - pos)
+    if forward is None:
+        forward = np.array([0.0, 0.0, -1.0])
+    right = _unit3(np.cross(forward, np.asarray(camera.view_up, dtype=np.float64)))
+    if right is None:
+        right = np.cross(forward, _any_perpendicular(forward))
+        right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    return right, up, forward
+
+
+def view_matrix(camera: Camera) -> FloatArray:
+    """(4, 4) world -> camera for column vectors, vtkCamera's ViewTransformMatrix: the
+    camera at the origin looking down −z with +y up."""
+    right, up, forward = camera_frame(camera)
+    pos = np.asarray(camera.position, dtype=np.float64)
+    m = np.eye(4)
+    m[0, :3], m[1, :3], m[2, :3] = right, up, -forward
+    m[:3, 3] = -(m[:3, :3] @ pos)
+    return m
+
+
+def projection_matrix(camera: Camera, aspect: float) -> FloatArray:
+    """(4, 4) camera -> clip for column vectors, vtkCamera's
+    `GetProjectionTransformMatrix(aspect, -1, 1)` (OpenGL NDC, z in [-1, 1])."""
+    n, f = camera.near, camera.far
+    cx, cy = camera.window_center
+    m = np.zeros((4, 4))
+    if camera.orthographic:
+        h = camera.parallel_scale
+        w = h * aspect
+        xmin, xmax, ymin, ymax = (cx - 1) * w, (cx + 1) * w, (cy - 1) * h, (cy + 1) * h
+        m[0, 0] = 2.0 / (xmax - xmin)
+        m[1, 1] = 2.0 / (ymax - ymin)
+        m[2, 2] = -2.0 / (f - n)
+        m[0, 3] = -(xmax + xmin) / (xmax - xmin)
+        m[1, 3] = -(ymax + ymin) / (ymax - ymin)
+        m[2, 3] = -(f + n) / (f - n)
+        m[3, 3] = 1.0
+        return m
+    h = n * math.tan(math.radians(camera.view_angle_deg) / 2.0)
+    w = h * aspect
+    xmin, xmax, ymin, ymax = (cx - 1) * w, (cx + 1) * w, (cy - 1) * h, (cy + 1) * h
+    m[0, 0] = 2.0 * n / (xmax - xmin)
+    m[1, 1] = 2.0 * n / (ymax - ymin)
+    m[0, 2] = (xmax + xmin) / (xmax - xmin)
+    m[1, 2] = (ymax + ymin) / (ymax - ymin)
+    m[2, 2] = -(f + n) / (f - n)
+    m[2, 3] = -2.0 * f * n / (f - n)
+    m[3, 2] = -1.0
+    return m
+
+
+def project(camera: Camera, width: int, height: int, points: npt.ArrayLike) -> FloatArray:
+    """Image coordinates of world points.
+
+    Parameters
+    ----------
+    points : (n, 3) float
+
+    Returns
+    -------
+    xyd : (n, 3) float64
+        Columns: x in pixels from the left edge, y in pixels from the **top** edge (pixel
+        (j, i) has its centre at (i + 0.5, j + 0.5)), and the depth along the view axis
+        (positive in front of the camera). Points at depth <= 0 of a perspective camera
+        get NaN image coordinates.
+    """
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    v = view_matrix(camera)
+    cam = p @ v[:3, :3].T + v[:3, 3]
+    depth = -cam[:, 2]
+    aspect = float(width) / float(height)
+    cx, cy = camera.window_center
+    out = np.zeros((p.shape[0], 3))
+    if camera.orthographic:
+        ndc_x = cam[:, 0] / (camera.parallel_scale * aspect) - cx
+        ndc_y = cam[:, 1] / camera.parallel_scale - cy
+    else:
+        t = math.tan(math.radians(camera.view_angle_deg) / 2.0)
+        front = depth > 0.0
+        safe = np.where(front, depth, 1.0)
+        ndc_x = np.where(front, cam[:, 0] / safe / (t * aspect) - cx, np.nan)
+        ndc_y = np.where(front, cam[:, 1] / safe / t - cy, np.nan)
+    out[:, 0] = (ndc_x + 1.0) * 0.5 * width
+    out[:, 1] = (1.0 - ndc_y) * 0.5 * height
+    out[:, 2] = depth
+    return out
+
+
+def pixel_rays(camera: Camera, width: int, height: int) -> tuple[FloatArray, FloatArray]:
+    """The ray through every pixel centre.
+
+    Returns
+    -------
+    origins : (H, W, 3) float64
+        The camera position (perspective: a read-only broadcast view) or the pixel's point
+        on the plane through the camera position (orthographic).
+    directions : (H, W, 3) float64
+        Unit directions; row 0 is the top of the image.
+    """
+    right, up, forward = camera_frame(camera)
+    aspect = float(width) / float(height)
+    cx, cy = camera.window_center
+    ndc_x = (np.arange(width, dtype=np.float64) + 0.5) / width * 2.0 - 1.0
+    ndc_y = 1.0 - (np.arange(height, dtype=np.float64) + 0.5) / height * 2.0
+    pos = np.asarray(camera.position, dtype=np.float64)
+    if camera.orthographic:
+        sx = (ndc_x + cx) * camera.parallel_scale * aspect
+        sy = (ndc_y + cy) * camera.parallel_scale
+        origins = (
+            pos[None, None, :]
+            + sx[None, :, None] * right[None, None, :]
+            + sy[:, None, None] * up[None, None, :]
+        )
+        directions = np.broadcast_to(forward, (height, width, 3)).copy()
+        return origins, directions
+    t = math.tan(math.radians(camera.view_angle_deg) / 2.0)
+    sx = (ndc_x + cx) * t * aspect
+    sy = (ndc_y + cy) * t
+    # forward + sx·right + sy·up over |that| = sqrt(1 + sx² + sy²) (orthonormal frame).
+    inv = 1.0 / np.sqrt(1.0 + sx[None, :] ** 2 + sy[:, None] ** 2)
+    d = np.zeros((height, width, 3))
+    for k in range(3):
+        d[:, :, k] = (forward[k] + sx[None, :] * right[k] + sy[:, None] * up[k]) * inv
+    return np.broadcast_to(pos, (height, width, 3)), d
+
+
+def configure_vtk_camera(camera: Camera, vtk_camera: Any) -> None:
+    """Set a `vtkCamera` to `camera` (position, focal point, view-up, angle or parallel
+    scale, window centre, clipping range). No VTK import: the object is duck-typed."""
+    vtk_camera.SetPosition(*camera.position)
+    vtk_camera.SetFocalPoint(*camera.focal_point)
+    vtk_camera.SetViewUp(*camera.view_up)
+    vtk_camera.SetViewAngle(camera.view_angle_deg)
+    vtk_camera.SetUseHorizontalViewAngle(0)
+    vtk_camera.SetWindowCenter(*camera.window_center)
+    vtk_camera.SetParallelProjection(1 if camera.orthographic else 0)
+    vtk_camera.SetParallelScale(camera.parallel_scale)
+    vtk_camera.SetClippingRange(camera.near, camera.far)

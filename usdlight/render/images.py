@@ -1,0 +1,201 @@
+"""Image files and display transforms: OpenImageIO writes, OpenColorIO's built-in config.
+
+* `write_exr`: linear radiance, half (default) or float, ZIP compression, metadata as string
+  attributes `usdlight:<key>`, the colour space as `oiio:ColorSpace`, no `DateTime`.
+* `to_display`: linear scene values -> 8-bit display code values through OCIO's built-in
+  studio config (`usdlight.color.CONFIG_URI`), display "sRGB - Display", view
+  "Un-tone-mapped" (the sRGB curve, values above 1 clip) or "ACES 2.0 - SDR 100 nits
+  (Rec.709)" (tone-mapped). Clamped to [0, 1] before rounding to the nearest code value.
+* `write_png`: 8-bit RGB with the metadata as PNG text chunks.
+* `read_image`: pixels and the `usdlight:*` attributes back (tests, the HTML report).
+
+Identical inputs give identical bytes: no timestamps, no host names, sorted attributes.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+from collections.abc import Mapping
+from typing import Any, Final, Literal
+
+import numpy as np
+import numpy.typing as npt
+import OpenImageIO as oiio
+import PyOpenColorIO as ocio
+
+from usdlight.color import CONFIG_URI, DEFAULT_RENDERING_SPACE, canonical_space
+
+__all__ = [
+    "DISPLAY",
+    "METADATA_PREFIX",
+    "VIEWS",
+    "ImageWriteError",
+    "View",
+    "read_image",
+    "to_display",
+    "write_exr",
+    "write_png",
+]
+
+View = Literal["un-tone-mapped", "tone-mapped"]
+DISPLAY: Final = "sRGB - Display"
+VIEWS: Final[Mapping[str, str]] = {
+    "un-tone-mapped": "Un-tone-mapped",
+    "tone-mapped": "ACES 2.0 - SDR 100 nits (Rec.709)",
+}
+"""usdlight's view names -> the config's (both exist in OCIO 2.6's built-in configs)."""
+METADATA_PREFIX: Final = "usdlight:"
+_EXACT: Final = ocio.OptimizationFlags(
+    int(ocio.OPTIMIZATION_DEFAULT) & ~int(ocio.OPTIMIZATION_FAST_LOG_EXP_POW)
+)
+"""No fast pow approximation (errs by up to 2.5e-5 on the sRGB curve; see usdlight.color)."""
+
+
+class ImageWriteError(OSError):
+    """OpenImageIO could not write the file (the message is OIIO's, on one line)."""
+
+
+@functools.cache
+def _display_processor(space: str, view: str) -> Any:
+    config = ocio.Config.CreateFromFile(CONFIG_URI)
+    if DISPLAY not in list(config.getDisplays()):
+        raise ValueError(f"display {DISPLAY!r} is not in OCIO config {CONFIG_URI}")
+    if view not in list(config.getViews(DISPLAY)):
+        raise ValueError(f"view {view!r} of {DISPLAY!r} is not in OCIO config {CONFIG_URI}")
+    transform = ocio.DisplayViewTransform(src=space, display=DISPLAY, view=view)
+    return config.getProcessor(transform).getOptimizedCPUProcessor(_EXACT)
+
+
+def to_display(
+    image_linear: npt.ArrayLike,
+    view: View = "un-tone-mapped",
+    *,
+    space: str = DEFAULT_RENDERING_SPACE,
+) -> npt.NDArray[np.uint8]:
+    """8-bit display code values of a linear image.
+
+    Parameters
+    ----------
+    image_linear : (H, W, 3) float, linear values in colour space `space`.
+    view : "un-tone-mapped" (default) or "tone-mapped" (ACES 2.0 SDR).
+    space : the image's colour space (any name `usdlight.color.canonical_space` takes).
+
+    Returns
+    -------
+    (H, W, 3) uint8. NaN counts as 0 and +inf as a very bright value.
+    """
+    if view not in VIEWS:
+        raise ValueError(f"unknown view {view!r}; expected one of {sorted(VIEWS)}")
+    img = np.asarray(image_linear, dtype=np.float64)
+    if img.ndim != 3 or img.shape[2] != 3:
+        raise ValueError(f"image must have shape (H, W, 3), not {img.shape}")
+    f32max = float(np.finfo(np.float32).max)
+    with np.errstate(all="ignore"):
+        rgb = np.nan_to_num(img, nan=0.0, posinf=f32max, neginf=-f32max)
+        rgb = np.ascontiguousarray(np.clip(rgb, -f32max, f32max), dtype=np.float32)
+    if rgb.size:
+        _display_processor(canonical_space(space), VIEWS[view]).applyRGB(rgb)
+    with np.errstate(all="ignore"):
+        code = np.rint(np.clip(np.nan_to_num(rgb, nan=0.0), 0.0, 1.0) * 255.0)
+    return code.astype(np.uint8)
+
+
+def _attributes(spec: Any, metadata: Mapping[str, Any]) -> None:
+    """`usdlight:<key>` string attributes, sorted (a key already starting with `usdlight:`
+    is not prefixed twice); None and "" are not written (OpenEXR drops empty strings, so
+    they could not round-trip)."""
+    for key in sorted(metadata):
+        value = metadata[key]
+        if value is None or str(value) == "":
+            continue
+        name = key if key.startswith(METADATA_PREFIX) else f"{METADATA_PREFIX}{key}"
+        spec.attribute(name, str(value))
+
+
+def _write(path: str | os.PathLike[str], pixels: npt.NDArray[Any], spec: Any) -> None:
+    name = os.fspath(path)
+    out = oiio.ImageOutput.create(name)
+    if out is None:
+        raise ImageWriteError(f"{name}: {' '.join(oiio.geterror().split())}")
+    try:
+        if not out.open(name, spec):
+            raise ImageWriteError(f"{name}: {' '.join(out.geterror().split())}")
+        if not out.write_image(pixels):
+            raise ImageWriteError(f"{name}: {' '.join(out.geterror().split())}")
+    finally:
+        out.close()
+
+
+def write_exr(
+    path: str | os.PathLike[str],
+    image_linear: npt.ArrayLike,
+    metadata: Mapping[str, Any],
+    half: bool = True,
+    *,
+    alpha: npt.ArrayLike | None = None,
+    space: str = DEFAULT_RENDERING_SPACE,
+) -> None:
+    """Write linear radiance as OpenEXR (ZIP compression).
+
+    Parameters
+    ----------
+    image_linear : (H, W, 3) float; row 0 is the top.
+    metadata : written as string attributes `usdlight:<key>` (e.g. shading mode, camera,
+        stage, time).
+    half : 16-bit half floats (default; 11 bits of mantissa, values up to 65504) or 32-bit.
+    alpha : optional (H, W) coverage, written as a fourth channel A.
+    space : the pixels' colour space, recorded as `oiio:ColorSpace`.
+    """
+    img = np.asarray(image_linear, dtype=np.float32)
+    if img.ndim != 3 or img.shape[2] != 3:
+        raise ValueError(f"image must have shape (H, W, 3), not {img.shape}")
+    if alpha is not None:
+        a = np.asarray(alpha, dtype=np.float32).reshape(img.shape[0], img.shape[1], 1)
+        img = np.concatenate([img, a], axis=2)
+    h, w, c = img.shape
+    spec = oiio.ImageSpec(w, h, c, "half" if half else "float")
+    spec.channelnames = ("R", "G", "B", "A")[:c]
+    if c == 4:
+        spec.alpha_channel = 3
+    spec.attribute("compression", "zip")
+    spec.attribute("DateTime", "")  # OIIO stamps the write time otherwise: not reproducible
+    spec.attribute("oiio:ColorSpace", canonical_space(space))
+    _attributes(spec, metadata)
+    _write(path, np.ascontiguousarray(img), spec)
+
+
+def write_png(
+    path: str | os.PathLike[str],
+    display_uint8: npt.ArrayLike,
+    metadata: Mapping[str, Any],
+) -> None:
+    """Write 8-bit display values (from `to_display`) as PNG, metadata as text chunks."""
+    img = np.asarray(display_uint8)
+    if img.dtype != np.uint8 or img.ndim != 3 or img.shape[2] not in (3, 4):
+        raise ValueError(f"expected an (H, W, 3) uint8 image, not {img.dtype} {img.shape}")
+    h, w, c = img.shape
+    spec = oiio.ImageSpec(w, h, c, "uint8")
+    _attributes(spec, metadata)
+    _write(path, np.ascontiguousarray(img), spec)
+
+
+def read_image(path: str | os.PathLike[str]) -> tuple[npt.NDArray[Any], dict[str, str]]:
+    """Pixels (H, W, C) in the file's own type (float32 for half/float EXR, uint8 for PNG)
+    and the `usdlight:` metadata, keyed as stored (`{"usdlight:camera": ...}`)."""
+    name = os.fspath(path)
+    inp = oiio.ImageInput.open(name)
+    if inp is None:
+        raise OSError(f"{name}: {' '.join(oiio.geterror().split())}")
+    try:
+        spec = inp.spec()
+        fmt = "uint8" if spec.format == oiio.TypeDesc("uint8") else "float"
+        pixels = np.asarray(inp.read_image(fmt))
+        meta = {
+            str(a.name): str(a.value)
+            for a in spec.extra_attribs
+            if str(a.name).startswith(METADATA_PREFIX)
+        }
+    finally:
+        inp.close()
+    return pixels.reshape(spec.height, spec.width, spec.nchannels), meta

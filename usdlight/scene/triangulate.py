@@ -1,0 +1,255 @@
+"""Polygons -> triangles: fans for convex polygons, ear clipping for concave ones. Pure numpy.
+
+The mesh layout is UsdGeomMesh's (see `usdlight.scene.geometry`). Triangles are returned as
+*corner* indices (positions in ``face_vertex_indices``), so any per-corner data (faceVarying
+normals, UVs) follows them without a second lookup.
+
+* Triangles and quads are handled fully vectorized: a convex quad is split along the
+  diagonal from its first corner (a fan), a concave quad along the diagonal through its one
+  reflex corner (the only split whose two triangles both lie inside it).
+* Larger polygons are tested for convexity vectorized; convex ones are fanned from their
+  first corner. Only the non-convex ones go through a Python loop: each is projected onto
+  its Newell plane and ear-clipped (Meisters' two-ears theorem; O(k²) per k-gon).
+* Degenerate polygons (fewer than 3 corners, zero or non-finite area) give no triangle.
+
+Every triangle keeps its polygon's winding: its right-hand normal points the way of the
+polygon's Newell normal.
+"""
+
+from __future__ import annotations
+
+from typing import Final
+
+import numpy as np
+import numpy.typing as npt
+
+from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
+
+__all__ = ["triangulate"]
+
+DEGENERATE_REL: Final = 1e-12
+"""A polygon is degenerate when its Newell vector is shorter than this times the sum of its
+squared edge lengths (scale-free; the same threshold as `scene.geometry.face_normals`)."""
+CONVEX_REL: Final = 1e-12
+"""A corner counts as reflex when its turn, `(e_in × e_out)·N`, is below `-CONVEX_REL`
+times `|e_in| |e_out|`; collinear corners (turn 0, up to rounding) keep a polygon convex."""
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    out = np.zeros(np.broadcast_shapes(a.shape, b.shape), dtype=np.float64)
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
+def _polygon_frames(
+    pts: FloatArray, counts: IntArray, fvi: IntArray, starts: IntArray
+) -> tuple[FloatArray, BoolArray, BoolArray]:
+    """Newell normal, validity and convexity of every polygon.
+
+    Returns
+    -------
+    newell : (n_faces, 3) float64, twice the vector area (relative to the first corner).
+    valid : (n_faces,) bool, at least 3 corners and a non-degenerate, finite area.
+    convex : (n_faces,) bool, no reflex corner (meaningful where valid).
+    """
+    n_faces = counts.shape[0]
+    newell = np.zeros((n_faces, 3), dtype=np.float64)
+    edge_sq = np.zeros(n_faces, dtype=np.float64)
+    convex = np.ones(n_faces, dtype=np.bool_)
+    if fvi.size == 0:
+        return newell, np.zeros(n_faces, dtype=np.bool_), convex
+    fid = np.repeat(np.arange(n_faces, dtype=np.int64), counts)
+    local = np.arange(fvi.size, dtype=np.int64) - starts[fid]
+    size = counts[fid]
+    nxt = starts[fid] + np.mod(local + 1, size)
+    prv = starts[fid] + np.mod(local - 1, size)
+    with np.errstate(all="ignore"):
+        corner = pts[fvi]
+        rel = corner - corner[starts[fid]]
+        cross = _cross(rel, rel[nxt])
+        edge = rel[nxt] - rel
+        sq = np.einsum("ij,ij->i", edge, edge)
+        nonempty = counts > 0
+        newell[nonempty] = np.add.reduceat(cross, starts[nonempty], axis=0)
+        edge_sq[nonempty] = np.add.reduceat(sq, starts[nonempty])
+        length = np.sqrt(np.einsum("ij,ij->i", newell, newell))
+        valid = (
+            (counts >= 3)
+            & np.isfinite(length)
+            & np.isfinite(edge_sq)
+            & (length > DEGENERATE_REL * edge_sq)
+        )
+        e_in = rel - rel[prv]
+        e_out = edge
+        turn = np.einsum("ij,ij->i", _cross(e_in, e_out), newell[fid])
+        scale = (
+            np.sqrt(np.einsum("ij,ij->i", e_in, e_in) * np.einsum("ij,ij->i", e_out, e_out))
+            * length[fid]
+        )
+        reflex = turn < -CONVEX_REL * scale
+    bad = np.zeros(n_faces, dtype=np.bool_)
+    np.logical_or.at(bad, fid[reflex], True)
+    convex = ~bad
+    return newell, valid, convex
+
+
+def _fan(starts: IntArray, counts: IntArray) -> tuple[IntArray, IntArray]:
+    """Fan triangles (first corner, i, i+1) of polygons `starts`, `counts` (all >= 3).
+
+    Returns corner-index triangles (m, 3) and the position of each one's polygon in the
+    given arrays (m,)."""
+    n_tri = counts - 2
+    owner = np.repeat(np.arange(counts.shape[0], dtype=np.int64), n_tri)
+    first = np.zeros(counts.shape[0], dtype=np.int64)
+    if counts.shape[0] > 1:
+        first[1:] = np.cumsum(n_tri)[:-1]
+    k = np.arange(owner.shape[0], dtype=np.int64) - first[owner]
+    base = starts[owner]
+    tri = np.stack([base, base + k + 1, base + k + 2], axis=1)
+    return tri, owner
+
+
+def _ear_clip(p2: FloatArray) -> list[tuple[int, int, int]]:
+    """Ear clipping of one simple polygon given counter-clockwise in 2D, (k, 2).
+
+    Returns k - 2 triangles of local corner indices. A self-intersecting or otherwise
+    non-simple polygon may run out of ears; the rest is then fanned, so the count stays
+    k - 2 and every corner is used.
+    """
+    remaining = list(range(p2.shape[0]))
+    out: list[tuple[int, int, int]] = []
+    span = float(np.max(np.ptp(p2, axis=0))) if p2.size else 0.0
+    eps = 1e-12 * span * span
+
+    def cross(o: int, a: int, b: int) -> float:
+        return float(
+            (p2[a, 0] - p2[o, 0]) * (p2[b, 1] - p2[o, 1])
+            - (p2[a, 1] - p2[o, 1]) * (p2[b, 0] - p2[o, 0])
+        )
+
+    def inside(q: int, a: int, b: int, c: int) -> bool:
+        # Closed triangle test: a vertex on an ear's edge blocks it (keeps the result simple).
+        return cross(a, b, q) >= -eps and cross(b, c, q) >= -eps and cross(c, a, q) >= -eps
+
+    while len(remaining) > 3:
+        k = len(remaining)
+        for i in range(k):
+            a, b, c = remaining[i - 1], remaining[i], remaining[(i + 1) % k]
+            if cross(a, b, c) <= eps:
+                continue  # reflex or collinear corner: not an ear
+            corners = (p2[a], p2[b], p2[c])
+            blocked = any(
+                inside(q, a, b, c) and not any(bool(np.array_equal(p2[q], s)) for s in corners)
+                for q in remaining
+                if q not in (a, b, c)
+            )
+            if not blocked:
+                out.append((a, b, c))
+                del remaining[i]
+                break
+        else:
+            break  # no ear: the polygon is not simple
+    # Three corners left (done) or no ear found (not simple): fan what remains.
+    out.extend((remaining[0], remaining[j], remaining[j + 1]) for j in range(1, len(remaining) - 1))
+    return out
+
+
+def _concave_quads(starts: IntArray, reflex_local: IntArray) -> tuple[IntArray, IntArray]:
+    """Split quads along the diagonal through their reflex corner `r`: (r, r+1, r+2) and
+    (r, r+2, r+3), corners mod 4."""
+    r = reflex_local
+    c = [starts + np.mod(r + j, 4) for j in range(4)]
+    t0 = np.stack([c[0], c[1], c[2]], axis=1)
+    t1 = np.stack([c[0], c[2], c[3]], axis=1)
+    tri = np.stack([t0, t1], axis=1).reshape(-1, 3)
+    owner = np.repeat(np.arange(starts.shape[0], dtype=np.int64), 2)
+    return tri, owner
+
+
+def triangulate(
+    points: npt.ArrayLike, face_vertex_counts: npt.ArrayLike, face_vertex_indices: npt.ArrayLike
+) -> tuple[IntArray, IntArray]:
+    """Triangulate a polygon mesh.
+
+    Parameters
+    ----------
+    points : (n_points, 3) float
+    face_vertex_counts : (n_faces,) int
+    face_vertex_indices : (n_corners,) int
+        The topology must be consistent: counts non-negative and adding up to the indices,
+        every index in ``[0, n_points)``.
+
+    Returns
+    -------
+    tri : (m, 3) int64
+        Corner indices (into ``face_vertex_indices``) of each triangle, wound like its
+        polygon; ``face_vertex_indices[tri]`` gives point indices.
+    face : (m,) int64
+        The polygon each triangle comes from, in increasing order (a polygon's triangles
+        are contiguous).
+
+    Raises
+    ------
+    ValueError
+        The topology is inconsistent.
+    """
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    counts = np.asarray(face_vertex_counts, dtype=np.int64).reshape(-1)
+    fvi = np.asarray(face_vertex_indices, dtype=np.int64).reshape(-1)
+    if counts.size and int(counts.min()) < 0:
+        raise ValueError("a face vertex count is negative")
+    if int(counts.sum()) != fvi.size:
+        raise ValueError(
+            f"face_vertex_counts add up to {int(counts.sum())} corners "
+            f"but there are {fvi.size} face_vertex_indices"
+        )
+    if fvi.size and (int(fvi.min()) < 0 or int(fvi.max()) >= pts.shape[0]):
+        raise ValueError("a face vertex index is out of range")
+    n_faces = counts.shape[0]
+    empty = (np.zeros((0, 3), dtype=np.int64), np.zeros(0, dtype=np.int64))
+    if n_faces == 0:
+        return empty
+    starts = np.zeros(n_faces, dtype=np.int64)
+    if n_faces > 1:
+        starts[1:] = np.cumsum(counts)[:-1]
+    newell, valid, convex = _polygon_frames(pts, counts, fvi, starts)
+
+    pieces: list[tuple[IntArray, IntArray]] = []
+    fan_faces = np.flatnonzero(valid & (convex | (counts == 3)))
+    if fan_faces.size:
+        tri, owner = _fan(starts[fan_faces], counts[fan_faces])
+        pieces.append((tri, fan_faces[owner]))
+
+    quads = np.flatnonzero(valid & ~convex & (counts == 4))
+    if quads.size:
+        corner = starts[quads][:, None] + np.arange(4)[None, :]
+        q = pts[fvi[corner]]  # (nq, 4, 3)
+        e_in = q - np.roll(q, 1, axis=1)
+        e_out = np.roll(q, -1, axis=1) - q
+        with np.errstate(all="ignore"):
+            turn = np.einsum("qkj,qj->qk", _cross(e_in, e_out), newell[quads])
+        tri, owner = _concave_quads(starts[quads], np.argmin(turn, axis=1).astype(np.int64))
+        pieces.append((tri, quads[owner]))
+
+    for f in np.flatnonzero(valid & ~convex & (counts > 4)):
+        s, k = int(starts[f]), int(counts[f])
+        poly = pts[fvi[s : s + k]]
+        nrm = newell[f] / np.linalg.norm(newell[f])
+        # An orthonormal (u, v) with u × v = n: the polygon is counter-clockwise in (u, v).
+        helper = np.array([1.0, 0.0, 0.0]) if abs(nrm[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        u = np.cross(helper, nrm)
+        u /= np.linalg.norm(u)
+        v = np.cross(nrm, u)
+        rel = poly - poly[0]
+        p2 = np.stack([rel @ u, rel @ v], axis=1)
+        local = np.array(_ear_clip(p2), dtype=np.int64).reshape(-1, 3)
+        pieces.append((local + s, np.full(local.shape[0], f, dtype=np.int64)))
+
+    if not pieces:
+        return empty
+    tri = np.concatenate([p[0] for p in pieces]).astype(np.int64)
+    face = np.concatenate([p[1] for p in pieces]).astype(np.int64)
+    order = np.argsort(face, kind="stable")
+    return tri[order], face[order]

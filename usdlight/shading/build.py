@@ -1,0 +1,292 @@
+"""Scene -> RenderScene: the world-space triangles, materials, lights and camera to draw.
+
+Every renderer (the exact reference, the VTK previews) draws what this builds, so all images
+of a stage start from the same numbers:
+
+* meshes: visible ones only, in path order, unrolled into world-space triangles (fans for
+  convex polygons, ear clipping for concave ones, degenerate polygons skipped). The winding
+  is counter-clockwise seen from the front: `orientation = "leftHanded"` and a mirroring
+  world transform (negative determinant) each reverse it, and together cancel;
+* normals: the authored ones (`primvars:normals` wins over `normals`; any interpolation,
+  indexed or not) times the inverse transpose of the world matrix, normalized. Meshes with
+  none, and subdivision surfaces (whose authored normals renderers ignore, GEO305), get
+  angle-weighted vertex normals of the world-space mesh, oriented to its front. Authored
+  normals that cannot be expanded to the corners (wrong count, bad indices) are replaced by
+  computed ones the same way;
+* materials: `normalized_materials` per face: a `materialBind` GeomSubset's usable material
+  for its faces, else the mesh's usable material, else the mesh's displayColor / default
+  fallback entry (named by the mesh's path);
+* lights: every `normalized_lights` light whose form is not `none`; ambient: the dome lights'
+  `scene_ambient`;
+* excluded: meshes left out, as `"<path>: <reason>"` (invisible, non-finite points, invalid
+  topology, a singular or non-finite transform, no faces, no non-degenerate face).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from usdlight.render.camera import auto_camera, camera_from_record
+from usdlight.scene.arrays import FloatArray, IntArray
+from usdlight.scene.geometry import expand_to_corners, face_normals, vertex_average_normals
+from usdlight.scene.lights import NormalizedLight, scene_ambient
+from usdlight.scene.materials import DEFAULT_DIFFUSE, MeshShading, NormalizedMaterial
+from usdlight.scene.model import MeshRecord, Scene
+from usdlight.scene.normalize import normalized_lights, normalized_materials
+from usdlight.scene.triangulate import triangulate
+from usdlight.shading.scene import Camera, RenderMesh, RenderScene, ShadingMaterial
+
+__all__ = ["MeshExcluded", "render_mesh", "render_scene", "shading_material"]
+
+SINGULAR_DET = 1e-300
+"""A world matrix whose 3x3 determinant is below this (in magnitude) has collapsed an axis:
+its normals have no inverse transpose. Any real scale, 1e-100 per axis included, is above."""
+
+
+class MeshExcluded(ValueError):
+    """A mesh that cannot be drawn; the message is the reason (one line)."""
+
+
+def shading_material(m: NormalizedMaterial) -> ShadingMaterial:
+    """The renderer's copy of a normalized material (name = the material's path)."""
+    return ShadingMaterial(
+        name=m.path,
+        ka=m.ka,
+        kd=m.kd,
+        ks=m.ks,
+        p=m.p,
+        p_blinn=m.p_blinn,
+        emission=m.emission,
+        opacity=m.opacity,
+    )
+
+
+def _unit_rows(v: FloatArray) -> FloatArray:
+    with np.errstate(all="ignore"):
+        length = np.linalg.norm(v, axis=-1, keepdims=True)
+        ok = np.isfinite(length) & (length > 0.0)
+        out: FloatArray = np.where(ok, v / np.where(ok, length, 1.0), 0.0)
+    return out
+
+
+def render_mesh(mesh: MeshRecord, face_material: Sequence[int] | IntArray) -> RenderMesh:
+    """One mesh as world-space triangles (see the module docs).
+
+    Parameters
+    ----------
+    mesh : the mesh record.
+    face_material : (n_faces,) int, the RenderScene material index of every face.
+
+    Raises
+    ------
+    MeshExcluded
+        The mesh cannot be drawn; the message says why.
+    """
+    counts = np.asarray(mesh.face_vertex_counts, dtype=np.int64).reshape(-1)
+    fvi = np.asarray(mesh.face_vertex_indices, dtype=np.int64).reshape(-1)
+    pts = np.asarray(mesh.points, dtype=np.float64).reshape(-1, 3)
+    n_points = pts.shape[0]
+    if counts.size == 0:
+        raise MeshExcluded("no faces")
+    if int(counts.min()) < 0 or int(counts.sum()) != fvi.size:
+        raise MeshExcluded("invalid topology (face vertex counts do not match the indices)")
+    if fvi.size and (int(fvi.min()) < 0 or int(fvi.max()) >= n_points):
+        raise MeshExcluded("invalid topology (a face vertex index is out of range)")
+    bad_points = int(np.count_nonzero(~np.all(np.isfinite(pts), axis=1)))
+    if bad_points:
+        raise MeshExcluded(f"non-finite points ({bad_points} of {n_points})")
+    m = np.asarray(mesh.world_matrix, dtype=np.float64).reshape(4, 4)
+    if not np.all(np.isfinite(m)):
+        raise MeshExcluded("non-finite world transform")
+    m3 = m[:3, :3]
+    det = float(np.linalg.det(m3))
+    if not (math.isfinite(det) and abs(det) > SINGULAR_DET):
+        raise MeshExcluded("singular world transform (an axis is scaled to zero)")
+    world = pts @ m3 + m[3, :3]
+    fm = np.asarray(face_material, dtype=np.int64).reshape(-1)
+    if fm.shape[0] != counts.shape[0]:
+        raise ValueError(f"{fm.shape[0]} face materials for {counts.shape[0]} faces")
+
+    tri, face = triangulate(world, counts, fvi)
+    if tri.shape[0] == 0:
+        raise MeshExcluded("no non-degenerate face")
+    flip = (mesh.orientation == "leftHanded") != (det < 0.0)
+    if flip:
+        tri = tri[:, [0, 2, 1]]
+    fn, areas = face_normals(world, counts, fvi)
+    front = -fn if flip else fn
+
+    corner_normals = _authored_corner_normals(mesh, counts, fvi, n_points, m3)
+    if corner_normals is None:
+        vn = vertex_average_normals(front, areas, counts, fvi, world, n_points, "angle")
+        corner_normals = vn[fvi]
+
+    starts = np.zeros(counts.shape[0], dtype=np.int64)
+    if counts.shape[0] > 1:
+        starts[1:] = np.cumsum(counts)[:-1]
+    nonempty = counts > 0
+    sums = np.zeros((counts.shape[0], 3))
+    sums[nonempty] = np.add.reduceat(world[fvi], starts[nonempty], axis=0)
+    centroids = sums / np.maximum(counts, 1)[:, None]
+    return RenderMesh(
+        path=mesh.path,
+        positions=np.ascontiguousarray(world[fvi[tri]]),
+        normals=np.ascontiguousarray(corner_normals[tri]),
+        face_normals=np.ascontiguousarray(front[face]),
+        face_centroids=np.ascontiguousarray(centroids[face]),
+        material=fm[face],
+        face=face,
+    )
+
+
+def _authored_corner_normals(
+    mesh: MeshRecord, counts: IntArray, fvi: IntArray, n_points: int, m3: FloatArray
+) -> FloatArray | None:
+    """(n_corners, 3) world-space unit normals as authored, or None to compute them."""
+    data = mesh.normals
+    if data is None or data.type_error is not None:
+        return None
+    if mesh.subdivision_scheme not in ("none", ""):
+        return None  # renderers compute the limit surface's normals (GEO305)
+    values = np.asarray(data.values, dtype=np.float64)
+    if values.ndim != 2 or values.shape[1] != 3:
+        return None
+    corners = expand_to_corners(values, data.interpolation, data.indices, counts, fvi, n_points)
+    if corners is None:
+        return None
+    # Row vectors: a normal n maps to n · (M⁻¹)ᵀ (the inverse transpose).
+    with np.errstate(all="ignore"):
+        world = corners @ np.linalg.inv(m3).T
+    return _unit_rows(world)
+
+
+def _face_materials(
+    mesh: MeshRecord,
+    shading: MeshShading | None,
+    usable: set[str],
+    index_of: dict[str, int],
+    add: list[ShadingMaterial],
+    materials_by_path: dict[str, NormalizedMaterial],
+) -> IntArray:
+    def index(m: NormalizedMaterial) -> int:
+        if m.path not in index_of:
+            index_of[m.path] = len(add)
+            add.append(shading_material(m))
+        return index_of[m.path]
+
+    n_faces = mesh.n_faces
+    fm = np.full(n_faces, -1, dtype=np.int64)
+    if shading is not None:
+        for record, sub in zip(mesh.subsets, shading.subsets, strict=False):
+            if not sub.counts or sub.material is None or sub.material not in usable:
+                continue
+            faces = np.asarray(record.indices, dtype=np.int64).reshape(-1)
+            faces = faces[(faces >= 0) & (faces < n_faces)]
+            faces = faces[fm[faces] < 0]  # a face in two subsets keeps the first
+            fm[faces] = index(materials_by_path[sub.material])
+    rest = fm < 0
+    if rest.any():
+        if shading is not None and shading.material is not None:
+            fm[rest] = index(materials_by_path[shading.material])
+        elif shading is not None and shading.fallback is not None:
+            fm[rest] = index(shading.fallback)
+        else:
+            grey = (DEFAULT_DIFFUSE, DEFAULT_DIFFUSE, DEFAULT_DIFFUSE)
+            fallback = NormalizedMaterial(
+                path=mesh.path,
+                source="fallback",
+                ka=grey,
+                kd=grey,
+                ks=(0.0, 0.0, 0.0),
+                p=0.0,
+                p_blinn=0.0,
+                emission=(0.0, 0.0, 0.0),
+                opacity=1.0,
+            )
+            fm[rest] = index(fallback)
+    return fm
+
+
+def render_scene(
+    scene: Scene, width: int, height: int, camera_path: str | None = None
+) -> RenderScene:
+    """Everything a renderer draws of `scene` in a `width` x `height` image.
+
+    Parameters
+    ----------
+    scene : the extracted stage.
+    width, height : image size in pixels (both >= 1).
+    camera_path : a UsdGeomCamera's prim path; None frames the drawn meshes' bounds with
+        `render.camera.auto_camera` (looking from the stage's front, `upAxis` up).
+
+    Raises
+    ------
+    ValueError
+        The size is not positive, or `camera_path` names no camera of the scene.
+    """
+    if width < 1 or height < 1:
+        raise ValueError(f"image size must be positive, not {width} x {height}")
+    normalized = normalized_lights(scene)
+    lights: tuple[NormalizedLight, ...] = tuple(
+        light for n in normalized for light in n.lights if light.form != "none"
+    )
+    ambient = scene_ambient(normalized)
+    scene_materials = normalized_materials(scene)
+    materials_by_path = {p: n.material for p, n in scene_materials.materials.items()}
+    usable = {p for p, n in scene_materials.materials.items() if n.usable}
+    shading_of = {s.path: s for s in scene_materials.meshes}
+
+    materials: list[ShadingMaterial] = []
+    index_of: dict[str, int] = {}
+    meshes: list[RenderMesh] = []
+    excluded: list[str] = []
+    for mesh in sorted(scene.meshes, key=lambda m: m.path):
+        if not mesh.visible:
+            excluded.append(f"{mesh.path}: invisible")
+            continue
+        try:
+            n_before = len(materials)
+            fm = _face_materials(
+                mesh, shading_of.get(mesh.path), usable, index_of, materials, materials_by_path
+            )
+            meshes.append(render_mesh(mesh, fm))
+        except MeshExcluded as exc:
+            # Materials only this mesh would have used are dropped again.
+            for m in materials[n_before:]:
+                del index_of[m.name]
+            del materials[n_before:]
+            excluded.append(f"{mesh.path}: {exc}")
+
+    camera: Camera
+    if camera_path is not None:
+        records = [c for c in scene.cameras if c.path == camera_path]
+        if not records:
+            known = ", ".join(sorted(c.path for c in scene.cameras)) or "none"
+            raise ValueError(f"no camera {camera_path} in the stage (cameras: {known})")
+        camera = camera_from_record(records[0], width, height)
+    else:
+        lo, hi = _bounds(meshes)
+        camera = auto_camera(lo, hi, scene.stage.meta.up_axis, width, height)
+    return RenderScene(
+        stage=scene.stage.path,
+        meshes=tuple(meshes),
+        materials=tuple(materials),
+        lights=lights,
+        ambient=ambient,
+        camera=camera,
+        width=int(width),
+        height=int(height),
+        excluded=tuple(excluded),
+    )
+
+
+def _bounds(meshes: Sequence[RenderMesh]) -> tuple[FloatArray, FloatArray]:
+    drawn = [m.positions.reshape(-1, 3) for m in meshes if m.n_triangles]
+    if not drawn:
+        return np.zeros(3), np.zeros(3)
+    lo = np.min([d.min(axis=0) for d in drawn], axis=0)
+    hi = np.max([d.max(axis=0) for d in drawn], axis=0)
+    return lo, hi

@@ -1,0 +1,565 @@
+"""The reference shading equation of MODEL.md §5: pure numpy, float64, vectorized.
+
+    c = emission + c_a k_a + Σ_i [ c_i,diff k_d max(0, n·l_i) + c_i,spec k_s S_i ]
+    S_i = max(0, R_i·e)^p  (Phong)   or   max(0, n·h_i)^p_blinn  (Blinn)
+
+`c_i = c_src / f(d²)` times the spot factor; `c_i,diff` and `c_i,spec` are `c_i` times the
+light's `diffuse_scale` and `specular_scale`. The energy-normalized evaluation (the default)
+multiplies `k_s` by `(p + 2)/2` (Phong) or `(p_blinn + 8)/8` (Blinn); the lecture-exact one
+(`energy_normalized=False`) uses `k_s` as it is.
+
+This is the one implementation of the equation: the reference renderer evaluates it per
+pixel, the previews per vertex or per face, and the benchmark compares them all against it.
+Every guard of MODEL.md §5 is here, each with a test in `tests/unit/test_shading_model.py`:
+
+* `S_i = 0` wherever `n·l_i <= 0` or the base of the power is `<= 0`, so `0^0` (roughness 1)
+  never lights the back side;
+* dot products are clamped to [-1, 1] before `pow`; Blinn's `h` is undefined when
+  `l = -e`, and `S_i = 0` there;
+* zero-length or non-finite normals (or positions) get no light from any light (`emission`
+  and `c_a k_a`, which do not depend on the normal, remain) and are reported by
+  `bad_normal_mask`;
+* the falloff floor `f(d²) = max(d² + d2_offset, d2_min)` bounds `d -> 0`; a light exactly
+  at the shading point (`d = 0`, no direction) or with `f <= 0` gives nothing;
+* a spot cone `θ_max <= 0` gives no light; `θ_max >= 180°` has no cut (a point light, still
+  shaped by its exponent when that is > 0); inside the cone the factor is
+  `max(0, −l·d)^f`, cut hard at `−l·d <= cos θ_max`;
+* exponents up to 1e6 (and beyond) stay finite; no input makes numpy warn or return NaN.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Final, Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
+from usdlight.scene.lights import NormalizedLight
+from usdlight.shading.scene import ShadingMaterial
+
+__all__ = [
+    "LIGHT_COLOR_MAX",
+    "MaterialArrays",
+    "Specular",
+    "bad_normal_mask",
+    "light_illuminates",
+    "shade",
+    "shade_material",
+    "specular_normalization",
+]
+
+Specular = Literal["phong", "blinn"]
+
+NORMAL_MIN_LENGTH: Final = 1e-12
+"""A normal shorter than this has no direction (the renderer's zero rows are exactly 0;
+authored float32 normals of length 1e-12 and below are noise, not directions)."""
+HALF_VECTOR_MIN: Final = 1e-12
+"""`|l + e|` below this is `l = -e` to float64 rounding (unit vectors sum to ~1e-16 there):
+Blinn's half vector is undefined and the highlight is 0."""
+LIGHT_COLOR_MAX: Final = 1e30
+"""`c_i` is capped so that its largest channel is at most this (the light normalizer's
+PHOTOMETRIC_MAX; the hue is kept): near the floor of a falloff with `d2_min = 0` the ratio
+`c_src / d²` could overflow, and `inf · 0` would then make NaN."""
+CHUNK: Final = 1 << 17
+"""Points shaded at once: (2^17, 3) float64 temporaries are 3 MiB, so a 4M-pixel image never
+holds dozens of 100 MB arrays."""
+EXPONENT_MAX: Final = 1e300
+"""An infinite exponent is used as this: `base^1e300` is 0 for every base below 1."""
+_FINITE_MAX: Final = float(np.finfo(np.float64).max)
+
+
+@dataclass(frozen=True, slots=True)
+class MaterialArrays:
+    """The material terms of N shading points (MODEL.md §4), float64.
+
+    Attributes
+    ----------
+    kd, ks, ka, emission : (N, 3)
+    p, p_blinn : (N,)
+        Phong exponent for `(R·e)^p` and Blinn exponent for `(n·h)^p_blinn`.
+    """
+
+    kd: FloatArray
+    ks: FloatArray
+    ka: FloatArray
+    p: FloatArray
+    p_blinn: FloatArray
+    emission: FloatArray
+
+    @classmethod
+    def from_materials(
+        cls, materials: Sequence[ShadingMaterial], index: npt.ArrayLike
+    ) -> MaterialArrays:
+        """Per-point arrays of `materials[index[k]]` for every point k.
+
+        Parameters
+        ----------
+        materials : the distinct materials (e.g. `RenderScene.materials`).
+        index : (N,) int, each in `[0, len(materials))`.
+
+        Raises
+        ------
+        IndexError
+            An index is out of range.
+        """
+        idx = np.asarray(index, dtype=np.int64).reshape(-1)
+        if idx.size and (len(materials) == 0 or idx.min() < 0 or idx.max() >= len(materials)):
+            raise IndexError(f"material index out of range for {len(materials)} materials")
+
+        def table(get: Any, width: int) -> FloatArray:
+            rows = np.array([get(m) for m in materials], dtype=np.float64)
+            rows = rows.reshape((len(materials), width) if width > 1 else (len(materials),))
+            out: FloatArray = rows[idx]
+            return out
+
+        return cls(
+            kd=table(lambda m: m.kd, 3),
+            ks=table(lambda m: m.ks, 3),
+            ka=table(lambda m: m.ka, 3),
+            p=table(lambda m: m.p, 1),
+            p_blinn=table(lambda m: m.p_blinn, 1),
+            emission=table(lambda m: m.emission, 3),
+        )
+
+    @classmethod
+    def uniform(
+        cls,
+        n: int,
+        *,
+        kd: Sequence[float] = (0.0, 0.0, 0.0),
+        ks: Sequence[float] = (0.0, 0.0, 0.0),
+        ka: Sequence[float] | None = None,
+        p: float = 0.0,
+        p_blinn: float = 0.0,
+        emission: Sequence[float] = (0.0, 0.0, 0.0),
+    ) -> MaterialArrays:
+        """One material repeated over `n` points (`ka` defaults to `kd`, as MODEL.md §4)."""
+
+        def rgb(v: Sequence[float]) -> FloatArray:
+            return np.tile(np.asarray(v, dtype=np.float64).reshape(1, 3), (n, 1))
+
+        return cls(
+            kd=rgb(kd),
+            ks=rgb(ks),
+            ka=rgb(kd if ka is None else ka),
+            p=np.full(n, float(p)),
+            p_blinn=np.full(n, float(p_blinn)),
+            emission=rgb(emission),
+        )
+
+    def take(self, sel: IntArray | slice) -> MaterialArrays:
+        """The arrays of the points `sel` (an index array or a slice)."""
+        return MaterialArrays(
+            kd=self.kd[sel],
+            ks=self.ks[sel],
+            ka=self.ka[sel],
+            p=self.p[sel],
+            p_blinn=self.p_blinn[sel],
+            emission=self.emission[sel],
+        )
+
+
+def specular_normalization(exponent: FloatArray | float, specular: Specular) -> FloatArray:
+    """Energy-normalization factor of MODEL.md §4: `(p + 2)/2` Phong, `(p + 8)/8` Blinn.
+
+    NaN or negative exponents count as 0, +inf as `EXPONENT_MAX` (as in `shade`)."""
+    p = _exponent(np.asarray(exponent, dtype=np.float64))
+    if specular == "phong":
+        out: FloatArray = (p + 2.0) / 2.0
+    elif specular == "blinn":
+        out = (p + 8.0) / 8.0
+    else:
+        raise ValueError(f"unknown specular model {specular!r}; expected 'phong' or 'blinn'")
+    return out
+
+
+def bad_normal_mask(normals: npt.ArrayLike) -> BoolArray:
+    """Which normals give no light: non-finite or shorter than `NORMAL_MIN_LENGTH`.
+
+    Parameters
+    ----------
+    normals : (N, 3) float
+
+    Returns
+    -------
+    bad : (N,) bool
+    """
+    n = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
+    _, ok = _unit(n)
+    return ~ok
+
+
+def light_illuminates(light: NormalizedLight, mesh_path: str | None) -> bool:
+    """Whether `light`'s light link (`collection:lightLink`) includes the prim `mesh_path`.
+
+    A light without a link lights everything. With one, UsdCollectionAPI's membership rule
+    (expansion `expandPrims`) decides: the nearest of the prim and its ancestors that is
+    listed in `includes` or `excludes` decides; when none is, `include_root` does. Targets
+    that are not prim paths (other collections, `/A.collection:x`) cannot be resolved here
+    and match nothing. A `mesh_path` of None (the caller does not know the prim) is lit.
+    """
+    link: Mapping[str, Any] | None = light.light_link
+    if link is None or mesh_path is None:
+        return True
+    includes = {str(p).rstrip("/") or "/" for p in link.get("includes", ())}
+    excludes = {str(p).rstrip("/") or "/" for p in link.get("excludes", ())}
+    path = mesh_path.rstrip("/") or "/"
+    while True:
+        if path in excludes:
+            return False
+        if path in includes:
+            return True
+        if path == "/":
+            return bool(link.get("include_root", True))
+        parent = path.rsplit("/", 1)[0]
+        path = parent or "/"
+
+
+# --------------------------------------------------------------------------- internals
+
+
+def _exponent(p: FloatArray) -> FloatArray:
+    """NaN and negative exponents -> 0; +inf -> EXPONENT_MAX (a mirror: 0 off the peak)."""
+    with np.errstate(all="ignore"):
+        out: FloatArray = np.where(np.isnan(p) | (p <= 0.0), 0.0, np.minimum(p, EXPONENT_MAX))
+    return out
+
+
+def _unit_planar(vt: FloatArray) -> tuple[FloatArray, BoolArray]:
+    """Unit columns of planar (3, n) `vt` and which are usable.
+
+    Zero columns where `vt` is non-finite or shorter than `NORMAL_MIN_LENGTH`. Columns whose
+    squared length over- or underflows are scaled by their largest component first, so
+    neither 1e-200 nor 1e200 is lost."""
+    with np.errstate(all="ignore"):
+        d2 = _dot3(vt, vt)
+        fast = (d2 >= NORMAL_MIN_LENGTH * NORMAL_MIN_LENGTH) & (d2 < np.inf)
+        if bool(fast.all()):
+            unit: FloatArray = vt * (1.0 / np.sqrt(d2))
+            return unit, fast
+        unit = np.zeros_like(vt)
+        unit[:, fast] = vt[:, fast] * (1.0 / np.sqrt(d2[fast]))
+        ok = fast.copy()
+        slow = np.flatnonzero(~fast)
+        v = vt[:, slow]
+        finite = np.isfinite(v[0]) & np.isfinite(v[1]) & np.isfinite(v[2])
+        big = np.maximum(np.maximum(np.abs(v[0]), np.abs(v[1])), np.abs(v[2]))
+        nonzero = finite & (big > 0.0)
+        scaled = v * (1.0 / np.where(nonzero, big, 1.0))
+        norm = np.sqrt(_dot3(scaled, scaled))
+        good = nonzero & (norm * big >= NORMAL_MIN_LENGTH)
+        unit[:, slow[good]] = scaled[:, good] * (1.0 / norm[good])
+        ok[slow[good]] = True
+    return unit, ok
+
+
+def _unit(v: FloatArray) -> tuple[FloatArray, BoolArray]:
+    """`_unit_planar` for (n, 3) rows."""
+    unit, ok = _unit_planar(np.ascontiguousarray(v.T))
+    return np.ascontiguousarray(unit.T), ok
+
+
+def _rgb(value: Sequence[float] | npt.ArrayLike) -> FloatArray:
+    out = np.asarray(value, dtype=np.float64).reshape(3)
+    return np.where(np.isfinite(out), out, 0.0)
+
+
+def _points(a: npt.ArrayLike, n: int, what: str) -> FloatArray:
+    arr = np.asarray(a, dtype=np.float64)
+    if arr.shape == (3,):
+        return np.broadcast_to(arr, (n, 3))
+    arr = arr.reshape(-1, 3) if arr.size == 3 * n else arr
+    if arr.shape != (n, 3):
+        raise ValueError(f"{what} must have shape (3,) or ({n}, 3), not {arr.shape}")
+    return arr
+
+
+def _dot3(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Column-wise dot product of (3, n) (or broadcastable (3, 1)) planar arrays."""
+    out: FloatArray = a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    return out
+
+
+def _direction(value: Sequence[float] | None) -> FloatArray | None:
+    """A light's unit axis as a (3, 1) column, or None when it has no direction."""
+    if value is None:
+        return None
+    d, ok = _unit(np.asarray(value, dtype=np.float64).reshape(1, 3))
+    return d.reshape(3, 1) if ok[0] else None
+
+
+def _light_arrival(
+    light: NormalizedLight, x: FloatArray
+) -> tuple[FloatArray, FloatArray | float, BoolArray | None] | None:
+    """Unit `l` towards the light, the attenuation `c_i / c_src` and where the light arrives.
+
+    Parameters
+    ----------
+    light : a directional, point or spot light.
+    x : (3, n) planar shading points.
+
+    Returns
+    -------
+    None for a light that lights nothing anywhere (no direction, no position, cone 0), else
+    l : (3, n) or (3, 1)
+    attenuation : (n,) or a float (directional: 1)
+    arrives : (n,) bool, or None for everywhere
+    """
+    if light.form == "directional":
+        d = _direction(light.direction)
+        return None if d is None else (-d, 1.0, None)
+    if light.form not in ("point", "spot") or light.position is None:
+        return None
+    pos = np.asarray(light.position, dtype=np.float64).reshape(3, 1)
+    if not np.all(np.isfinite(pos)):
+        return None
+    axis = None
+    cone = 180.0
+    if light.form == "spot":
+        authored = light.cone_angle_deg
+        cone = 180.0 if authored is None or not math.isfinite(authored) else float(authored)
+        axis = _direction(light.direction)
+        if cone <= 0.0 or axis is None:
+            return None
+    fo = light.falloff
+    offset = float(fo.d2_offset) if fo is not None and math.isfinite(fo.d2_offset) else 0.0
+    floor = float(fo.d2_min) if fo is not None and math.isfinite(fo.d2_min) else 0.0
+    # d² underflowing to 0 (|v| < 1e-154) is the light at the point: no direction, no light;
+    # d² overflowing is a light infinitely far away: its attenuation is 0 anyway.
+    v = pos - x
+    d2 = _dot3(v, v)
+    f = np.maximum(d2 + offset, floor)
+    ok = (d2 > 0.0) & np.isfinite(d2) & (f > 0.0) & np.isfinite(f)
+    l_dir = v * (1.0 / np.sqrt(np.where(ok, d2, 1.0)))
+    atten = np.where(ok, 1.0 / np.where(ok, f, 1.0), 0.0)
+    if axis is not None:
+        cos_to_axis = np.clip(-_dot3(l_dir, axis), -1.0, 1.0)
+        if cone < 180.0:
+            ok &= cos_to_axis > math.cos(math.radians(cone))
+        exponent = light.falloff_exponent
+        exponent = float(exponent) if exponent is not None and math.isfinite(exponent) else 0.0
+        if exponent > 0.0:
+            atten = atten * np.power(np.maximum(cos_to_axis, 0.0), exponent)
+    return l_dir, atten, ok
+
+
+def _shade_chunk(
+    xt: FloatArray,
+    nrm_t: FloatArray,
+    et: FloatArray,
+    e_ok: BoolArray,
+    mat: MaterialArrays,
+    lights: Sequence[NormalizedLight],
+    lit_by: Sequence[BoolArray | None],
+    ambient: FloatArray,
+    specular: Specular,
+    energy_normalized: bool,
+) -> FloatArray:
+    """`shade` on one chunk: `xt`, `nrm_t`, `et` (unit, towards the eye) are planar (3, n);
+    the result is planar too. Planar columns make every dot product three contiguous
+    multiply-adds (4x faster than row-wise reductions at 512²)."""
+    with np.errstate(all="ignore"):
+        nt, n_ok = _unit_planar(nrm_t)
+        ok_pt = n_ok & np.isfinite(xt[0]) & np.isfinite(xt[1]) & np.isfinite(xt[2])
+        kd = np.ascontiguousarray(mat.kd.T)
+        exponent = _exponent(mat.p if specular == "phong" else mat.p_blinn)
+        ks = np.ascontiguousarray(mat.ks.T)
+        if energy_normalized:
+            ks = ks * specular_normalization(exponent, specular)[None, :]
+        has_spec = np.any(ks != 0.0, axis=0) & e_ok
+        ne = _dot3(nt, et)
+        out = np.ascontiguousarray((mat.emission + ambient[None, :] * mat.ka).T)
+        for light, linked in zip(lights, lit_by, strict=True):
+            arrival = _light_arrival(light, xt)
+            if arrival is None:
+                continue
+            l_dir, atten, arrives = arrival
+            lit = ok_pt if arrives is None else ok_pt & arrives
+            if linked is not None:
+                lit = lit & linked
+            color = _rgb(light.color)
+            peak = float(np.max(np.abs(color)))
+            if peak == 0.0 or not lit.any():
+                continue
+            atten = np.minimum(atten, LIGHT_COLOR_MAX / peak)
+            ndl = np.clip(_dot3(nt, l_dir), -1.0, 1.0)
+            front = lit & (ndl > 0.0)
+            scale_d = float(light.diffuse_scale) if math.isfinite(light.diffuse_scale) else 0.0
+            scale_s = float(light.specular_scale) if math.isfinite(light.specular_scale) else 0.0
+            if scale_d != 0.0:
+                w = np.where(front, (scale_d * ndl) * atten, 0.0)
+                out += kd * (color[:, None] * w[None, :])
+            spec_pts = front & has_spec
+            if scale_s == 0.0 or not spec_pts.any():
+                continue
+            le = _dot3(l_dir, et)
+            if specular == "phong":
+                # R·e with R = 2(n·l)n − l
+                base = np.clip(2.0 * ndl * ne - le, -1.0, 1.0)
+                valid = spec_pts & (base > 0.0)
+            else:
+                # n·h with h = (l + e)/|l + e|, |l + e|² = 2 + 2 l·e
+                h2 = 2.0 + 2.0 * le
+                defined = h2 > HALF_VECTOR_MIN * HALF_VECTOR_MIN
+                base = np.clip((ndl + ne) / np.sqrt(np.where(defined, h2, 1.0)), -1.0, 1.0)
+                valid = spec_pts & defined & (base > 0.0)
+            s = np.zeros_like(base)
+            np.power(base, exponent, out=s, where=valid)
+            out += ks * (color[:, None] * ((scale_s * s) * atten)[None, :])
+        out[np.isnan(out)] = 0.0
+        np.clip(out, -_FINITE_MAX, _FINITE_MAX, out=out)
+    return out
+
+
+def _link_masks(
+    lights: Sequence[NormalizedLight],
+    n: int,
+    mesh_paths: Sequence[str | None] | npt.ArrayLike | None,
+    mesh_path: str | None,
+) -> list[BoolArray | None]:
+    """Per light: None (lights every point) or the (n,) mask of points its link includes."""
+    masks: list[BoolArray | None] = []
+    if mesh_paths is not None:
+        paths = np.asarray(mesh_paths, dtype=object).reshape(-1)
+        if paths.shape[0] != n:
+            raise ValueError(f"mesh_paths has {paths.shape[0]} entries for {n} points")
+        uniq, inverse = np.unique(paths.astype(str), return_inverse=True)
+        none_mask = np.array([p is None for p in paths], dtype=np.bool_)
+    for light in lights:
+        if light.light_link is None:
+            masks.append(None)
+        elif mesh_paths is not None:
+            table = np.array([light_illuminates(light, str(u)) for u in uniq], dtype=np.bool_)
+            masks.append(table[inverse.reshape(-1)] | none_mask)
+        elif mesh_path is not None and not light_illuminates(light, mesh_path):
+            masks.append(np.zeros(n, dtype=np.bool_))
+        else:
+            masks.append(None)
+    return masks
+
+
+def shade(
+    positions: npt.ArrayLike,
+    normals: npt.ArrayLike,
+    eye: npt.ArrayLike,
+    materials: MaterialArrays,
+    lights: Sequence[NormalizedLight],
+    ambient: Sequence[float] | npt.ArrayLike,
+    *,
+    specular: Specular = "phong",
+    energy_normalized: bool = True,
+    eye_is_direction: bool = False,
+    mesh_paths: Sequence[str | None] | npt.ArrayLike | None = None,
+    mesh_path: str | None = None,
+) -> FloatArray:
+    """MODEL.md §5 at N shading points: linear RGB radiance, float64.
+
+    Parameters
+    ----------
+    positions : (N, 3) float
+        World-space shading points.
+    normals : (N, 3) float
+        Surface normals (normalized here; see `bad_normal_mask` for the ones that give no
+        light). They are used as given: flip back-facing normals before calling.
+    eye : (3,) or (N, 3) float
+        The eye position(s); with `eye_is_direction`, unit vector(s) towards the eye
+        instead (an orthographic camera's `−view direction`).
+    materials : MaterialArrays of N points.
+    lights : the normalized lights (form `none` is skipped).
+    ambient : (3,) the scene ambient `c_a`.
+    specular : "phong" `(R·e)^p` (default) or "blinn" `(n·h)^p_blinn`.
+    energy_normalized : multiply `k_s` by `(p+2)/2` (Phong) / `(p_blinn+8)/8` (Blinn); False
+        is the lecture-exact evaluation.
+    eye_is_direction : see `eye`.
+    mesh_paths : (N,) str, optional
+        The prim path of each point's mesh, for light linking.
+    mesh_path : str, optional
+        One prim path for all N points (when `mesh_paths` is not given). Without either,
+        linked lights light every point.
+
+    Returns
+    -------
+    color : (N, 3) float64
+        Finite everywhere (never NaN, never ±inf); no numpy warning is raised.
+    """
+    x_all = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
+    n = x_all.shape[0]
+    n_all = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
+    if n_all.shape[0] != n:
+        raise ValueError(f"{n_all.shape[0]} normals for {n} positions")
+    eye_all = _points(eye, n, "eye")
+    if specular not in ("phong", "blinn"):
+        raise ValueError(f"unknown specular model {specular!r}; expected 'phong' or 'blinn'")
+    for name in ("kd", "ks", "ka", "emission"):
+        if getattr(materials, name).shape != (n, 3):
+            raise ValueError(f"materials.{name} must have shape ({n}, 3)")
+    for name in ("p", "p_blinn"):
+        if getattr(materials, name).shape != (n,):
+            raise ValueError(f"materials.{name} must have shape ({n},)")
+    amb = _rgb(ambient)
+    active = [light for light in lights if light.form in ("directional", "point", "spot")]
+    links = _link_masks(active, n, mesh_paths, mesh_path)
+    out = np.zeros((n, 3), dtype=np.float64)
+    for start in range(0, n, CHUNK):
+        sl = slice(start, min(start + CHUNK, n))
+        xt = np.ascontiguousarray(x_all[sl].T)
+        with np.errstate(all="ignore"):
+            eye_t = np.ascontiguousarray(eye_all[sl].T)
+            toward = eye_t if eye_is_direction else eye_t - xt
+        et, e_ok = _unit_planar(toward)
+        out[sl] = _shade_chunk(
+            xt,
+            np.ascontiguousarray(n_all[sl].T),
+            et,
+            e_ok,
+            materials.take(sl),
+            active,
+            [None if m is None else m[sl] for m in links],
+            amb,
+            specular,
+            energy_normalized,
+        ).T
+    return out
+
+
+def shade_material(
+    positions: npt.ArrayLike,
+    normals: npt.ArrayLike,
+    eye: npt.ArrayLike,
+    materials: Sequence[ShadingMaterial],
+    material_index: npt.ArrayLike,
+    lights: Sequence[NormalizedLight],
+    ambient: Sequence[float] | npt.ArrayLike,
+    *,
+    specular: Specular = "phong",
+    energy_normalized: bool = True,
+    eye_is_direction: bool = False,
+    mesh_paths: Sequence[str | None] | npt.ArrayLike | None = None,
+    mesh_path: str | None = None,
+) -> FloatArray:
+    """`shade` with the material of point k being `materials[material_index[k]]`.
+
+    Parameters
+    ----------
+    materials : the distinct ShadingMaterials (e.g. `RenderScene.materials`).
+    material_index : (N,) int.
+    Other parameters and the result: as `shade`.
+    """
+    arrays = MaterialArrays.from_materials(materials, material_index)
+    return shade(
+        positions,
+        normals,
+        eye,
+        arrays,
+        lights,
+        ambient,
+        specular=specular,
+        energy_normalized=energy_normalized,
+        eye_is_direction=eye_is_direction,
+        mesh_paths=mesh_paths,
+        mesh_path=mesh_path,
+    )
