@@ -130,6 +130,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="k_s as is (default: energy-normalized, (p+2)/2)",
     )
     ren.add_argument("--exr", action="store_true", help="also write linear EXR images")
+    ren.add_argument(
+        "--no-default-light",
+        action="store_true",
+        help="do not add a camera light to a stage that has no light",
+    )
     ren.add_argument("--view", choices=["un-tone-mapped", "tone-mapped"], default="un-tone-mapped")
 
     sub.add_parser("rules", help="list every rule")
@@ -311,6 +316,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
             energy_normalized=not args.lecture_exact,
             exr=args.exr,
             view=args.view,
+            default_light=not args.no_default_light,
         )
     except StageOpenError as exc:
         raise UsageError(f"{exc.path}: cannot be opened as a USD stage: {exc.reason}") from None

@@ -9,6 +9,7 @@ timings are returned: the speed/accuracy trade the user makes by picking a mode.
 
 from __future__ import annotations
 
+import dataclasses
 import time as _time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -64,6 +65,27 @@ def agreement(image: Any, covered: Any, reference: Any, ref_covered: Any) -> dic
     }
 
 
+def _camera_light(rs: Any) -> Any:
+    """A directional light shining along the camera's view: what a preview of an unlit asset
+    needs (usdview's default camera light), colour 1 in the c = E/π convention."""
+    from usdlight.scene.lights import NormalizedLight
+
+    eye = np.asarray(rs.camera.position, dtype=np.float64)
+    target = np.asarray(rs.camera.focal_point, dtype=np.float64)
+    d = target - eye
+    norm = float(np.linalg.norm(d))
+    direction = tuple(float(x) for x in (d / norm if norm > 0 else np.array([0.0, 0.0, -1.0])))
+    return NormalizedLight(
+        path="/usdlight:defaultCameraLight",
+        part=0,
+        source_type="DefaultCameraLight",
+        form="directional",
+        color=(1.0, 1.0, 1.0),
+        direction=direction,  # type: ignore[arg-type]
+        approximations=("added by usdlight render: the stage has no modelled light",),
+    )
+
+
 def render_stage(
     stage_path: str,
     output: str,
@@ -77,6 +99,7 @@ def render_stage(
     energy_normalized: bool = True,
     exr: bool = False,
     view: str = "un-tone-mapped",
+    default_light: bool = True,
 ) -> RenderResult:
     """Render `stage_path` in each of `modes` into the folder `output` (created)."""
     from usdlight.render.images import to_display, write_exr, write_png
@@ -94,6 +117,19 @@ def render_stage(
     folder.mkdir(parents=True, exist_ok=True)
     stem = Path(stage_path).name.split(".")[0] or "stage"
     result = RenderResult(stage_path, width, height, rs.camera.source, excluded=rs.excluded)
+    if not rs.lights and default_light:
+        rs = dataclasses.replace(rs, lights=(_camera_light(rs),))
+        result.notes.append(
+            "the stage has no modelled light: a white directional light along the view "
+            "(irradiance π, so c = 1) was added, as usdview's camera light does; "
+            "--no-default-light renders emission and ambient only"
+        )
+    elif not rs.lights:
+        result.notes.append(
+            "no modelled light: only emission and the ambient term "
+            f"({', '.join(f'{c:.3g}' for c in rs.ambient)}) light the scene "
+            "(emissive meshes do not light others in local illumination)"
+        )
     reference = None
     for mode in sorted(modes, key=lambda m: m != "reference"):  # the reference first
         start = _time.perf_counter()
