@@ -23,6 +23,14 @@ REPO = Path(__file__).resolve().parent.parent
 SCHEMAS = REPO / "schemas"
 SAMPLES = REPO / "sample_stages"
 CORPUS = Path(os.environ.get("USDLIGHT_CORPUS", REPO.parent / "shared" / "corpus"))
+FIXABLE_SAMPLES = {
+    "geo/bad_normals_scaled.usda": "GEO301",
+    "geo/bad_normals_degenerate.usda": "GEO302",
+    "geo/bad_normals_count.usda": "GEO303",
+    "geo/bad_one_face_flipped.usda": "GEO304",
+    "geo/bad_normals_wrong_type.usda": "GEO311",
+}
+"""Bundled samples `usdlight fix` repairs, with the code each one answers."""
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:

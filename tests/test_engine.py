@@ -6,7 +6,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from usdlight.config import Config, config_from_table
-from usdlight.engine import _finalize, lint_file, lint_paths, run_rules
+from usdlight.engine import finalize_result, lint_file, lint_paths, run_rules
 from usdlight.findings import Finding, Location, Severity
 from usdlight.rules.base import Rule, RuleContext
 from usdlight.scene.model import MeshRecord
@@ -52,7 +52,7 @@ def _finding(code: str, prim: str | None, sev: Severity = Severity.WARNING) -> F
 
 def test_findings_sorted_and_severity_overridden() -> None:
     cfg = config_from_table({"severity": {"STG": "info", "STG002": "error"}})
-    result = _finalize(
+    result = finalize_result(
         "s.usda",
         [_finding("STG003", "/B"), _finding("STG002", "/A"), _finding("STG003", None)],
         cfg,
@@ -66,7 +66,7 @@ def test_findings_sorted_and_severity_overridden() -> None:
 
 def test_max_findings_truncates() -> None:
     cfg = config_from_table({"max-findings": 1})
-    result = _finalize("s.usda", [_finding("STG003", "/B"), _finding("STG002", "/A")], cfg)
+    result = finalize_result("s.usda", [_finding("STG003", "/B"), _finding("STG002", "/A")], cfg)
     assert result.truncated
     assert [f.location.prim for f in result.findings] == ["/A"]
 

@@ -8,19 +8,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import SAMPLES
+from conftest import FIXABLE_SAMPLES, SAMPLES
 
 from usdlight.cli import main
 from usdlight.engine import lint_file
 from usdlight.fix import FixError, fix_stage
-
-FIXABLE_SAMPLES = {
-    "geo/bad_normals_scaled.usda": "GEO301",
-    "geo/bad_normals_degenerate.usda": "GEO302",
-    "geo/bad_normals_count.usda": "GEO303",
-    "geo/bad_one_face_flipped.usda": "GEO304",
-    "geo/bad_normals_wrong_type.usda": "GEO311",
-}
 
 
 def _digest(folder: Path) -> dict[str, str]:

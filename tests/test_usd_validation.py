@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from conftest import CORPUS, REPO, SAMPLES, corpus_entry_stages
+from conftest import CORPUS, FIXABLE_SAMPLES, REPO, SAMPLES, corpus_entry_stages
 from pxr import Sdf, Tf, Usd, UsdValidation
 
 from usdlight import usd_validation as uv
@@ -31,14 +31,6 @@ BAD_SAMPLES = sorted(p.relative_to(SAMPLES).as_posix() for p in SAMPLES.rglob("b
 CORPUS_STAGES = corpus_entry_stages()[::4]  # a spread of the corpus, every fourth entry
 ONLY_FOR_UNREADABLE = {"STG001"}
 """Codes lint_file gives for files that do not open: UsdValidation never sees those."""
-
-FIXABLE_SAMPLES = {
-    "geo/bad_normals_scaled.usda": "GEO301",
-    "geo/bad_normals_degenerate.usda": "GEO302",
-    "geo/bad_normals_count.usda": "GEO303",
-    "geo/bad_one_face_flipped.usda": "GEO304",
-    "geo/bad_normals_wrong_type.usda": "GEO311",
-}
 
 Triple = tuple[str, str | None, str | None]
 

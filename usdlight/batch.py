@@ -152,7 +152,7 @@ def _failed_result(
     """An INT000 result. `data` is {"rule": "worker", "error": error, **extra}; it goes
     through the engine's own policy step, so severity overrides apply as to any finding."""
     finding = _worker_finding(path, error, message, extra or {})
-    return engine._finalize(path, [finding], config)
+    return engine.finalize_result(path, [finding], config)
 
 
 def _died(path: str, config: Config, returncode: int | None) -> StageResult:

@@ -165,12 +165,11 @@ def _write(text: str, output: str | None, inputs: Sequence[str] = ()) -> None:
 
 def _cmd_lint(args: argparse.Namespace) -> int:
     from usdlight.config import load_config
-    from usdlight.engine import lint_paths
     from usdlight.report.json import dumps
     from usdlight.report.text import render_text
 
     config = load_config(args.config).with_overrides(args.select, args.ignore, args.fail_on)
-    report = _lint(args, config, lint_paths)
+    report = _lint(args, config)
     if args.format == "json":
         text = dumps(report.to_dict())
     elif args.format == "sarif":
@@ -194,24 +193,24 @@ def _cmd_lint(args: argparse.Namespace) -> int:
     return EXIT_FINDINGS if report.fails(config.fail_on) else EXIT_OK
 
 
-def _lint(args: argparse.Namespace, config: Any, lint_paths: Any) -> Any:
+def _lint(args: argparse.Namespace, config: Any) -> Any:
     """In this process for one stage or `--jobs 1`; in worker processes (or on a Dask
     cluster) for a batch, or whenever a timeout or a scheduler is asked for."""
     from usdlight.batch import BatchError, default_jobs, lint_batch, tty_progress
-    from usdlight.engine import discover
+    from usdlight.engine import discover, lint_paths
 
     jobs = args.jobs if args.jobs is not None else default_jobs()
     if jobs < 1:
         raise UsageError("--jobs must be at least 1")
     if args.timeout is not None and not (args.timeout > 0 and math.isfinite(args.timeout)):
         raise UsageError("--timeout must be a positive number of seconds")
-    many = len(discover(args.paths)) > 1
-    if args.scheduler is None and args.timeout is None and (jobs == 1 or not many):
-        return lint_paths(args.paths, config, args.time)
+    stages = discover(args.paths)  # once: the files given are then taken as they are
+    if args.scheduler is None and args.timeout is None and (jobs == 1 or len(stages) < 2):
+        return lint_paths(stages, config, args.time)
     progress = tty_progress(sys.stderr) if sys.stderr.isatty() else None
     try:
         return lint_batch(
-            args.paths,
+            stages,
             config,
             args.time,
             jobs=jobs,

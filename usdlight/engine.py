@@ -143,7 +143,9 @@ def _severity_for(code: str, config: Config) -> Severity | None:
     return best[1] if best else None
 
 
-def _finalize(stage_path: str, findings: Iterable[Finding], config: Config) -> StageResult:
+def finalize_result(stage_path: str, findings: Iterable[Finding], config: Config) -> StageResult:
+    """The policy step every stage result goes through: severity overrides, the stable
+    order, and the `max_findings` cap."""
     adjusted = []
     for f in findings:
         level = _severity_for(f.code, config)
@@ -177,14 +179,14 @@ def lint_scene(scene: Scene, config: Config | None = None) -> StageResult:
     """Lint an extracted scene."""
     config = config or Config()
     rules = selected_rules(config, scene.stage.path)
-    return _finalize(scene.stage.path, run_rules(scene, rules, config), config)
+    return finalize_result(scene.stage.path, run_rules(scene, rules, config), config)
 
 
 def lint_failure(failure: StageFailure, config: Config | None = None) -> StageResult:
     """The result for a file that could not be opened (STG001, unless ignored)."""
     config = config or Config()
     rules = [r for r in selected_rules(config, failure.path) if r.target is StageFailure]
-    return _finalize(
+    return finalize_result(
         failure.path, (f for r in rules for f in _apply_rule(r, [failure], config)), config
     )
 
@@ -206,7 +208,7 @@ def lint_file(path: str, config: Config | None = None, time: float | None = None
         scene = scene_from_stage(opened, time)
     except Exception as exc:
         crash = _crash("extract", exc, Location(layer=path))
-        return _finalize(path, [crash], config)
+        return finalize_result(path, [crash], config)
     return lint_scene(scene, config)
 
 

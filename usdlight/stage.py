@@ -201,6 +201,13 @@ def time_code(time: float | None) -> Usd.TimeCode:
     return Usd.TimeCode.EarliestTime() if time is None else Usd.TimeCode(float(time))
 
 
+def stage_folder(stage: Usd.Stage) -> Path | None:
+    """The folder of the stage's root layer, which `layer_label` names layers relative to
+    (None for an anonymous root layer)."""
+    root = stage.GetRootLayer()
+    return None if root.anonymous else Path(root.realPath or root.identifier).parent
+
+
 def layer_label(layer: Sdf.Layer | None, stage_dir: Path | None) -> str | None:
     """A deterministic name for a layer: its path relative to the stage's folder.
 

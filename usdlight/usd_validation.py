@@ -377,10 +377,9 @@ class _Sites:
         if label is None:
             return None
         if self._layers is None:
-            from usdlight.stage import layer_label
+            from usdlight.stage import layer_label, stage_folder
 
-            root = self.stage.GetRootLayer()
-            folder = None if root.anonymous else Path(root.realPath or root.identifier).parent
+            folder = stage_folder(self.stage)
             self._layers = {}
             for layer in self.stage.GetUsedLayers():
                 name = layer_label(layer, folder)
@@ -486,7 +485,7 @@ def _target_wins(stage: Any, prim: Any, layer: Any, names: Sequence[str]) -> boo
 
 def _plan(error: Any, edit_target: Any, time_code: Any) -> _Plan | None:
     """What RepairNormals would author for `error`, or None when it cannot."""
-    from usdlight.scene.extract import _Context, mesh_from_prim
+    from usdlight.scene.extract import mesh_at
     from usdlight.scene.mesh_checks import check_mesh
     from usdlight.scene.repair import repair_normals
 
@@ -506,9 +505,7 @@ def _plan(error: Any, edit_target: Any, time_code: Any) -> _Plan | None:
         if attr and attr.ValueMightBeTimeVarying():
             return None  # the fix writes one value, as `usdlight fix` does
     time = None if time_code.IsDefault() else float(time_code.GetValue())
-    root = stage.GetRootLayer()
-    folder = None if root.anonymous else Path(root.realPath or root.identifier).parent
-    mesh = mesh_from_prim(prim, _Context(stage, time, folder))
+    mesh = mesh_at(prim, time)
     repair = repair_normals(mesh, check_mesh(mesh))
     if repair is None or name not in repair.codes:
         return None

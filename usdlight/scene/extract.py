@@ -34,7 +34,13 @@ from usdlight.scene.model import (
     SubsetRecord,
     Value,
 )
-from usdlight.stage import OpenedStage, layer_label, time_code, trapped_diagnostics
+from usdlight.stage import (
+    OpenedStage,
+    layer_label,
+    stage_folder,
+    time_code,
+    trapped_diagnostics,
+)
 
 _GF_VECTORS = (
     Gf.Vec2f, Gf.Vec2d, Gf.Vec2h, Gf.Vec2i,
@@ -515,15 +521,19 @@ def _prims(stage: Usd.Stage) -> Iterable[Usd.Prim]:
     return prims
 
 
+def mesh_at(prim: Usd.Prim, time: float | None = None) -> MeshRecord:
+    """Read one UsdGeomMesh prim at `time`, as `scene_from_stage` reads each mesh."""
+    stage = prim.GetStage()
+    return mesh_from_prim(prim, _Context(stage, time, stage_folder(stage)))
+
+
 def scene_from_stage(opened: OpenedStage, time: float | None = None) -> Scene:
     """Extract every mesh, light, material and camera of an opened stage at `time`.
 
     USD diagnostics raised while reading are appended to the stage record's diagnostics.
     """
     stage = opened.stage
-    root = stage.GetRootLayer()
-    stage_dir = None if root.anonymous else Path(root.realPath or root.identifier).parent
-    ctx = _Context(stage, time, stage_dir)
+    ctx = _Context(stage, time, stage_folder(stage))
     meshes: list[MeshRecord] = []
     lights: list[RawLight] = []
     materials: list[RawMaterial] = []
@@ -541,7 +551,7 @@ def scene_from_stage(opened: OpenedStage, time: float | None = None) -> Scene:
         meta = stage_meta(stage)
     record = StageRecord(
         path=opened.path,
-        root_layer=layer_label(root, stage_dir) or opened.path,
+        root_layer=layer_label(stage.GetRootLayer(), ctx.stage_dir) or opened.path,
         meta=meta,
         diagnostics=opened.diagnostics + tuple(diags),
     )

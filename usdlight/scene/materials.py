@@ -16,8 +16,10 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
+
+import numpy as np
 
 from usdlight.findings import Location
 from usdlight.scene.model import (
@@ -686,16 +688,16 @@ class _Evaluator:
         if not authored:
             self.note(f"{self.feeding}: texture {node.path} has no file: fallback used")
         elif resolved is None:
-            use = _replace(use, status="unresolved", error="does not resolve")
+            use = replace(use, status="unresolved", error="does not resolve")
         else:
             sample = self.env.read_texture(resolved, space)
             if isinstance(sample, str):
-                use = _replace(use, status="unreadable", error=sample)
+                use = replace(use, status="unreadable", error=sample)
             else:
                 alpha = sample.mean_alpha if sample.mean_alpha is not None else 1.0
                 rgba = (*sample.mean_rgb, alpha)
                 mean = tuple(v * s + b for v, s, b in zip(rgba, scale, bias, strict=True))
-                use = _replace(
+                use = replace(
                     use,
                     status="read",
                     color_space=sample.color_space,
@@ -849,16 +851,10 @@ def _outside(name: str, vec: Vec, lo: float, hi: float) -> bool:
     return any(v < lo or v > hi for v in vec)
 
 
-def _replace(use: TextureUse, **changes: Any) -> TextureUse:
-    from dataclasses import replace
-
-    return replace(use, **changes)
-
-
 def _add_feed(use: TextureUse, feeding: str) -> TextureUse:
     if not feeding or feeding in use.feeds:
         return use
-    return _replace(use, feeds=(*use.feeds, feeding))
+    return replace(use, feeds=(*use.feeds, feeding))
 
 
 # --- surfaces -------------------------------------------------------------------------------
@@ -1167,9 +1163,12 @@ def display_color_material(mesh: MeshRecord, to_rendering: ColorConverter) -> No
     return fallback_material(mesh.path, "fallback", grey, opacity, notes)
 
 
-def _subset_faces(mesh: MeshRecord, subset_indices: Any) -> set[int]:
-    n = mesh.n_faces
-    return {int(i) for i in subset_indices if 0 <= int(i) < n}
+def _subset_face_mask(mesh: MeshRecord, subset_indices: Any) -> np.ndarray:
+    """A bool per face of `mesh`: is it among the subset's in-range indices."""
+    indices = np.asarray(subset_indices, dtype=np.int64).ravel()
+    mask = np.zeros(mesh.n_faces, dtype=bool)
+    mask[indices[(indices >= 0) & (indices < mesh.n_faces)]] = True
+    return mask
 
 
 def mesh_shading(
@@ -1186,15 +1185,15 @@ def mesh_shading(
     bound = mesh.binding.material if mesh.binding else None
     own = usable(bound)
     subsets: list[SubsetShading] = []
-    covered: set[int] = set()
+    covered = np.zeros(mesh.n_faces, dtype=bool)
     for s in mesh.subsets:
         honoured = s.family == "materialBind" and s.element_type == "face"
-        faces = _subset_faces(mesh, s.indices) if honoured else set()
-        sub_material = usable(s.material)
-        if honoured and sub_material is not None:
+        faces = _subset_face_mask(mesh, s.indices) if honoured else np.zeros(0, dtype=bool)
+        if honoured and usable(s.material) is not None:
             covered |= faces
-        subsets.append(SubsetShading(s.path, s.family, s.binding, s.material, len(faces), honoured))
-    uncovered = 0 if own is not None else mesh.n_faces - len(covered)
+        n_faces = int(np.count_nonzero(faces))
+        subsets.append(SubsetShading(s.path, s.family, s.binding, s.material, n_faces, honoured))
+    uncovered = 0 if own is not None else mesh.n_faces - int(np.count_nonzero(covered))
     fallback = display_color_material(mesh, to_rendering) if uncovered > 0 else None
     return MeshShading(
         mesh=mesh,

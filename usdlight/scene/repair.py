@@ -111,23 +111,24 @@ def repair_normals(mesh: MeshRecord, checks: MeshChecks) -> NormalsRepair | None
         values[stretched] /= length[stretched, None]
         actions.append(f"renormalized {int(np.count_nonzero(stretched))} normals")
         codes.append("GEO301")
-    flipped_faces = _flipped_mask(checks, mesh.n_faces)
+    # MeshChecks keeps only counts and the first few flipped faces: recompute the mask
+    faces_flipped = flipped_faces(checks.mesh) if checks.flipped_faces else np.zeros(0, bool)
     flipped = np.zeros(values.shape[0], dtype=np.bool_)
-    if bool(np.any(flipped_faces)):
-        flipped = _elements_of_faces(n.interpolation, flipped_faces, counts, fvi, mesh.n_points)
+    if bool(np.any(faces_flipped)):
+        flipped = _elements_of_faces(n.interpolation, faces_flipped, counts, fvi, mesh.n_points)
         flipped &= ~broken
     redo = broken | flipped
     if bool(np.any(redo)):
         flat = _is_flat(values, ~redo, n.interpolation, counts, fvi, fn, mesh.n_points)
         smooth = None if flat else _smooth(mesh, fn, areas, counts, fvi)
-        values[redo] = _replacement(n.interpolation, redo, fn, smooth, counts, fvi)
+        values[redo] = _replacement(n.interpolation, redo, fn, areas, smooth, counts, fvi, mesh)
         style = "face normals" if flat else "angle-weighted vertex normals"
         if bool(np.any(broken)):
             actions.append(f"recomputed {int(np.count_nonzero(broken))} zero or non-finite "
                            f"normals ({style})")  # fmt: skip
             codes.append("GEO302")
         if bool(np.any(flipped)):
-            n_flipped = int(np.count_nonzero(flipped_faces))
+            n_flipped = int(np.count_nonzero(faces_flipped))
             actions.append(f"recomputed the {int(np.count_nonzero(flipped))} normals of "
                            f"{n_flipped} flipped faces ({style})")  # fmt: skip
             codes.append("GEO304")
@@ -138,11 +139,6 @@ def repair_normals(mesh: MeshRecord, checks: MeshChecks) -> NormalsRepair | None
         codes=tuple(codes),
         replaces_indices=n.indices is not None,
     )
-
-
-def _flipped_mask(checks: MeshChecks, n_faces: int) -> np.ndarray:
-    """The flipped faces as a mask (MeshChecks keeps only counts and the first few)."""
-    return flipped_faces(checks.mesh) if checks.flipped_faces else np.zeros(n_faces, bool)
 
 
 def _elements_of_faces(
@@ -180,8 +176,8 @@ def _is_flat(
 
 
 def _replacement(
-    interpolation: str, redo: np.ndarray, fn: FloatArray, smooth: FloatArray | None,
-    counts: IntArray, fvi: IntArray,
+    interpolation: str, redo: np.ndarray, fn: FloatArray, areas: FloatArray,
+    smooth: FloatArray | None, counts: IntArray, fvi: IntArray, mesh: MeshRecord,
 ) -> FloatArray:  # fmt: skip
     """New values for the elements in `redo`."""
     idx = np.flatnonzero(redo)
@@ -191,7 +187,9 @@ def _replacement(
         if smooth is not None:
             return smooth[idx]
         # flat normals cannot be vertex-interpolated; the average is the best a point has
-        return _point_average(fn, counts, fvi, redo.shape[0])[idx]
+        average = vertex_average_normals(fn, areas, counts, fvi, mesh.points, mesh.n_points,
+                                         "unweighted")  # fmt: skip
+        return average[idx]
     if interpolation == "faceVarying":
         if smooth is None:
             return fn[face_ids(counts)[idx]]
@@ -199,13 +197,3 @@ def _replacement(
     summed = fn.sum(axis=0)  # constant: the mesh's mean direction
     norm = float(np.linalg.norm(summed))
     return np.array([summed / norm if norm > 0 else [0.0, 0.0, 1.0]])
-
-
-def _point_average(fn: FloatArray, counts: IntArray, fvi: IntArray, n_points: int) -> FloatArray:
-    fid = face_ids(counts)
-    summed = np.stack([np.bincount(fvi, weights=fn[fid, j], minlength=n_points)
-                       for j in range(3)], axis=1)  # fmt: skip
-    with np.errstate(all="ignore"):
-        length = np.linalg.norm(summed, axis=1)
-        return np.where(length[:, None] > 0, summed / np.where(length > 0, length, 1.0)[:, None],
-                        0.0)  # fmt: skip
