@@ -209,7 +209,9 @@ def lint_file(path: str, config: Config | None = None, time: float | None = None
     except Exception as exc:
         crash = _crash("extract", exc, Location(layer=path))
         return finalize_result(path, [crash], config)
-    return lint_scene(scene, config)
+    result = lint_scene(scene, config)
+    del scene  # before `opened` closes the stage: USD copies any array still viewing its file
+    return result
 
 
 def discover(paths: Iterable[str]) -> list[str]:

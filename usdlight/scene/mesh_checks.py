@@ -22,7 +22,7 @@ repeated vertex, are those defects' findings and are not also counted as non-man
 from __future__ import annotations
 
 import math
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from typing import Any, Final
 
@@ -335,6 +335,9 @@ class _SortedEdges:
     corner_bits: int
     span: np.int64
     ok_face: BoolArray
+    slot_bits: int | None
+    """Set when the key's corner field is a slot `face << slot_bits | i` (faces of equal
+    size, corner i of its face), None when it is the corner index itself."""
 
 
 def _sort_half_edges(
@@ -357,25 +360,33 @@ def _sort_half_edges(
     wound edge are those edges' findings and not counted. When the packed key would not fit
     63 bits, the same is done with an argsort. Everything after the sort runs in chunks, so
     the only corner-sized arrays are the keys, a bool per half-edge and the links: on this
-    kind of machine every MiB of peak memory costs about 1.5 ms of page faults."""
+    kind of machine every MiB of peak memory costs about 1.5 ms of page faults.
+
+    With faces of equal size k the from-corner is packed as the slot `face << s | i`
+    (s = bits of k - 1), so its face position, and the next corner, come back without a
+    division."""
     n_corners = fvi.shape[0]
     blocks = _half_edges(fvi, counts, k, columns)
     ok_face = face_ok.copy()
     gap = 0
     for a, b, _, face in blocks:
         for i in range(0, a.shape[0], _CHUNK):
-            aa, bb = a[i : i + _CHUNK], b[i : i + _CHUNK]
-            self_edge = aa == bb
-            if bool(np.any(self_edge)):
-                where = np.flatnonzero(self_edge) + i
+            d = np.subtract(b[i : i + _CHUNK], a[i : i + _CHUNK])  # valid indices: it fits
+            if int(np.count_nonzero(d)) != d.shape[0]:
+                where = np.flatnonzero(d == 0) + i
                 ok_face[where if face is None else face[where]] = False
-            d = aa - bb  # int32 indices of a valid mesh: the difference fits
             gap = max(gap, int(d.max(initial=0)), -int(d.min(initial=0)))
     span = np.int64(gap + 1)
     edge_bits = max(1, (max(n_points, 1) * (gap + 1) - 1).bit_length())
-    corner_bits = max(1, max(n_corners - 1, 1).bit_length())
+    slot_bits = max(1, (k - 1).bit_length()) if k is not None and columns is not None else None
+    if slot_bits is not None:
+        n_faces = counts.shape[0]
+        corner_bits = max(1, ((max(n_faces - 1, 0) << slot_bits) | (k or 1) - 1).bit_length())
+    else:
+        corner_bits = max(1, max(n_corners - 1, 1).bit_length())
     packed = edge_bits + 1 + corner_bits <= 63
     shift = corner_bits + 1 if packed else 1
+    double_span = np.int64(2 * (gap + 1))
     key = np.zeros(n_corners, dtype=np.int64)
     pos = 0
     for a, b, corner, face in blocks:
@@ -383,17 +394,20 @@ def _sort_half_edges(
             aa, bb = a[i : i + _CHUNK], b[i : i + _CHUNK]
             m = aa.shape[0]
             seg = key[pos : pos + m]
-            lo = np.minimum(aa, bb)
-            np.multiply(lo, span, out=seg)
-            seg += np.maximum(aa, bb)
-            seg -= lo
-            seg <<= 1
-            seg += aa > bb
+            # (lo * D + |d|) * 2 + (a > b), with d = b - a: 2|d| + (d < 0) is 2|d| - (d >> 31)
+            np.multiply(np.minimum(aa, bb), double_span, out=seg)
+            d = np.subtract(bb, aa)
+            z = np.abs(d)
+            z <<= 1
+            z -= d >> (8 * d.dtype.itemsize - 1)
+            seg += z
+            del d, z
             if packed:
                 seg <<= corner_bits
-                if isinstance(corner, tuple):
-                    seg += np.arange(corner[0] + i * corner[1], corner[0] + (i + m) * corner[1],
-                                     corner[1])  # fmt: skip
+                if isinstance(corner, tuple):  # slots (f << s) | c of faces f = i .. i + m
+                    assert slot_bits is not None
+                    first = (i << slot_bits) | corner[0]
+                    seg += np.arange(first, first + (m << slot_bits), 1 << slot_bits)
                 else:
                     seg += corner[i : i + m]
             bad = ~(ok_face[i : i + m] if face is None else ok_face[face[i : i + m]])
@@ -411,7 +425,21 @@ def _sort_half_edges(
     key = key[start:]
     if order is not None:
         order = order[start:]
-    return _SortedEdges(key, order, shift, corner_bits, span, ok_face)
+    return _SortedEdges(
+        key, order, shift, corner_bits, span, ok_face, slot_bits if packed else None
+    )
+
+
+def _slot_corners(
+    field: IntArray, k: int, slot_bits: int, dtype: type[np.signedinteger[Any]]
+) -> tuple[IntArray, IntArray]:
+    """(corner, next corner of its face) of slot fields `face << slot_bits | i`."""
+    x = field.astype(dtype)
+    i = x & dtype((1 << slot_bits) - 1)
+    corner = x if k == 1 << slot_bits else (x >> dtype(slot_bits)) * dtype(k) + i
+    following = corner + dtype(1)
+    np.subtract(following, dtype(k), out=following, where=i == dtype(k - 1))
+    return corner, following
 
 
 @dataclass
@@ -431,161 +459,199 @@ def _fan_facts(
     k: int | None,
     n_points: int,
     pool: ThreadPoolExecutor | None,
+    last_corner: IntArray | None = None,
 ) -> tuple[EdgeSet, EdgeSet, BoolArray]:
+    """Non-manifold edges, same-direction edges, and non-manifold points.
+
+    `last_corner`, when given, is the last corner of every point over all corners (-1 for
+    an unused point), which the caller has already computed; it is modified."""
     if links.step is None or links.has_prev is None:
         return links.nonmanifold, links.flips, np.zeros(n_points, dtype=np.bool_)
     ok_face = links.ok_face
-    corner_ok = (
-        np.repeat(ok_face, k) if k is not None else np.repeat(ok_face, np.maximum(counts, 0))
-    )
-    fans = _count_fans(fvi, links.step, links.has_prev, corner_ok, n_points, pool, k)
+    every = bool(np.all(ok_face))
+    corner_ok = None
+    if not every:
+        corner_ok = (
+            np.repeat(ok_face, k) if k is not None else np.repeat(ok_face, np.maximum(counts, 0))
+        )
+    rep = last_corner if every else None
+    fans = _count_fans(fvi, links.step, links.has_prev, corner_ok, n_points, pool, rep)
     cut = links.cut
-    if not bool(np.all(corner_ok)):  # points of faces left out of the fans: not judged
+    if corner_ok is not None:  # points of faces left out of the fans: not judged
         cut = cut.copy()
         cut[fvi[~corner_ok]] = True
     return links.nonmanifold, links.flips, (fans >= 2) & ~cut
 
 
-def _links(
-    prepared: _SortedEdges,
-    fvi: IntArray,
-    counts: IntArray,
-    k: int | None,
-    n_points: int,
-    columns: IntArray | None,
-    pool: ThreadPoolExecutor | None,
-) -> _Links:
+class _LinkJob:
     """Non-manifold and same-direction edges, and every corner's partner across its next
-    edge, from the sorted half-edges (chunk by chunk, on `pool` when given)."""
-    key, order, shift, span = prepared.key, prepared.order, prepared.shift, prepared.span
-    corner_bits, ok_face = prepared.corner_bits, prepared.ok_face
-    n_corners = fvi.shape[0]
-    run = pool.map if pool is not None else map
-    m = key.shape[0]
-    if m == 0:
-        return _Links(EdgeSet(), EdgeSet(), None, None, np.zeros(n_points, np.bool_), ok_face)
-    eq = np.zeros(m + 2, dtype=np.bool_)  # eq[i]: half-edge i continues i-1's edge
+    edge, from the sorted half-edges, chunk by chunk. Any number of threads may call `work`
+    at once: each takes the next chunk until none is left (a chunk writes only the links of
+    its own pairs, and every corner is in one pair)."""
 
-    def compare(i: int, key: IntArray = key, eq: BoolArray = eq) -> None:
-        j = min(i + _CHUNK, m - 1)
-        np.equal(key[i + 1 : j + 1] >> shift, key[i:j] >> shift, out=eq[i + 1 : j + 1])
+    def __init__(
+        self,
+        prepared: _SortedEdges,
+        fvi: IntArray,
+        counts: IntArray,
+        k: int | None,
+        n_points: int,
+        columns: IntArray | None,
+    ) -> None:
+        self.key, self.order, self.shift = prepared.key, prepared.order, prepared.shift
+        self.span, self.slot_bits = prepared.span, prepared.slot_bits
+        self.ok_face = prepared.ok_face
+        self.counts, self.k, self.columns = counts, k, columns
+        self.mask = np.int64((1 << prepared.corner_bits) - 1)
+        n_corners = fvi.shape[0]
+        self.m = m = self.key.shape[0]
+        self.index_type: type[np.signedinteger[Any]] = (
+            np.int32 if n_corners < (1 << 31) else np.int64
+        )
+        self.cut = np.zeros(n_points, dtype=np.bool_)
+        self.step: IntArray | None = None
+        self.has_prev: BoolArray | None = None
+        self.found: list[tuple[int, int, IntArray, int, IntArray]] = []
+        self.n_edges = 0
+        self._todo = iter(range(0, m, _CHUNK))
+        if m == 0:
+            return
+        key = self.key
+        eq = np.zeros(m + 2, dtype=np.bool_)  # eq[i]: half-edge i continues i-1's edge
+        below = np.int64(1 << self.shift)  # same edge: the keys differ only below `shift`
+        for i in range(0, m - 1, _CHUNK):
+            j = min(i + _CHUNK, m - 1)
+            np.less(key[i + 1 : j + 1] ^ key[i:j], below, out=eq[i + 1 : j + 1])
+        self.eq = eq
+        self.n_edges = m - int(np.count_nonzero(eq))
+        self.step = np.arange(n_corners, dtype=self.index_type)
+        self.has_prev = np.zeros(n_corners, dtype=np.bool_)  # a partner across its previous edge
 
-    list(run(compare, range(0, m - 1, _CHUNK)))
-    n_edges = m - int(np.count_nonzero(eq))
+    def ends(self, e: IntArray) -> tuple[IntArray, IntArray]:
+        lo = e // self.span
+        return lo, lo + e % self.span
 
-    def ends(e: IntArray) -> tuple[IntArray, IntArray]:
-        lo = e // span
-        return lo, lo + e % span
+    def _corners(self, keys: IntArray, at: IntArray | None) -> tuple[IntArray, IntArray]:
+        """(from corner, its next corner) of half-edges with these keys (at these sorted
+        positions, used when the key holds no corner)."""
+        counts, k = self.counts, self.k
+        if at is not None and self.order is not None:
+            c = _from_corner(self.order[at], counts, k, self.columns).astype(self.index_type)
+            return c, _next_corner(counts, k, c)
+        if self.slot_bits is not None and k is not None:
+            return _slot_corners(keys & self.mask, k, self.slot_bits, self.index_type)
+        c = (keys & self.mask).astype(self.index_type)
+        return c, _next_corner(counts, None, c)
 
-    def named(found: list[IntArray]) -> tuple[tuple[int, int], ...]:
-        picked = np.concatenate(found)[:MAX_SAMPLE_INDICES] if found else np.zeros(0, np.int64)
-        lo, hi = ends(picked)
-        return tuple((int(x), int(y)) for x, y in zip(lo, hi, strict=True))
+    def work(self) -> None:
+        """Link chunks until none is left (safe to run on several threads at once)."""
+        if self.step is None or self.has_prev is None:
+            return
+        key, eq, m, shift, cut = self.key, self.eq, self.m, self.shift, self.cut
+        step, has_prev = self.step, self.has_prev
+        direction = np.int64(1 << (shift - 1))
+        for i in self._todo:  # a C iterator: taking the next chunk is atomic
+            j = min(i + _CHUNK, m)
+            starts = ~eq[i:j] & eq[i + 1 : j + 1]  # the first of two or more half-edges
+            third = eq[i + 2 : j + 2]
+            runs = np.flatnonzero(starts & third) + i  # the first of 3+ half-edges
+            nm = key[runs] >> shift
+            lo, hi = self.ends(nm)
+            cut[lo] = True
+            cut[hi] = True
+            pairs = np.flatnonzero(starts & ~third) + i  # the first of exactly two
+            k1, k2 = key[pairs], key[pairs + 1]
+            same = ((k1 ^ k2) & direction) == 0
+            if bool(np.any(same)):
+                flipped = k1[same] >> shift
+                lo, hi = self.ends(flipped)
+                cut[lo] = True
+                cut[hi] = True
+                other = ~same
+                k1, k2, pairs = k1[other], k2[other], pairs[other]
+            else:
+                flipped = k1[:0]
+            # c1 runs v -> w in its face, c2 runs w -> v: at v, c1's partner across the edge
+            # to its next corner is next(c2), and at w c2's is next(c1).
+            ordered = self.order is not None
+            c1, n1 = self._corners(k1, pairs if ordered else None)
+            c2, n2 = self._corners(k2, pairs + 1 if ordered else None)
+            step[c1], step[c2] = n2, n1
+            has_prev[n1] = True
+            has_prev[n2] = True
+            self.found.append((i, int(nm.shape[0]), nm[:MAX_SAMPLE_INDICES],
+                               int(flipped.shape[0]), flipped[:MAX_SAMPLE_INDICES]))  # fmt: skip
 
-    index_type = np.int32 if n_corners < (1 << 31) else np.int64
-    step: IntArray = np.arange(n_corners, dtype=index_type)
-    has_prev = np.zeros(n_corners, dtype=np.bool_)  # a partner across the edge to its previous
-    cut = np.zeros(n_points, dtype=np.bool_)
-    mask = np.int64((1 << corner_bits) - 1)
+    def result(self) -> _Links:
+        """The links, once every `work` call has returned."""
+        found = sorted(self.found, key=lambda f: f[0])
 
-    def link(
-        i: int, key: IntArray = key, eq: BoolArray = eq, order: IntArray | None = order
-    ) -> tuple[int, IntArray, int, IntArray]:
-        """Non-manifold runs and same-direction pairs found in half-edges i..i+CHUNK, and
-        the links of the other pairs written into `step` / `has_prev` (each corner is in one
-        pair only, so chunks never write the same element)."""
-        j = min(i + _CHUNK, m)
-        alone, then, third = ~eq[i:j], eq[i + 1 : j + 1], eq[i + 2 : j + 2]
-        runs = np.flatnonzero(alone & then & third) + i  # the first of 3+ half-edges
-        pairs = np.flatnonzero(alone & then & ~third) + i  # the first of exactly two
-        nm = key[runs] >> shift
-        lo, hi = ends(nm)
-        cut[lo] = True
-        cut[hi] = True
-        k1, k2 = key[pairs], key[pairs + 1]
-        same = ((k1 >> (shift - 1)) & 1) == ((k2 >> (shift - 1)) & 1)
-        flipped = k1[same] >> shift
-        lo, hi = ends(flipped)
-        cut[lo] = True
-        cut[hi] = True
-        if order is None:
-            c1, c2 = k1[~same] & mask, k2[~same] & mask
-        else:
-            keep = pairs[~same]
-            c1 = _from_corner(order[keep], counts, k, columns)
-            c2 = _from_corner(order[keep + 1], counts, k, columns)
-        # c1 runs v -> w in its face, c2 runs w -> v: at v, c1's partner across the edge
-        # to its next corner is next(c2), and at w c2's is next(c1).
-        c1, c2 = c1.astype(index_type), c2.astype(index_type)
-        n1, n2 = _next_corner(counts, k, c1), _next_corner(counts, k, c2)
-        step[c1], step[c2] = n2, n1
-        has_prev[n1] = True
-        has_prev[n2] = True
-        return (int(nm.shape[0]), nm[:MAX_SAMPLE_INDICES], int(flipped.shape[0]),
-                flipped[:MAX_SAMPLE_INDICES])  # fmt: skip
+        def named(parts: list[IntArray]) -> tuple[tuple[int, int], ...]:
+            picked = np.concatenate(parts)[:MAX_SAMPLE_INDICES] if parts else np.zeros(0, np.int64)
+            lo, hi = self.ends(picked)
+            return tuple((int(x), int(y)) for x, y in zip(lo, hi, strict=True))
 
-    found = list(run(link, range(0, m, _CHUNK)))
-    del compare, link, key, eq, order, prepared
-    n_nonmanifold = sum(f[0] for f in found)
-    n_flips = sum(f[2] for f in found)
-    nm_first = [f[1] for f in found if f[0]]
-    flip_first = [f[3] for f in found if f[2]]
-    nonmanifold = EdgeSet(n_nonmanifold, n_edges, named(nm_first))
-    flips = EdgeSet(n_flips, n_edges, named(flip_first))
-    return _Links(nonmanifold, flips, step, has_prev, cut, ok_face)
+        nonmanifold = EdgeSet(sum(f[1] for f in found), self.n_edges,
+                              named([f[2] for f in found if f[1]]))  # fmt: skip
+        flips = EdgeSet(sum(f[3] for f in found), self.n_edges,
+                        named([f[4] for f in found if f[3]]))  # fmt: skip
+        return _Links(nonmanifold, flips, self.step, self.has_prev, self.cut, self.ok_face)
 
 
-def _sort_and_link(
+def _edge_job(
     fvi: IntArray,
     counts: IntArray,
     face_ok: BoolArray,
     k: int | None,
     n_points: int,
     columns: IntArray | None,
-) -> _Links:
-    """The half of the edge analysis that needs no other thread: sort, then link."""
-    prepared = _sort_half_edges(fvi, counts, face_ok, k, n_points, columns)
-    return _links(prepared, fvi, counts, k, n_points, columns, None)
+    ready: Future[_LinkJob],
+) -> _LinkJob:
+    """Sort the half-edges, hand the link job to `ready`, and work on it."""
+    try:
+        job = _LinkJob(_sort_half_edges(fvi, counts, face_ok, k, n_points, columns),
+                       fvi, counts, k, n_points, columns)  # fmt: skip
+    except BaseException as exc:  # the waiting thread must not wait forever
+        ready.set_exception(exc)
+        raise
+    ready.set_result(job)
+    job.work()
+    return job
 
 
 def _count_fans(
     fvi: IntArray,
     step: IntArray,
     has_prev: BoolArray,
-    corner_ok: BoolArray,
+    corner_ok: BoolArray | None,
     n_points: int,
     pool: ThreadPoolExecutor | None = None,
-    k: int | None = None,
+    rep: IntArray | None = None,
 ) -> IntArray:
     """1 for every point whose corners form one fan, 2 where they form more (0 if unused).
 
-    Walks one fan per point, all points at once: from a corner with no partner across its
-    previous edge (the start of an open fan) where the point has one, else from any corner
-    (a closed fan is a cycle). A corner of an ok face the walks never reach belongs to
-    another fan of its point."""
+    `corner_ok` None means every corner is in a face the fans are made of; `rep`, any corner
+    of each point (-1 where unused) when that is so (computed here when not given, and
+    modified). Walks one fan per point, all points at once: from a corner with no partner
+    across its previous edge (the start of an open fan) where the point has one, else from
+    its `rep` corner (a closed fan is a cycle). A corner of an ok face the walks never
+    reach belongs to another fan of its point."""
     n_corners = fvi.shape[0]
-    rep = np.full(n_points, -1, dtype=step.dtype)
-    if bool(np.all(corner_ok)) and k is not None:
-        # Any corner will do: the first corner of each face covers most points; the corners
-        # of the points it misses are found with one pass over a bool per corner.
-        first_corners = np.arange(0, n_corners, k, dtype=step.dtype)
-        rep[fvi[::k]] = first_corners
-        missing = rep < 0
-        if bool(np.any(missing)):
-            extra = np.flatnonzero(missing[fvi]).astype(step.dtype)
-            rep[fvi[extra]] = extra
-        starts = np.flatnonzero(~has_prev).astype(step.dtype)
-    elif bool(np.all(corner_ok)):
-        rep[fvi] = np.arange(n_corners, dtype=step.dtype)
+    if corner_ok is None:
+        if rep is None:
+            rep = np.full(n_points, -1, dtype=step.dtype)
+            rep[fvi] = np.arange(n_corners, dtype=step.dtype)
         starts = np.flatnonzero(~has_prev).astype(step.dtype)
     else:
+        rep = np.full(n_points, -1, dtype=step.dtype)
         ok_corners = np.flatnonzero(corner_ok).astype(step.dtype)
         rep[fvi[ok_corners]] = ok_corners
         starts = ok_corners[~has_prev[ok_corners]]
         del ok_corners
     rep[fvi[starts]] = starts
     del starts
-    first = rep[rep >= 0]
+    used = rep >= 0
+    first = rep[used]
     visited = np.zeros(n_corners, dtype=np.bool_)
     visited[first] = True
 
@@ -599,9 +665,8 @@ def _count_fans(
 
     half = first.shape[0] // 2
     list((pool.map if pool is not None else map)(walk, (first[:half], first[half:])))
-    fans = np.zeros(n_points, dtype=np.int64)
-    fans[fvi[first]] = 1
-    others = np.flatnonzero(corner_ok & ~visited)
+    fans = used.astype(np.int64)  # the points of the walks' first corners
+    others = np.flatnonzero(~visited if corner_ok is None else corner_ok & ~visited)
     fans[fvi[others]] = 2
     return fans
 
@@ -799,6 +864,8 @@ def _normals_pass(
                     # products are its cosines (to 0.1 %, what a renderer that does not
                     # renormalize uses), so no lengths, masks or divisions are needed.
                     cos = np.einsum("fkj,fj->fk", v.reshape(-1, k, 3), geometric[f0:f1])
+                    if cos.size and float(cos.min()) >= limit:
+                        continue  # every corner within the angle: no flip, no candidate
                     live = alive[f0:f1]
                     score = cos[:, 0] + cos[:, 1]
                     for i in range(2, k):
@@ -946,11 +1013,15 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
     # The edge analysis (a sort) runs beside the face and normals work: numpy releases the
     # GIL in both, and together they are most of the time on a big mesh.
     with ThreadPoolExecutor(max_workers=2) as pool:
-        # sort and link on the worker while this thread does the faces and the normals
-        linking = pool.submit(_sort_and_link, safe_fvi, counts, face_ok, k, n_points, columns)
+        # sort and link on the worker while this thread does the faces and the normals,
+        # then links beside it
+        ready: Future[_LinkJob] = Future()
+        edges = pool.submit(_edge_job, safe_fvi, counts, face_ok, k, n_points, columns, ready)
         geometric, alive, sound = _face_normals(pts, counts, safe_fvi, k, columns)
         bad_points: BoolArray | None = None
-        if pts.dtype.kind == "f":
+        if pts.dtype.kind == "f" and not math.isfinite(float(pts.sum(dtype=np.float64))):
+            # A finite float64 sum proves every coordinate finite (one pass); only a NaN, an
+            # infinity or an overflowing float64 sum needs the exact per-point test.
             bad_points = np.asarray(~np.isfinite(pts).all(axis=1), dtype=np.bool_)
         face_nonfinite = None
         if bad_points is not None and bool(np.any(bad_points)):
@@ -961,13 +1032,24 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
             np.negative(geometric, out=geometric)
         alive &= face_ok
         sound &= face_ok
-        unused = np.ones(n_points, dtype=np.bool_)
-        unused[safe_fvi[~bad_corner] if any_bad else safe_fvi] = False
+        # the last corner of every point, which also tells the unused points (-1)
+        index_type = np.int32 if n_corners < 1 << 31 else np.int64
+        last_corner: IntArray = np.full(n_points, -1, dtype=index_type)
+        if any_bad:
+            good = np.flatnonzero(~bad_corner).astype(last_corner.dtype)
+            last_corner[safe_fvi[good]] = good
+            del good
+        else:
+            last_corner[safe_fvi] = np.arange(n_corners, dtype=last_corner.dtype)
+        unused = last_corner < 0
         normals = None
         if n is not None and type_error is None:
             normals = _normals_pass(mesh, counts, safe_fvi, k, geometric, sound, orient)
-        links = linking.result()
-        nonmanifold, flips, nm_points = _fan_facts(links, safe_fvi, counts, k, n_points, pool)
+        ready.result().work()
+        links = edges.result().result()
+        nonmanifold, flips, nm_points = _fan_facts(
+            links, safe_fvi, counts, k, n_points, pool, last_corner
+        )
     del columns
     checks = MeshChecks(
         mesh=mesh,

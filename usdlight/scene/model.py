@@ -318,7 +318,7 @@ class CameraRecord:
         return Location(prim=self.path, property=prop, layer=self.layer)
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, weakref_slot=True)
 class Scene:
     """Everything extracted from one stage at one time code."""
 

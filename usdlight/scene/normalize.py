@@ -8,6 +8,7 @@ read lights or materials, and `normalize`, compute them once per stage.
 from __future__ import annotations
 
 import threading
+import weakref
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -23,15 +24,23 @@ _memo = threading.local()
 def _memoized(kind: str, scene: Scene, compute: Callable[[Scene], T]) -> T:
     """`compute(scene)`, reused while `scene` is the last scene asked about (per thread).
 
-    Identity, not equality, is the key, and the scene is held, so the id is never reused.
+    Identity, not equality, is the key. The scene is held weakly and its entry dropped when
+    it dies: a memo that kept the last scene alive would keep its mesh arrays alive past the
+    stage's closing, and USD copies every array still viewing a `.usdc` file it closes
+    (0.3-0.5 s for a 4M-triangle mesh, measured).
     """
-    slot: dict[str, tuple[Scene, Any]] = getattr(_memo, "slot", None) or {}
+    slot: dict[str, tuple[weakref.ref[Scene], Any]] = getattr(_memo, "slot", None) or {}
     _memo.slot = slot
     held = slot.get(kind)
-    if held is not None and held[0] is scene:
+    if held is not None and held[0]() is scene:
         return held[1]  # type: ignore[no-any-return]
     value = compute(scene)
-    slot[kind] = (scene, value)
+
+    def drop(ref: weakref.ref[Scene]) -> None:
+        if slot.get(kind, (None,))[0] is ref:
+            del slot[kind]
+
+    slot[kind] = (weakref.ref(scene, drop), value)
     return value
 
 
