@@ -102,3 +102,41 @@ def test_ignoring_stg001_still_lists_the_stage(tmp_path: Path) -> None:
     bad.write_text("junk")
     result = lint_file(str(bad), config_from_table({"ignore": ["STG001"]}))
     assert result.findings == ()
+
+
+def test_no_scene_outlives_its_lint(tmp_path: Path) -> None:
+    """The memo of normalized results holds its scene weakly: a scene kept past its stage's
+    closing keeps views into the `.usdc` file alive, which USD then copies out (measured:
+    0.3-0.5 s for a 4M-triangle mesh)."""
+    import gc
+
+    from pxr import Usd, UsdGeom
+
+    from usdlight.scene.model import Scene
+    from usdlight.scene.normalize import checked_meshes
+
+    path = tmp_path / "tri.usdc"
+    stage = Usd.Stage.CreateNew(str(path))
+    mesh = UsdGeom.Mesh.Define(stage, "/Tri")
+    mesh.CreatePointsAttr([(0, 0, 0), (1, 0, 0), (0, 1, 0)])
+    mesh.CreateFaceVertexCountsAttr([3])
+    mesh.CreateFaceVertexIndicesAttr([0, 1, 2])
+    stage.GetRootLayer().Save()
+    del stage, mesh
+
+    def scenes() -> int:
+        gc.collect()
+        return sum(isinstance(o, Scene) for o in gc.get_objects())
+
+    before = scenes()
+    result = lint_file(str(path))
+    assert result.findings  # it did lint (no material on the mesh, at least)
+    assert scenes() == before
+
+    from usdlight.scene.extract import scene_from_stage
+    from usdlight.stage import open_stage
+
+    scene = scene_from_stage(open_stage(str(path)), None)
+    assert checked_meshes(scene) is checked_meshes(scene)  # still memoized while alive
+    del scene
+    assert scenes() == before
