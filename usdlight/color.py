@@ -24,7 +24,6 @@ from typing import Any, Final
 
 import numpy as np
 import numpy.typing as npt
-import PyOpenColorIO as ocio
 
 __all__ = [
     "CONFIG_URI",
@@ -73,10 +72,22 @@ _SRGB_TOKEN: Final = ("srgb", "srgb_rec709_scene")
 _USD_DATA_NAMES: Final = ("raw", "data", "identity")
 """USD's names for "values are not colours", all meaning the config's `data` role space."""
 
-# Processors without the fast approximate log/exp/pow (see the module docstring).
-_EXACT_OPTIMIZATION: Final = ocio.OptimizationFlags(
-    int(ocio.OPTIMIZATION_DEFAULT) & ~int(ocio.OPTIMIZATION_FAST_LOG_EXP_POW)
-)
+@functools.cache
+def _ocio() -> Any:
+    """PyOpenColorIO, imported on first use: a lint that converts no colour never pays its
+    start-up (about 15 ms)."""
+    import PyOpenColorIO
+
+    return PyOpenColorIO
+
+
+@functools.cache
+def _exact_optimization() -> Any:
+    """Processors without the fast approximate log/exp/pow (see the module docstring)."""
+    ocio = _ocio()
+    return ocio.OptimizationFlags(
+        int(ocio.OPTIMIZATION_DEFAULT) & ~int(ocio.OPTIMIZATION_FAST_LOG_EXP_POW)
+    )
 
 
 class ColorSpaceError(ValueError):
@@ -86,7 +97,7 @@ class ColorSpaceError(ValueError):
 @functools.cache
 def _config() -> Any:
     """The OCIO config, loaded once."""
-    return ocio.Config.CreateFromFile(CONFIG_URI)
+    return _ocio().Config.CreateFromFile(CONFIG_URI)
 
 
 @functools.cache
@@ -99,6 +110,7 @@ def _names() -> dict[str, str]:
     config's data space.
     """
     config = _config()
+    ocio = _ocio()
     spaces = list(config.getColorSpaces(ocio.SEARCH_REFERENCE_SPACE_ALL, ocio.COLORSPACE_ALL))
     table: dict[str, str] = {}
     for keys in (
@@ -148,7 +160,7 @@ def _processor(src: str, dst: str) -> Any:
     config = _config()
     if src == dst or config.getColorSpace(src).isData() or config.getColorSpace(dst).isData():
         return None
-    return config.getProcessor(src, dst).getOptimizedCPUProcessor(_EXACT_OPTIMIZATION)
+    return config.getProcessor(src, dst).getOptimizedCPUProcessor(_exact_optimization())
 
 
 def convert_rgb(rgb: RGB, src: str, dst: str) -> RGB:

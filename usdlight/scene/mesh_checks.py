@@ -22,6 +22,7 @@ repeated vertex, are those defects' findings and are not also counted as non-man
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from typing import Any, Final
@@ -294,24 +295,6 @@ def _next_in_face(counts: IntArray, f0: int, f1: int, k: int | None) -> IntArray
 # --- edges -------------------------------------------------------------------------------
 
 
-def _half_edges(
-    fvi: IntArray, counts: IntArray, k: int | None, columns: IntArray | None
-) -> list[tuple[IntArray, IntArray, IntArray | tuple[int, int], IntArray | None]]:
-    """(from point, to point, from corners, faces) of every half-edge, in blocks.
-
-    For equal-sized faces the from corners are `range(i, n_corners, k)` (given as the
-    (start, step) pair) and the faces `0 .. n_faces` (None)."""
-    if k is not None and columns is not None:
-        return [(columns[i], columns[(i + 1) % k], (i, k), None) for i in range(k)]
-    blocks: list[tuple[IntArray, IntArray, IntArray | tuple[int, int], IntArray | None]] = []
-    for f0, f1, c0, c1 in face_chunks(counts, _CHUNK):
-        a = fvi[c0:c1]
-        local = _corner_faces(counts, f0, f1, k)
-        blocks.append((a, a[_next_in_face(counts, f0, f1, k)],
-                       np.arange(c0, c1, dtype=np.int64), local + f0))  # fmt: skip
-    return blocks
-
-
 def _next_corner(counts: IntArray, k: int | None, corners: IntArray) -> IntArray:
     """The next corner of the same face, for the given corners."""
     if k is not None:
@@ -325,6 +308,40 @@ def _next_corner(counts: IntArray, k: int | None, corners: IntArray) -> IntArray
     start = ends[face] - c[face]
     general = np.asarray(start + (corners - start + 1) % c[face], dtype=np.int64)
     return general.astype(corners.dtype, copy=False)
+
+
+_KEY_CHUNK: Final = 1 << 18
+"""Corners keyed at once: the chunk's few int32 and int64 temporaries (1-2 MiB each) stay in
+the processor's cache (measured: faster than runs of 2^20)."""
+
+
+def _edge_chunks(
+    fvi: IntArray, counts: IntArray, k: int | None
+) -> Iterator[tuple[int, int, int, int, IntArray, IntArray]]:
+    """(c0, c1, f0, f1, from points, to points) of the half-edges of corners c0:c1, which
+    are the corners of faces f0:f1; the half-edge from corner c runs to the next corner of
+    its face."""
+    if k is not None:
+        n_faces = counts.shape[0]
+        step = max(1, _KEY_CHUNK // k)
+        for f0 in range(0, n_faces, step):
+            f1 = min(f0 + step, n_faces)
+            a = fvi[f0 * k : f1 * k]
+            b = np.zeros_like(a)
+            b[:-1] = a[1:]  # the next corner, then the last of each face wraps to its first
+            b[k - 1 :: k] = a[::k]
+            yield f0 * k, f1 * k, f0, f1, a, b
+        return
+    for f0, f1, c0, c1 in face_chunks(counts, _KEY_CHUNK):
+        a = fvi[c0:c1]
+        yield c0, c1, f0, f1, a, a[_next_in_face(counts, f0, f1, None)]
+
+
+def _faces_at(local: IntArray, counts: IntArray, k: int | None, f0: int, f1: int) -> IntArray:
+    """The faces of corners given by their index local to the chunk of faces f0:f1."""
+    if k is not None:
+        return local // k + f0
+    return _corner_faces(counts, f0, f1, None)[local] + f0
 
 
 @dataclass
@@ -366,19 +383,16 @@ def _sort_half_edges(
     (s = bits of k - 1), so its face position, and the next corner, come back without a
     division."""
     n_corners = fvi.shape[0]
-    blocks = _half_edges(fvi, counts, k, columns)
     ok_face = face_ok.copy()
     gap = 0
-    for a, b, _, face in blocks:
-        for i in range(0, a.shape[0], _CHUNK):
-            d = np.subtract(b[i : i + _CHUNK], a[i : i + _CHUNK])  # valid indices: it fits
-            if int(np.count_nonzero(d)) != d.shape[0]:
-                where = np.flatnonzero(d == 0) + i
-                ok_face[where if face is None else face[where]] = False
-            gap = max(gap, int(d.max(initial=0)), -int(d.min(initial=0)))
+    for _, _, f0, f1, aa, bb in _edge_chunks(fvi, counts, k):
+        d = np.subtract(bb, aa)  # valid indices: the difference fits their type
+        if int(np.count_nonzero(d)) != d.shape[0]:  # a face repeating a vertex
+            ok_face[_faces_at(np.flatnonzero(d == 0), counts, k, f0, f1)] = False
+        gap = max(gap, int(d.max(initial=0)), -int(d.min(initial=0)))
     span = np.int64(gap + 1)
     edge_bits = max(1, (max(n_points, 1) * (gap + 1) - 1).bit_length())
-    slot_bits = max(1, (k - 1).bit_length()) if k is not None and columns is not None else None
+    slot_bits = max(1, (k - 1).bit_length()) if k is not None else None
     if slot_bits is not None:
         n_faces = counts.shape[0]
         corner_bits = max(1, ((max(n_faces - 1, 0) << slot_bits) | (k or 1) - 1).bit_length())
@@ -388,33 +402,36 @@ def _sort_half_edges(
     shift = corner_bits + 1 if packed else 1
     double_span = np.int64(2 * (gap + 1))
     key = np.zeros(n_corners, dtype=np.int64)
-    pos = 0
-    for a, b, corner, face in blocks:
-        for i in range(0, a.shape[0], _CHUNK):
-            aa, bb = a[i : i + _CHUNK], b[i : i + _CHUNK]
-            m = aa.shape[0]
-            seg = key[pos : pos + m]
-            # (lo * D + |d|) * 2 + (a > b), with d = b - a: 2|d| + (d < 0) is 2|d| - (d >> 31)
-            np.multiply(np.minimum(aa, bb), double_span, out=seg)
-            d = np.subtract(bb, aa)
-            z = np.abs(d)
-            z <<= 1
-            z -= d >> (8 * d.dtype.itemsize - 1)
-            seg += z
-            del d, z
-            if packed:
-                seg <<= corner_bits
-                if isinstance(corner, tuple):  # slots (f << s) | c of faces f = i .. i + m
-                    assert slot_bits is not None
-                    first = (i << slot_bits) | corner[0]
-                    seg += np.arange(first, first + (m << slot_bits), 1 << slot_bits)
-                else:
-                    seg += corner[i : i + m]
-            bad = ~(ok_face[i : i + m] if face is None else ok_face[face[i : i + m]])
+    slots = None
+    if packed and slot_bits is not None and k is not None:  # f << s | i of a chunk's faces
+        per_chunk = max(1, _KEY_CHUNK // k)
+        slots = (np.arange(per_chunk, dtype=np.int64)[:, None] << slot_bits) + np.arange(k)
+        slots = slots.reshape(-1)
+    for c0, c1, f0, f1, aa, bb in _edge_chunks(fvi, counts, k):
+        seg = key[c0:c1]
+        # (lo * D + |d|) * 2 + (a > b), with d = b - a: 2|d| + (d < 0) is 2|d| - (d >> 31)
+        np.multiply(np.minimum(aa, bb), double_span, out=seg)
+        d = np.subtract(bb, aa)
+        z = np.abs(d)
+        z <<= 1
+        z -= d >> (8 * d.dtype.itemsize - 1)
+        seg += z
+        del d, z
+        if packed:
+            seg <<= corner_bits
+            if slots is not None and slot_bits is not None:  # slots f << s | i
+                seg += slots[: c1 - c0]
+                seg += np.int64(f0 << slot_bits)
+            else:
+                seg += np.arange(c0, c1, dtype=np.int64)
+        if k is not None:
+            bad = ~ok_face[f0:f1]
+            if bool(np.any(bad)):
+                seg.reshape(-1, k)[bad] = -1
+        else:
+            bad = ~ok_face[_corner_faces(counts, f0, f1, None) + f0]
             if bool(np.any(bad)):
                 seg[bad] = -1
-            pos += m
-    del blocks
     order = None
     if packed:
         key.sort()
@@ -433,12 +450,13 @@ def _sort_half_edges(
 def _slot_corners(
     field: IntArray, k: int, slot_bits: int, dtype: type[np.signedinteger[Any]]
 ) -> tuple[IntArray, IntArray]:
-    """(corner, next corner of its face) of slot fields `face << slot_bits | i`."""
+    """(corner, next corner of its face) of slot fields `face << slot_bits | i`: the corner
+    is face * k + i, the slot less (2^slot_bits - k) per face before it."""
     x = field.astype(dtype)
-    i = x & dtype((1 << slot_bits) - 1)
-    corner = x if k == 1 << slot_bits else (x >> dtype(slot_bits)) * dtype(k) + i
+    waste = (1 << slot_bits) - k
+    corner = x if waste == 0 else x - (x >> dtype(slot_bits)) * dtype(waste)
     following = corner + dtype(1)
-    np.subtract(following, dtype(k), out=following, where=i == dtype(k - 1))
+    following[(x & dtype((1 << slot_bits) - 1)) == k - 1] -= dtype(k)
     return corner, following
 
 
@@ -535,8 +553,8 @@ class _LinkJob:
         """(from corner, its next corner) of half-edges with these keys (at these sorted
         positions, used when the key holds no corner)."""
         counts, k = self.counts, self.k
-        if at is not None and self.order is not None:
-            c = _from_corner(self.order[at], counts, k, self.columns).astype(self.index_type)
+        if at is not None and self.order is not None:  # the half-edges are in corner order
+            c = self.order[at].astype(self.index_type)
             return c, _next_corner(counts, k, c)
         if self.slot_bits is not None and k is not None:
             return _slot_corners(keys & self.mask, k, self.slot_bits, self.index_type)
@@ -652,7 +670,30 @@ def _count_fans(
     del starts
     used = rep >= 0
     first = rep[used]
-    visited = np.zeros(n_corners, dtype=np.bool_)
+    run = pool.map if pool is not None else map
+    half = first.shape[0] // 2
+    parts = (first[:half], first[half:])
+
+    def reached(part: IntArray) -> int:
+        """How many corners the walks from `part` reach. A corner has at most one partner
+        on each side, so a walk ends at its open fan's end or back at its first corner."""
+        cur, origin = part, part
+        total = int(part.shape[0])
+        while cur.size:
+            nxt = step[cur]
+            going = (nxt != cur) & (nxt != origin)
+            n = int(np.count_nonzero(going))
+            total += n
+            if n == cur.shape[0]:
+                cur = nxt
+            else:
+                cur, origin = nxt[going], origin[going]
+        return total
+
+    ok_count = n_corners if corner_ok is None else int(np.count_nonzero(corner_ok))
+    if sum(run(reached, parts)) == ok_count:  # every corner reached: one fan per point
+        return used.astype(np.int64)
+    visited = np.zeros(n_corners, dtype=np.bool_)  # else: which corners the walks miss
     visited[first] = True
 
     def walk(part: IntArray) -> None:  # walks of distinct points visit distinct corners
@@ -663,23 +704,11 @@ def _count_fans(
             cur, origin = nxt[going], origin[going]
             visited[cur] = True
 
-    half = first.shape[0] // 2
-    list((pool.map if pool is not None else map)(walk, (first[:half], first[half:])))
+    list(run(walk, parts))
     fans = used.astype(np.int64)  # the points of the walks' first corners
     others = np.flatnonzero(~visited if corner_ok is None else corner_ok & ~visited)
     fans[fvi[others]] = 2
     return fans
-
-
-def _from_corner(
-    order: IntArray, counts: IntArray, k: int | None, columns: IntArray | None
-) -> IntArray:
-    """The from-corner of each half-edge, given its position in `_half_edges`' layout."""
-    if k is not None and columns is not None:
-        n_faces = counts.shape[0]
-        out: IntArray = (order % n_faces) * k + order // n_faces
-        return out
-    return order  # the general layout is corner order
 
 
 # --- normals -----------------------------------------------------------------------------

@@ -74,12 +74,13 @@ def rendering_space(scene: Scene) -> str:
 
 
 def _materials(scene: Scene) -> SceneMaterials:
-    from usdlight.color import ColorSpaceError, convert_rgb
-    from usdlight.textures import TextureError, texture_stats
-
+    # OpenImageIO and OpenColorIO are imported when a texture or a colour conversion is
+    # needed (about 30 ms of a lint's start-up otherwise)
     target = rendering_space(scene)
 
     def read(path: str, space: str) -> TextureSample | str:
+        from usdlight.textures import TextureError, texture_stats
+
         try:
             stats = texture_stats(path, source_color_space=space, rendering_space=target)
         except (TextureError, ValueError) as exc:  # ColorSpaceError is a ValueError
@@ -96,6 +97,10 @@ def _materials(scene: Scene) -> SceneMaterials:
         )
 
     def to_rendering(rgb: RGB, space: str) -> RGB:
+        if space == target:  # what convert_rgb gives for one space
+            return (float(rgb[0]), float(rgb[1]), float(rgb[2]))
+        from usdlight.color import ColorSpaceError, convert_rgb
+
         try:
             return convert_rgb(rgb, space, target)
         except ColorSpaceError:
