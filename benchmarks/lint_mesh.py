@@ -14,7 +14,9 @@ resident set, read from ``os.wait4``), alternating, ``--repeat`` times each:
   maps the file and ``np.asarray`` of it reads nothing until touched: timing views alone would
   time a read that never happened (the ``views`` line shows that figure too);
 - ``lint``: ``python -m usdlight lint STAGE --format json`` (stdout kept in a file and checked
-  for ``INT000``; exit 0 or 1 is a result, anything else a failure of the tool).
+  for ``INT000``; exit 0 or 1 is a result, anything else a failure of the tool), importing a
+  byte-compiled copy of the package, as ``pip install`` leaves it (``--source`` runs the
+  source tree, which under PYTHONDONTWRITEBYTECODE compiles every module on every run).
 
 Reports the median wall time and the largest peak RSS of each, and their ratios against the
 targets. On Linux a child's ``ru_maxrss`` can never read below its launcher's own peak (exec
@@ -31,6 +33,7 @@ non-zero exit (other than lint's 1), a traceback, a timeout or an INT000 finding
 from __future__ import annotations
 
 import argparse
+import compileall
 import importlib
 import json
 import math
@@ -195,10 +198,29 @@ def write_stage(path: Path, triangles: int) -> int:
     return faces
 
 
+PACKAGE_ROOT = [REPO]
+"""Where the children import usdlight from (`installed_copy` moves it)."""
+
+
+def installed_copy(folder: Path) -> Path:
+    """The package copied into `folder` and byte-compiled, as `pip install` leaves it.
+
+    Run from a source tree under PYTHONDONTWRITEBYTECODE (as on this machine), every lint
+    would compile usdlight's modules again (about 40 ms); an installed package never does."""
+    root = folder / "site"
+    shutil.rmtree(root, ignore_errors=True)
+    shutil.copytree(REPO / "usdlight", root / "usdlight",
+                    ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
+    if not compileall.compile_dir(str(root / "usdlight"), quiet=1):
+        raise ChildFailed("could not byte-compile the usdlight copy")
+    return root
+
+
 def run_child(label: str, argv: list[str], timeout: float, ok_codes: tuple[int, ...]) -> Run:
     """Run one child; its own wall time and peak RSS (``ru_maxrss``, KiB on Linux)."""
     env = dict(os.environ, USDLIGHT_DEBUG="1", NO_COLOR="1")
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")]))
+    path = [str(PACKAGE_ROOT[0]), env.get("PYTHONPATH")]
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, path))
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         start = time.perf_counter()
         # cwd: a folder with no pyproject.toml above it, so lint runs with its defaults
@@ -277,6 +299,11 @@ def main() -> int:
     parser.add_argument("--timeout", type=float, default=600.0, help="seconds per child (600)")
     parser.add_argument("--time-target", type=float, default=3.0, help="lint/bare time (3)")
     parser.add_argument("--memory-target", type=float, default=2.0, help="lint/bare RSS (2)")
+    parser.add_argument(
+        "--source",
+        action="store_true",
+        help="run lint from the source tree instead of a byte-compiled copy",
+    )
     parser.add_argument("--build", nargs=2, metavar=("N", "PATH"), help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.build is not None:  # the builder child: one stage, then its own timing as JSON
@@ -296,6 +323,12 @@ def main() -> int:
         folder = Path(tempfile.mkdtemp(prefix="usdlight-bench-"))
     worst_time = worst_memory = 0.0
     try:
+        if not args.source:
+            PACKAGE_ROOT[0] = installed_copy(folder)
+        print(
+            "package:    usdlight "
+            + ("from the source tree" if args.source else "copied and byte-compiled, as installed")
+        )
         floor = run_child("floor", [sys.executable, "-c", "pass"], args.timeout, (0,))
         print(f"floor:      python -c pass {floor.peak_mib:.0f} MiB (lowest child peak)")
         stages: list[tuple[int, Path]] = []

@@ -616,6 +616,19 @@ class _LinkJob:
         return _Links(nonmanifold, flips, self.step, self.has_prev, self.cut, self.ok_face)
 
 
+def _last_corners(fvi: IntArray, bad_corner: BoolArray | None, n_points: int) -> IntArray:
+    """The last corner of every point (-1 for a point no corner uses), over the corners that
+    are not `bad_corner` (out of range)."""
+    index_type = np.int32 if fvi.shape[0] < 1 << 31 else np.int64
+    last: IntArray = np.full(n_points, -1, dtype=index_type)
+    if bad_corner is not None:
+        good = np.flatnonzero(~bad_corner).astype(index_type)
+        last[fvi[good]] = good
+    else:
+        last[fvi] = np.arange(fvi.shape[0], dtype=index_type)
+    return last
+
+
 def _edge_job(
     fvi: IntArray,
     counts: IntArray,
@@ -623,9 +636,11 @@ def _edge_job(
     k: int | None,
     n_points: int,
     columns: IntArray | None,
+    bad_corner: BoolArray | None,
     ready: Future[_LinkJob],
-) -> _LinkJob:
-    """Sort the half-edges, hand the link job to `ready`, and work on it."""
+) -> tuple[_LinkJob, IntArray]:
+    """Sort the half-edges and hand the link job to `ready`; then find every point's last
+    corner, and link beside the thread that took the job. Returns the job and the corners."""
     try:
         job = _LinkJob(_sort_half_edges(fvi, counts, face_ok, k, n_points, columns),
                        fvi, counts, k, n_points, columns)  # fmt: skip
@@ -633,8 +648,9 @@ def _edge_job(
         ready.set_exception(exc)
         raise
     ready.set_result(job)
+    last_corner = _last_corners(fvi, bad_corner, n_points)
     job.work()
-    return job
+    return job, last_corner
 
 
 def _count_fans(
@@ -1045,7 +1061,8 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
         # sort and link on the worker while this thread does the faces and the normals,
         # then links beside it
         ready: Future[_LinkJob] = Future()
-        edges = pool.submit(_edge_job, safe_fvi, counts, face_ok, k, n_points, columns, ready)
+        edges = pool.submit(_edge_job, safe_fvi, counts, face_ok, k, n_points, columns,
+                            bad_corner if any_bad else None, ready)  # fmt: skip
         geometric, alive, sound = _face_normals(pts, counts, safe_fvi, k, columns)
         bad_points: BoolArray | None = None
         if pts.dtype.kind == "f" and not math.isfinite(float(pts.sum(dtype=np.float64))):
@@ -1061,21 +1078,13 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
             np.negative(geometric, out=geometric)
         alive &= face_ok
         sound &= face_ok
-        # the last corner of every point, which also tells the unused points (-1)
-        index_type = np.int32 if n_corners < 1 << 31 else np.int64
-        last_corner: IntArray = np.full(n_points, -1, dtype=index_type)
-        if any_bad:
-            good = np.flatnonzero(~bad_corner).astype(last_corner.dtype)
-            last_corner[safe_fvi[good]] = good
-            del good
-        else:
-            last_corner[safe_fvi] = np.arange(n_corners, dtype=last_corner.dtype)
-        unused = last_corner < 0
         normals = None
         if n is not None and type_error is None:
             normals = _normals_pass(mesh, counts, safe_fvi, k, geometric, sound, orient)
         ready.result().work()
-        links = edges.result().result()
+        job, last_corner = edges.result()
+        links = job.result()
+        unused = last_corner < 0  # before the fan count reuses last_corner
         nonmanifold, flips, nm_points = _fan_facts(
             links, safe_fvi, counts, k, n_points, pool, last_corner
         )
