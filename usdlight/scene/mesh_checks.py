@@ -465,7 +465,8 @@ class _Links:
     nonmanifold: EdgeSet
     flips: EdgeSet
     step: IntArray | None
-    has_prev: BoolArray | None
+    starts: IntArray | None
+    """The corners with no partner across their previous edge (where open fans start)."""
     cut: BoolArray
     ok_face: BoolArray
 
@@ -483,7 +484,7 @@ def _fan_facts(
 
     `last_corner`, when given, is the last corner of every point over all corners (-1 for
     an unused point), which the caller has already computed; it is modified."""
-    if links.step is None or links.has_prev is None:
+    if links.step is None or links.starts is None:
         return links.nonmanifold, links.flips, np.zeros(n_points, dtype=np.bool_)
     ok_face = links.ok_face
     every = bool(np.all(ok_face))
@@ -493,7 +494,7 @@ def _fan_facts(
             np.repeat(ok_face, k) if k is not None else np.repeat(ok_face, np.maximum(counts, 0))
         )
     rep = last_corner if every else None
-    fans = _count_fans(fvi, links.step, links.has_prev, corner_ok, n_points, pool, rep)
+    fans = _count_fans(fvi, links.step, links.starts, corner_ok, n_points, pool, rep)
     cut = links.cut
     if corner_ok is not None:  # points of faces left out of the fans: not judged
         cut = cut.copy()
@@ -528,8 +529,7 @@ class _LinkJob:
         )
         self.cut = np.zeros(n_points, dtype=np.bool_)
         self.step: IntArray | None = None
-        self.has_prev: BoolArray | None = None
-        self.found: list[tuple[int, int, IntArray, int, IntArray]] = []
+        self.found: list[tuple[int, int, IntArray, int, IntArray, IntArray]] = []
         self.n_edges = 0
         self._todo = iter(range(0, m, _CHUNK))
         if m == 0:
@@ -543,7 +543,6 @@ class _LinkJob:
         self.eq = eq
         self.n_edges = m - int(np.count_nonzero(eq))
         self.step = np.arange(n_corners, dtype=self.index_type)
-        self.has_prev = np.zeros(n_corners, dtype=np.bool_)  # a partner across its previous edge
 
     def ends(self, e: IntArray) -> tuple[IntArray, IntArray]:
         lo = e // self.span
@@ -563,21 +562,30 @@ class _LinkJob:
 
     def work(self) -> None:
         """Link chunks until none is left (safe to run on several threads at once)."""
-        if self.step is None or self.has_prev is None:
+        if self.step is None:
             return
-        key, eq, m, shift, cut = self.key, self.eq, self.m, self.shift, self.cut
-        step, has_prev = self.step, self.has_prev
+        key, eq, m, shift, cut, step = self.key, self.eq, self.m, self.shift, self.cut, self.step
         direction = np.int64(1 << (shift - 1))
+        ordered = self.order is not None
         for i in self._todo:  # a C iterator: taking the next chunk is atomic
             j = min(i + _CHUNK, m)
-            starts = ~eq[i:j] & eq[i + 1 : j + 1]  # the first of two or more half-edges
-            third = eq[i + 2 : j + 2]
-            runs = np.flatnonzero(starts & third) + i  # the first of 3+ half-edges
+            first, then, third = ~eq[i:j], eq[i + 1 : j + 1], eq[i + 2 : j + 2]
+            shared = first & then  # the first of two or more half-edges
+            runs = np.flatnonzero(shared & third) + i  # the first of 3+ half-edges
+            # Half-edges left unlinked: alone (boundary), in runs of 3+, or paired the same
+            # way; the next corner of each starts an open fan at its point.
+            unlinked = [np.flatnonzero(first & ~then) + i]
             nm = key[runs] >> shift
-            lo, hi = self.ends(nm)
-            cut[lo] = True
-            cut[hi] = True
-            pairs = np.flatnonzero(starts & ~third) + i  # the first of exactly two
+            if runs.size:
+                lo, hi = self.ends(nm)
+                cut[lo] = True
+                cut[hi] = True
+                member = runs
+                while member.size:  # each run, one half-edge further at a time
+                    unlinked.append(member)
+                    member = member + 1
+                    member = member[eq[member]]
+            pairs = np.flatnonzero(shared & ~third) + i  # the first of exactly two
             k1, k2 = key[pairs], key[pairs + 1]
             same = ((k1 ^ k2) & direction) == 0
             if bool(np.any(same)):
@@ -585,20 +593,21 @@ class _LinkJob:
                 lo, hi = self.ends(flipped)
                 cut[lo] = True
                 cut[hi] = True
+                unlinked += [pairs[same], pairs[same] + 1]
                 other = ~same
                 k1, k2, pairs = k1[other], k2[other], pairs[other]
             else:
                 flipped = k1[:0]
             # c1 runs v -> w in its face, c2 runs w -> v: at v, c1's partner across the edge
             # to its next corner is next(c2), and at w c2's is next(c1).
-            ordered = self.order is not None
             c1, n1 = self._corners(k1, pairs if ordered else None)
             c2, n2 = self._corners(k2, pairs + 1 if ordered else None)
             step[c1], step[c2] = n2, n1
-            has_prev[n1] = True
-            has_prev[n2] = True
+            alone = np.concatenate(unlinked)
+            _, opens = self._corners(key[alone], alone if ordered else None)
             self.found.append((i, int(nm.shape[0]), nm[:MAX_SAMPLE_INDICES],
-                               int(flipped.shape[0]), flipped[:MAX_SAMPLE_INDICES]))  # fmt: skip
+                               int(flipped.shape[0]), flipped[:MAX_SAMPLE_INDICES],
+                               opens))  # fmt: skip
 
     def result(self) -> _Links:
         """The links, once every `work` call has returned."""
@@ -613,7 +622,8 @@ class _LinkJob:
                               named([f[2] for f in found if f[1]]))  # fmt: skip
         flips = EdgeSet(sum(f[3] for f in found), self.n_edges,
                         named([f[4] for f in found if f[3]]))  # fmt: skip
-        return _Links(nonmanifold, flips, self.step, self.has_prev, self.cut, self.ok_face)
+        starts = np.concatenate([f[5] for f in found]) if found else None
+        return _Links(nonmanifold, flips, self.step, starts, self.cut, self.ok_face)
 
 
 def _last_corners(fvi: IntArray, bad_corner: BoolArray | None, n_points: int) -> IntArray:
@@ -656,7 +666,7 @@ def _edge_job(
 def _count_fans(
     fvi: IntArray,
     step: IntArray,
-    has_prev: BoolArray,
+    starts: IntArray,
     corner_ok: BoolArray | None,
     n_points: int,
     pool: ThreadPoolExecutor | None = None,
@@ -664,23 +674,22 @@ def _count_fans(
 ) -> IntArray:
     """1 for every point whose corners form one fan, 2 where they form more (0 if unused).
 
-    `corner_ok` None means every corner is in a face the fans are made of; `rep`, any corner
-    of each point (-1 where unused) when that is so (computed here when not given, and
-    modified). Walks one fan per point, all points at once: from a corner with no partner
-    across its previous edge (the start of an open fan) where the point has one, else from
-    its `rep` corner (a closed fan is a cycle). A corner of an ok face the walks never
-    reach belongs to another fan of its point."""
+    `starts` are the corners with no partner across their previous edge (where open fans
+    start). `corner_ok` None means every corner is in a face the fans are made of; `rep`, any
+    corner of each point (-1 where unused) when that is so (computed here when not given, and
+    modified). Walks one fan per point, all points at once: from a start where the point has
+    one, else from its `rep` corner (a closed fan is a cycle). A corner of an ok face the
+    walks never reach belongs to another fan of its point."""
     n_corners = fvi.shape[0]
+    starts = starts.astype(step.dtype, copy=False)
     if corner_ok is None:
         if rep is None:
             rep = np.full(n_points, -1, dtype=step.dtype)
             rep[fvi] = np.arange(n_corners, dtype=step.dtype)
-        starts = np.flatnonzero(~has_prev).astype(step.dtype)
     else:
         rep = np.full(n_points, -1, dtype=step.dtype)
         ok_corners = np.flatnonzero(corner_ok).astype(step.dtype)
         rep[fvi[ok_corners]] = ok_corners
-        starts = ok_corners[~has_prev[ok_corners]]
         del ok_corners
     rep[fvi[starts]] = starts
     del starts
