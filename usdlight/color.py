@@ -72,6 +72,7 @@ _SRGB_TOKEN: Final = ("srgb", "srgb_rec709_scene")
 _USD_DATA_NAMES: Final = ("raw", "data", "identity")
 """USD's names for "values are not colours", all meaning the config's `data` role space."""
 
+
 @functools.cache
 def _ocio() -> Any:
     """PyOpenColorIO, imported on first use: a lint that converts no colour never pays its

@@ -22,7 +22,7 @@ repeated vertex, are those defects' findings and are not also counted as non-man
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from typing import Any, Final
@@ -66,6 +66,10 @@ the squared size, below which a float32 cross product is rounding noise, not a d
 
 _CHUNK: Final = 1 << 20
 """Corners handled at once on the general path: (2^20, 3) float64 blocks are 24 MiB."""
+_NORMALS_CHUNK: Final = 1 << 16
+"""Corners checked at once on the direct normals path (faceVarying, not indexed, equal-sized
+faces): 768 KiB of normals, read twice while still in the processor's cache (measured: 20 %
+faster than runs of 2^20)."""
 _FACE_CHUNK: Final = 1 << 16
 """Faces handled at once on the uniform path: a dozen 512 KiB float64 columns, which stay
 in the processor's cache (measured: 64K faces a run is faster than 256K or 1M)."""
@@ -181,14 +185,18 @@ class MeshChecks:
 # --- faces -------------------------------------------------------------------------------
 
 
-def _chunks(counts: IntArray, k: int | None) -> list[tuple[int, int, int, int]]:
+def _chunks(counts: IntArray, k: int | None, size: int = _CHUNK) -> list[tuple[int, int, int, int]]:
     """`geometry.face_chunks`, computed directly when every face has k corners."""
     if k is None:
-        return face_chunks(counts, _CHUNK)
+        return face_chunks(counts, size)
     n_faces = counts.shape[0]
-    step = max(1, _CHUNK // k)
+    step = max(1, size // k)
     return [(f0, min(f0 + step, n_faces), f0 * k, min(f0 + step, n_faces) * k)
             for f0 in range(0, n_faces, step)]  # fmt: skip
+
+
+_FaceBlock = Callable[[int, int, FloatArray, BoolArray, BoolArray], None]
+"""Called with (f0, f1, face normals, alive, sound) once faces f0:f1 are computed."""
 
 
 def _uniform_size(counts: IntArray) -> int | None:
@@ -202,13 +210,19 @@ def _uniform_size(counts: IntArray) -> int | None:
 
 
 def _uniform_face_normals(
-    pts: FloatArray, columns: IntArray, k: int, n_faces: int
+    pts: FloatArray,
+    columns: IntArray,
+    k: int,
+    n_faces: int,
+    then: _FaceBlock | None = None,
 ) -> tuple[FloatArray, BoolArray, BoolArray]:
     """Unit Newell normals (float32) and whether each face has area, for k-gons, chunked.
 
     Corners are taken relative to each face's first corner, in float64, so small faces far
     from the origin keep their precision. Columns are gathered one coordinate at a time
-    (`np.take` on contiguous columns is several times faster than row fancy-indexing)."""
+    (`np.take` on contiguous columns is several times faster than row fancy-indexing).
+    `then(f0, f1, normals, alive, sound)` is called after each block of faces f0:f1, while
+    its normals are still in the processor's cache."""
     normals = np.zeros((n_faces, 3), dtype=np.float32)
     alive = np.zeros(n_faces, dtype=np.bool_)
     sound = np.zeros(n_faces, dtype=np.bool_)
@@ -246,15 +260,25 @@ def _uniform_face_normals(
             normals[f0:f1, 2] = nz * inv
             alive[f0:f1] = ok
             sound[f0:f1] = ok & (length >= SLIVER_REL * edge_sq)
+            if then is not None:
+                then(f0, f1, normals, alive, sound)
     return normals, alive, sound
 
 
 def _face_normals(
-    pts: FloatArray, counts: IntArray, fvi: IntArray, k: int | None, columns: IntArray | None
+    pts: FloatArray,
+    counts: IntArray,
+    fvi: IntArray,
+    k: int | None,
+    columns: IntArray | None,
+    then: _FaceBlock | None = None,
 ) -> tuple[FloatArray, BoolArray, BoolArray]:
-    """Unit face normals (float32), faces with an area, and faces that are not slivers."""
+    """Unit face normals (float32), faces with an area, and faces that are not slivers.
+
+    `then` (see `_uniform_face_normals`) only for faces of equal size."""
     if k is not None and columns is not None:
-        return _uniform_face_normals(pts, columns, k, counts.shape[0])
+        return _uniform_face_normals(pts, columns, k, counts.shape[0], then)
+    assert then is None
     c = np.maximum(counts, 0)
     normals, areas = face_normals(pts, c, fvi)
     edge_sq = np.zeros(counts.shape[0], dtype=np.float64)
@@ -310,6 +334,9 @@ def _next_corner(counts: IntArray, k: int | None, corners: IntArray) -> IntArray
     return general.astype(corners.dtype, copy=False)
 
 
+_LINK_CHUNK: Final = 1 << 18
+"""Sorted half-edges linked at once: a chunk's temporaries stay in the processor's cache
+(measured: no slower than runs of 2^16 or 2^20)."""
 _KEY_CHUNK: Final = 1 << 18
 """Corners keyed at once: the chunk's few int32 and int64 temporaries (1-2 MiB each) stay in
 the processor's cache (measured: faster than runs of 2^20)."""
@@ -531,7 +558,7 @@ class _LinkJob:
         self.step: IntArray | None = None
         self.found: list[tuple[int, int, IntArray, int, IntArray, IntArray]] = []
         self.n_edges = 0
-        self._todo = iter(range(0, m, _CHUNK))
+        self._todo = iter(range(0, m, _LINK_CHUNK))
         if m == 0:
             return
         key = self.key
@@ -568,7 +595,7 @@ class _LinkJob:
         direction = np.int64(1 << (shift - 1))
         ordered = self.order is not None
         for i in self._todo:  # a C iterator: taking the next chunk is atomic
-            j = min(i + _CHUNK, m)
+            j = min(i + _LINK_CHUNK, m)
             first, then, third = ~eq[i:j], eq[i + 1 : j + 1], eq[i + 2 : j + 2]
             shared = first & then  # the first of two or more half-edges
             runs = np.flatnonzero(shared & third) + i  # the first of 3+ half-edges
@@ -877,6 +904,92 @@ def _unit_rows(v: FloatArray) -> FloatArray:
         return np.where(ok[:, None], v / np.where(ok, length, 1.0)[:, None], 0.0)
 
 
+class _NormalsPass:
+    """Per-value facts of the normals; with `orient`, also the flipped faces and the
+    smoothing candidates (corners more than SMOOTHING_MAX_ANGLE_DEG from their own face's
+    normal), face chunk by face chunk (`faces`).
+
+    FaceVarying, non-indexed normals on a mesh of equal-sized faces (`direct`) are read once,
+    chunk by chunk, for everything; other layouts compute the values' lengths first and
+    gather them per corner."""
+
+    def __init__(
+        self, mesh: MeshRecord, counts: IntArray, fvi: IntArray, k: int | None, orient: bool
+    ) -> None:
+        n = mesh.normals
+        assert n is not None
+        self.normals, self.counts, self.fvi, self.k, self.orient = n, counts, fvi, k, orient
+        self.values = values = n.values.reshape(-1, 3)
+        self.facts = _Facts(values.shape[0])
+        self.direct = k is not None and n.interpolation == "faceVarying" and n.indices is None
+        self.lengths = None
+        if not (self.direct and orient):
+            self.lengths = np.zeros(values.shape[0], dtype=np.float32)
+            for i in range(0, values.shape[0], _CHUNK):
+                self.lengths[i : i + _CHUNK] = _lengths_of(values[i : i + _CHUNK])
+                self.facts.add(self.lengths[i : i + _CHUNK], i)
+        self.limit = math.cos(math.radians(SMOOTHING_MAX_ANGLE_DEG))
+        self.flipped = np.zeros(counts.shape[0], dtype=np.bool_) if orient else None
+        self.candidate = np.zeros(fvi.shape[0], dtype=np.bool_) if orient else None
+
+    def chunks(self) -> list[tuple[int, int, int, int]]:
+        """(f0, f1, c0, c1) runs of faces for `faces`."""
+        return _chunks(self.counts, self.k, _NORMALS_CHUNK if self.direct else _CHUNK)
+
+    def faces(
+        self, f0: int, f1: int, c0: int, c1: int, geometric: FloatArray, alive: BoolArray
+    ) -> None:
+        """Judge the normals of faces f0:f1 (corners c0:c1) against their face normals
+        (`alive`: the faces that are judged). Under np.errstate(all="ignore")."""
+        flipped, candidate, facts = self.flipped, self.candidate, self.facts
+        assert flipped is not None
+        assert candidate is not None
+        k, limit, values = self.k, self.limit, self.values
+        if self.direct and k is not None:
+            v = values[c0:c1]
+            if facts.add_unit_chunk(v):
+                # Every normal of the chunk is unit within NORMAL_UNIT_TOLERANCE: its dot
+                # products are its cosines (to 0.1 %, what a renderer that does not
+                # renormalize uses), so no lengths, masks or divisions are needed.
+                cos = np.einsum("fkj,fj->fk", v.reshape(-1, k, 3), geometric[f0:f1])
+                if cos.size and float(cos.min()) >= limit:
+                    return  # every corner within the angle: no flip, no candidate
+                live = alive[f0:f1]
+                score = cos[:, 0] + cos[:, 1]
+                for i in range(2, k):
+                    score += cos[:, i]
+                flipped[f0:f1] = live & (score < NORMAL_FLIP_COS)
+                candidate[c0:c1] = ((cos < limit) & live[:, None]).reshape(-1)
+                return
+        counts, n = self.counts, self.normals
+        local = _corner_faces(counts, f0, f1, k)
+        if self.direct:
+            v = values[c0:c1]
+            length = _lengths_of(v)
+            facts.add(length, c0)
+        else:
+            assert self.lengths is not None
+            corners = np.arange(c0, c1, dtype=np.int64)
+            elem = _element_of_corners(n.interpolation, n.indices, corners, local + f0,
+                                       self.fvi[c0:c1])  # fmt: skip
+            v, length = np.take(values, elem, axis=0), np.take(self.lengths, elem)
+        if k is not None:
+            dots = np.einsum("fkj,fj->fk", v.reshape(-1, k, 3), geometric[f0:f1]).reshape(-1)
+        else:
+            dots = np.einsum("ij,ij->i", v, geometric[f0:f1][local])
+        ok = np.isfinite(length) & (length > NORMAL_ZERO_LENGTH)
+        cos = np.where(ok, dots / np.where(ok, length, np.float32(1.0)), np.float32(0.0))
+        if k is not None:
+            score = cos.reshape(-1, k).sum(axis=1)
+        else:
+            score = np.bincount(local, weights=cos, minlength=f1 - f0)
+        flipped[f0:f1] = alive[f0:f1] & (score < NORMAL_FLIP_COS)
+        candidate[c0:c1] = ok & alive[f0:f1][local] & (cos < limit)
+
+    def result(self) -> tuple[_Facts, BoolArray | None, BoolArray | None]:
+        return self.facts, self.flipped, self.candidate
+
+
 def _normals_pass(
     mesh: MeshRecord,
     counts: IntArray,
@@ -886,72 +999,13 @@ def _normals_pass(
     alive: BoolArray,
     orient: bool,
 ) -> tuple[_Facts, BoolArray | None, BoolArray | None]:
-    """Per-value facts; with `orient`, also the flipped faces and the smoothing candidates
-    (corners more than SMOOTHING_MAX_ANGLE_DEG from their own face's normal).
-
-    FaceVarying, non-indexed normals on a mesh of equal-sized faces are read once, chunk by
-    chunk, for everything; other layouts compute the values' lengths first and gather them
-    per corner."""
-    n = mesh.normals
-    assert n is not None
-    values = n.values.reshape(-1, 3)
-    facts = _Facts(values.shape[0])
-    direct = k is not None and n.interpolation == "faceVarying" and n.indices is None
-    lengths = None
-    if not (direct and orient):
-        lengths = np.zeros(values.shape[0], dtype=np.float32)
-        for i in range(0, values.shape[0], _CHUNK):
-            lengths[i : i + _CHUNK] = _lengths_of(values[i : i + _CHUNK])
-            facts.add(lengths[i : i + _CHUNK], i)
-    if not orient:
-        return facts, None, None
-    limit = math.cos(math.radians(SMOOTHING_MAX_ANGLE_DEG))
-    flipped = np.zeros(counts.shape[0], dtype=np.bool_)
-    candidate = np.zeros(fvi.shape[0], dtype=np.bool_)
-    size = k or 1
-    with np.errstate(all="ignore"):
-        for f0, f1, c0, c1 in _chunks(counts, k):
-            if direct and k is not None:
-                v = values[c0:c1]
-                if facts.add_unit_chunk(v):
-                    # Every normal of the chunk is unit within NORMAL_UNIT_TOLERANCE: its dot
-                    # products are its cosines (to 0.1 %, what a renderer that does not
-                    # renormalize uses), so no lengths, masks or divisions are needed.
-                    cos = np.einsum("fkj,fj->fk", v.reshape(-1, k, 3), geometric[f0:f1])
-                    if cos.size and float(cos.min()) >= limit:
-                        continue  # every corner within the angle: no flip, no candidate
-                    live = alive[f0:f1]
-                    score = cos[:, 0] + cos[:, 1]
-                    for i in range(2, k):
-                        score += cos[:, i]
-                    flipped[f0:f1] = live & (score < NORMAL_FLIP_COS)
-                    candidate[c0:c1] = ((cos < limit) & live[:, None]).reshape(-1)
-                    continue
-            local = _corner_faces(counts, f0, f1, k)
-            if direct:
-                v = values[c0:c1]
-                length = _lengths_of(v)
-                facts.add(length, c0)
-            else:
-                assert lengths is not None
-                corners = np.arange(c0, c1, dtype=np.int64)
-                elem = _element_of_corners(n.interpolation, n.indices, corners, local + f0,
-                                           fvi[c0:c1])  # fmt: skip
-                v, length = np.take(values, elem, axis=0), np.take(lengths, elem)
-            if k is not None:
-                dots = np.einsum("fkj,fj->fk", v.reshape(-1, size, 3), geometric[f0:f1])
-                dots = dots.reshape(-1)
-            else:
-                dots = np.einsum("ij,ij->i", v, geometric[f0:f1][local])
-            ok = np.isfinite(length) & (length > NORMAL_ZERO_LENGTH)
-            cos = np.where(ok, dots / np.where(ok, length, np.float32(1.0)), np.float32(0.0))
-            if k is not None:
-                score = cos.reshape(-1, size).sum(axis=1)
-            else:
-                score = np.bincount(local, weights=cos, minlength=f1 - f0)
-            flipped[f0:f1] = alive[f0:f1] & (score < NORMAL_FLIP_COS)
-            candidate[c0:c1] = ok & alive[f0:f1][local] & (cos < limit)
-    return facts, flipped, candidate
+    """`_NormalsPass` over every face."""
+    judged = _NormalsPass(mesh, counts, fvi, k, orient)
+    if orient:
+        with np.errstate(all="ignore"):
+            for f0, f1, c0, c1 in judged.chunks():
+                judged.faces(f0, f1, c0, c1, geometric, alive)
+    return judged.result()
 
 
 def _smoothing_outliers(
@@ -1072,7 +1126,29 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
         ready: Future[_LinkJob] = Future()
         edges = pool.submit(_edge_job, safe_fvi, counts, face_ok, k, n_points, columns,
                             bad_corner if any_bad else None, ready)  # fmt: skip
-        geometric, alive, sound = _face_normals(pts, counts, safe_fvi, k, columns)
+        judged = (
+            _NormalsPass(mesh, counts, safe_fvi, k, orient)
+            if n is not None and type_error is None
+            else None
+        )
+        left = mesh.orientation == "leftHanded"
+        # Judging the normals of each block of faces right after its face normals, while
+        # they are in the cache, is what this mesh layout allows (measured: ~15 % of lint).
+        fused = judged is not None and orient and judged.direct and columns is not None
+        per_run = max(1, _NORMALS_CHUNK // (k or 1))
+
+        def judge(f0: int, f1: int, geo: FloatArray, _: BoolArray, sound: BoolArray) -> None:
+            """The normals of faces f0:f1 (every face is ok when the normals are judged)."""
+            assert judged is not None
+            assert k is not None
+            if left:
+                np.negative(geo[f0:f1], out=geo[f0:f1])
+            for a in range(f0, f1, per_run):
+                b = min(a + per_run, f1)
+                judged.faces(a, b, a * k, b * k, geo, sound)
+
+        geometric, alive, sound = _face_normals(pts, counts, safe_fvi, k, columns,
+                                                judge if fused else None)  # fmt: skip
         bad_points: BoolArray | None = None
         if pts.dtype.kind == "f" and not math.isfinite(float(pts.sum(dtype=np.float64))):
             # A finite float64 sum proves every coordinate finite (one pass); only a NaN, an
@@ -1083,13 +1159,17 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
             touched = bad_points[safe_fvi].astype(np.float64)
             face_nonfinite = np.bincount(np.repeat(np.arange(n_faces), np.maximum(counts, 0)),
                                          weights=touched, minlength=n_faces) > 0  # fmt: skip
-        if mesh.orientation == "leftHanded":
+        if left and not fused:
             np.negative(geometric, out=geometric)
         alive &= face_ok
         sound &= face_ok
         normals = None
-        if n is not None and type_error is None:
-            normals = _normals_pass(mesh, counts, safe_fvi, k, geometric, sound, orient)
+        if judged is not None:
+            if orient and not fused:
+                with np.errstate(all="ignore"):
+                    for f0, f1, c0, c1 in judged.chunks():
+                        judged.faces(f0, f1, c0, c1, geometric, sound)
+            normals = judged.result()
         ready.result().work()
         job, last_corner = edges.result()
         links = job.result()
