@@ -337,6 +337,8 @@ def _next_corner(counts: IntArray, k: int | None, corners: IntArray) -> IntArray
 _LINK_CHUNK: Final = 1 << 18
 """Sorted half-edges linked at once: a chunk's temporaries stay in the processor's cache
 (measured: no slower than runs of 2^16 or 2^20)."""
+_WALK_CHUNK: Final = 1 << 16
+"""Fans walked at once (each walk step's arrays stay in the processor's cache)."""
 _KEY_CHUNK: Final = 1 << 18
 """Corners keyed at once: the chunk's few int32 and int64 temporaries (1-2 MiB each) stay in
 the processor's cache (measured: faster than runs of 2^20)."""
@@ -564,8 +566,8 @@ class _LinkJob:
         key = self.key
         eq = np.zeros(m + 2, dtype=np.bool_)  # eq[i]: half-edge i continues i-1's edge
         below = np.int64(1 << self.shift)  # same edge: the keys differ only below `shift`
-        for i in range(0, m - 1, _CHUNK):
-            j = min(i + _CHUNK, m - 1)
+        for i in range(0, m - 1, _LINK_CHUNK):
+            j = min(i + _LINK_CHUNK, m - 1)
             np.less(key[i + 1 : j + 1] ^ key[i:j], below, out=eq[i + 1 : j + 1])
         self.eq = eq
         self.n_edges = m - int(np.count_nonzero(eq))
@@ -723,8 +725,7 @@ def _count_fans(
     used = rep >= 0
     first = rep[used]
     run = pool.map if pool is not None else map
-    half = first.shape[0] // 2
-    parts = (first[:half], first[half:])
+    parts = [first[i : i + _WALK_CHUNK] for i in range(0, first.shape[0], _WALK_CHUNK)]
 
     def reached(part: IntArray) -> int:
         """How many corners the walks from `part` reach. A corner has at most one partner
