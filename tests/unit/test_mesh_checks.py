@@ -6,6 +6,7 @@ which point), or, for the random meshes, computed by pymeshlab or a plain Python
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import warnings
@@ -1286,3 +1287,99 @@ def test_big_grid_over_a_million_corners_finds_the_planted_defects() -> None:
     assert c.normals_not_unit.count == 1
     assert c.nonmanifold_vertices.count == 0
     assert c.winding_flips.count == 0
+
+
+# --------------------------------------------------------------------------------------------
+# 16. runs and layouts: the same facts however the work is cut
+
+
+_TINY_RUNS = {
+    "_CHUNK": 7,
+    "_NORMALS_CHUNK": 5,
+    "_FACE_CHUNK": 3,
+    "_LINK_CHUNK": 4,
+    "_WALK_CHUNK": 2,
+    "_KEY_CHUNK": 6,
+}
+
+
+def _facts(c: MeshChecks) -> dict[str, object]:
+    return {f.name: getattr(c, f.name) for f in dataclasses.fields(c) if f.name != "mesh"}
+
+
+def _face_varying_normals(pts: Floats, counts: Ints, fvi: Ints, rng: np.random.Generator) -> Floats:
+    """Each face's Newell normal at its corners, a few faces reversed, one normal long and
+    one zero: something for every normals fact to find."""
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    out = np.zeros((fvi.shape[0], 3))
+    for s, k in zip(starts, counts, strict=True):
+        ring = pts[fvi[s : s + k]]
+        nrm = np.cross(ring, np.roll(ring, -1, axis=0)).sum(axis=0)
+        length = np.linalg.norm(nrm)
+        out[s : s + k] = nrm / length if length > 0 else (0.0, 0.0, 1.0)
+    for f in rng.choice(counts.shape[0], 2, replace=False):
+        out[starts[f] : starts[f] + counts[f]] *= -1.0
+    out[int(rng.integers(fvi.shape[0]))] *= 3.0
+    out[int(rng.integers(fvi.shape[0]))] = 0.0
+    return out
+
+
+def _mixed_grid(rng: np.random.Generator) -> tuple[Floats, Ints, Ints]:
+    """A quad grid with some quads split into two triangles (faces of unequal size), a few
+    points glued together and one quad reversed."""
+    pts, _, fvi = grid(5)
+    quads = fvi.reshape(-1, 4).astype(np.int64)
+    faces: list[list[int]] = []
+    for q in quads:
+        if rng.random() < 0.4:
+            faces += [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
+        else:
+            faces.append(list(q))
+    faces[int(rng.integers(len(faces)))].reverse()
+    flat = np.concatenate([np.asarray(f) for f in faces])
+    a, b = (int(x) for x in rng.choice(pts.shape[0], 2, replace=False))
+    if not any(a in f and b in f for f in faces):
+        flat[flat == b] = a
+    return pts, ints([len(f) for f in faces]), ints(flat)
+
+
+@pytest.mark.parametrize("argsort", [False, True], ids=["packed-keys", "argsort"])
+def test_facts_do_not_depend_on_runs_or_key_packing(
+    monkeypatch: pytest.MonkeyPatch, argsort: bool
+) -> None:
+    """Every fact, counted over runs of a few elements (so that edge pairs, runs of three,
+    fans and face blocks straddle run boundaries), and with the argsort path in place of the
+    packed keys, equals the fact computed in one run. The one-run facts are those the tests
+    above check by hand and against pymeshlab."""
+    import usdlight.scene.mesh_checks as mc
+
+    rng = np.random.default_rng(7)
+    meshes: list[tuple[Floats, Ints, Ints]] = []
+    for _ in range(25):
+        pts, tris = _glued_grid(rng)
+        meshes.append((pts, np.full(tris.shape[0], 3, dtype=np.int32), tris.ravel()))
+        pts, tris = _random_triangles(rng)
+        meshes.append((pts, np.full(tris.shape[0], 3, dtype=np.int32), tris.ravel()))
+        meshes.append(_mixed_grid(rng))
+    expected = []
+    for pts, counts, fvi in meshes:
+        normals = _face_varying_normals(pts, counts, fvi, rng)
+        for orientation in ("rightHanded", "leftHanded"):
+            mesh = record(pts, counts, fvi, normals, orientation=orientation)
+            expected.append((mesh, _facts(checked(mesh))))
+    found = sum(bool(f["nonmanifold_vertices"]) for _, f in expected)
+    assert found >= 5  # the pinched points the glued grids make are among them
+    assert sum(bool(f["winding_flips"]) for _, f in expected) >= 5
+    assert sum(bool(f["flipped_faces"]) for _, f in expected) >= 50
+    for name, value in _TINY_RUNS.items():
+        monkeypatch.setattr(mc, name, value)
+    if argsort:
+        monkeypatch.setattr(mc, "_KEY_BITS", 1)
+    for mesh, facts in expected:
+        got = _facts(checked(mesh))
+        # The worst unit-length error is found from squared lengths in a run whose normals
+        # are all unit, from lengths otherwise: the two agree to a float32 rounding.
+        assert got.pop("max_unit_error") == pytest.approx(facts["max_unit_error"], abs=1.2e-7)
+        assert got == {k: v for k, v in facts.items() if k != "max_unit_error"}, (
+            mesh.face_vertex_indices.tolist()
+        )

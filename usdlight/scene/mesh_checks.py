@@ -337,6 +337,9 @@ def _next_corner(counts: IntArray, k: int | None, corners: IntArray) -> IntArray
 _LINK_CHUNK: Final = 1 << 18
 """Sorted half-edges linked at once: a chunk's temporaries stay in the processor's cache
 (measured: no slower than runs of 2^16 or 2^20)."""
+_KEY_BITS: Final = 63
+"""Bits of a packed half-edge key (an int64's, less its sign): a mesh whose (edge, direction,
+corner) needs more is sorted with an argsort instead."""
 _WALK_CHUNK: Final = 1 << 16
 """Fans walked at once (each walk step's arrays stay in the processor's cache)."""
 _KEY_CHUNK: Final = 1 << 18
@@ -427,7 +430,7 @@ def _sort_half_edges(
         corner_bits = max(1, ((max(n_faces - 1, 0) << slot_bits) | (k or 1) - 1).bit_length())
     else:
         corner_bits = max(1, max(n_corners - 1, 1).bit_length())
-    packed = edge_bits + 1 + corner_bits <= 63
+    packed = edge_bits + 1 + corner_bits <= _KEY_BITS
     shift = corner_bits + 1 if packed else 1
     double_span = np.int64(2 * (gap + 1))
     key = np.zeros(n_corners, dtype=np.int64)
