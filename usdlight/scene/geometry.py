@@ -132,16 +132,36 @@ def _normalize_rows(v: FloatArray) -> tuple[FloatArray, FloatArray, BoolArray]:
     ok : (n,) bool
       Rows that are finite and non-zero.
     """
+    n = v.shape[0]
+    unit = np.zeros(v.shape, dtype=np.float64)
+    length = np.zeros(n, dtype=np.float64)
+    ok = np.zeros(n, dtype=np.bool_)
     with np.errstate(all="ignore"):
-        finite = np.all(np.isfinite(v), axis=1)
-        big = np.max(np.abs(v), axis=1, initial=0.0)
-        ok = finite & (big > 0.0)
-        safe_big = np.where(ok, big, 1.0)
-        scaled = np.where(ok[:, None], v / safe_big[:, None], 0.0)
-        norm = np.sqrt(np.sum(scaled * scaled, axis=1))  # in [1, sqrt(k)] where ok
-        unit = np.where(ok[:, None], scaled / np.where(ok, norm, 1.0)[:, None], 0.0)
-        length = np.where(ok, norm * big, 0.0)
+        for r0 in range(0, n, _ROWS):  # cache-sized runs: the temporaries stay in cache
+            b = v[r0 : r0 + _ROWS]
+            # column by column: numpy's reductions over a short last axis are slow
+            finite = np.ones(b.shape[0], dtype=np.bool_)
+            big = np.zeros(b.shape[0], dtype=np.float64)
+            for j in range(b.shape[1]):
+                finite &= np.isfinite(b[:, j])
+                np.maximum(big, np.abs(b[:, j]), out=big)
+            good = finite & (big > 0.0)
+            safe_big = np.where(good, big, 1.0)
+            scaled = np.where(good[:, None], b / safe_big[:, None], 0.0)
+            norm = np.sqrt(np.einsum("ij,ij->i", scaled, scaled))  # in [1, sqrt(k)] where ok
+            unit[r0 : r0 + _ROWS] = np.where(
+                good[:, None], scaled / np.where(good, norm, 1.0)[:, None], 0.0
+            )
+            length[r0 : r0 + _ROWS] = np.where(good, norm * big, 0.0)
+            ok[r0 : r0 + _ROWS] = good
     return unit, length, ok
+
+
+_ROWS: Final = 1 << 15
+"""Rows (or corners) handled at once by the helpers below: a few (2^15, 3) float64
+temporaries, 768 KiB each, stay in the processor's cache; whole-array temporaries of a
+million-face mesh cost more in page faults and memory traffic than in arithmetic (measured:
+`normals_kind` of a 1M-triangle mesh took 3.3 s and 1.2 GB before)."""
 
 
 def _segment_sum(ids: IntArray, values: FloatArray, n_groups: int) -> FloatArray:
@@ -175,16 +195,19 @@ def _newell(
     if fvi.size == 0:
         return newell, edge_sq
     with np.errstate(all="ignore"):
-        corner = pts[fvi]
-        rel = corner - corner[starts[fid]]
-        rel_next = rel[nxt]
-        cross = _cross(rel, rel_next)
-        edge = rel_next - rel
-        sq = np.sum(edge * edge, axis=1)
-        nonempty = counts > 0
-        seg = starts[nonempty]
-        newell[nonempty] = np.add.reduceat(cross, seg, axis=0)
-        edge_sq[nonempty] = np.add.reduceat(sq, seg)
+        for f0, f1, c0, c1 in face_chunks(counts, _ROWS):
+            corner = pts[fvi[c0:c1]]
+            rel = corner - corner[starts[fid[c0:c1]] - c0]
+            rel_next = rel[nxt[c0:c1] - c0]
+            cross = _cross(rel, rel_next)
+            edge = rel_next - rel
+            sq = np.sum(edge * edge, axis=1)
+            nonempty = counts[f0:f1] > 0
+            if not bool(np.any(nonempty)):
+                continue
+            seg = starts[f0:f1][nonempty] - c0
+            newell[f0:f1][nonempty] = np.add.reduceat(cross, seg, axis=0)
+            edge_sq[f0:f1][nonempty] = np.add.reduceat(sq, seg)
     return newell, edge_sq
 
 
@@ -202,6 +225,7 @@ def _face_normals_from(
 
 def _corner_angles(
     pts: FloatArray,
+    counts: IntArray,
     fvi: IntArray,
     fid: IntArray,
     nxt: IntArray,
@@ -213,6 +237,8 @@ def _corner_angles(
     Parameters
     ----------
     pts : (n_points, 3) float64
+    counts : (n_faces,) int64
+      Corners of each face (non-negative, adding up to n_corners).
     fvi : (n_corners,) int64
     fid, nxt, prv : (n_corners,) int64
       From `_corner_topology`.
@@ -227,18 +253,20 @@ def _corner_angles(
       (repeated vertex, non-finite point). Degenerate faces get 0 or pi, which is harmless
       as their normal is zero.
     """
+    out = np.zeros(fvi.shape[0], dtype=np.float64)
     if fvi.size == 0:
-        return np.zeros(0, dtype=np.float64)
+        return out
     with np.errstate(all="ignore"):
-        corner = pts[fvi]
-        to_next = corner[nxt] - corner
-        to_prev = corner[prv] - corner
-        sine = _rowdot(_cross(to_next, to_prev), geometric[fid])
-        cosine = _rowdot(to_next, to_prev)
-        angle = np.arctan2(sine, cosine)
-        angle = np.where(angle < 0.0, angle + 2.0 * np.pi, angle)
-        angle = np.where(np.isfinite(angle), angle, 0.0)
-    return angle.astype(np.float64, copy=False)
+        for _, _, c0, c1 in face_chunks(counts, _ROWS):  # runs of whole faces
+            corner = pts[fvi[c0:c1]]
+            to_next = corner[nxt[c0:c1] - c0] - corner
+            to_prev = corner[prv[c0:c1] - c0] - corner
+            sine = _rowdot(_cross(to_next, to_prev), geometric[fid[c0:c1]])
+            cosine = _rowdot(to_next, to_prev)
+            angle = np.arctan2(sine, cosine)
+            angle = np.where(angle < 0.0, angle + 2.0 * np.pi, angle)
+            out[c0:c1] = np.where(np.isfinite(angle), angle, 0.0)
+    return out
 
 
 def _corner_weights(
@@ -540,7 +568,7 @@ def vertex_average_normals(
     if weighting == "angle":
         pts = _as_points(points)
         geometric, _ = _face_normals_from(pts, counts, fvi, starts, fid, nxt)
-        angles = _corner_angles(pts, fvi, fid, nxt, prv, geometric)
+        angles = _corner_angles(pts, counts, fvi, fid, nxt, prv, geometric)
     else:
         angles = np.zeros(fid.shape[0], dtype=np.float64)
     weights = _corner_weights(weighting, ar, fid, angles)
@@ -650,7 +678,7 @@ def normals_kind(
     # flat: every corner carries its face's normal.
     flat = bool(np.all(_rowdot(c_normal, c_face_normal) >= cos_tol))
 
-    angles = _corner_angles(pts, fvi, fid_all, nxt, prv, geometric)[keep]
+    angles = _corner_angles(pts, counts, fvi, fid_all, nxt, prv, geometric)[keep]
     weights = [_corner_weights(w, areas, c_face, angles) for w in WEIGHTINGS]
 
     def matches_average(ids: IntArray, n_groups: int, reference: FloatArray) -> BoolArray:
@@ -661,13 +689,14 @@ def normals_kind(
             hit |= defined & (_rowdot(reference, average) >= cos_tol)
         return hit
 
-    # averaged: one normal per point, a standard average of all its faces' normals.
-    _, v_group = np.unique(c_vertex, return_inverse=True)
-    v_group = v_group.reshape(-1).astype(np.int64)
-    n_vertices = int(v_group.max()) + 1
+    # averaged: one normal per point, a standard average of all its faces' normals. The
+    # groups are the points themselves (those without a live corner are left out).
+    v_group = c_vertex.astype(np.int64, copy=False)
+    n_vertices = n_points
+    used = np.bincount(v_group, minlength=n_vertices) > 0
     v_normal, _, v_ok = _normalize_rows(_segment_sum(v_group, c_normal, n_vertices))
     agreement = _rowdot(c_normal, v_normal[v_group])
-    shared = bool(np.all(v_ok)) and bool(np.all(agreement >= cos_tol))
+    shared = bool(np.all(v_ok[used])) and bool(np.all(agreement >= cos_tol))
     # Normals authored one per point (all corners of a point identical) are smooth normals
     # even when a fine tessellation also puts them within tolerance of each face's normal;
     # on a planar mesh the two cannot be told apart and it is called flat.
@@ -676,7 +705,7 @@ def normals_kind(
     planar = bool(np.all(_rowdot(live, np.broadcast_to(live[0], live.shape)) >= cos_tol))
     if flat and (planar or not exactly_shared):
         return "flat"
-    if shared and bool(np.all(matches_average(v_group, n_vertices, v_normal))):
+    if shared and bool(np.all(matches_average(v_group, n_vertices, v_normal)[used])):
         return "averaged"
     if flat:
         return "flat"
