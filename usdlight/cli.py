@@ -196,16 +196,19 @@ def _cmd_lint(args: argparse.Namespace) -> int:
 def _lint(args: argparse.Namespace, config: Any) -> Any:
     """In this process for one stage or `--jobs 1`; in worker processes (or on a Dask
     cluster) for a batch, or whenever a timeout or a scheduler is asked for."""
-    from usdlight.batch import BatchError, default_jobs, lint_batch, tty_progress
     from usdlight.engine import discover, lint_paths
 
-    jobs = args.jobs if args.jobs is not None else default_jobs()
-    if jobs < 1:
+    if args.jobs is not None and args.jobs < 1:
         raise UsageError("--jobs must be at least 1")
     if args.timeout is not None and not (args.timeout > 0 and math.isfinite(args.timeout)):
         raise UsageError("--timeout must be a positive number of seconds")
     stages = discover(args.paths)  # once: the files given are then taken as they are
-    if args.scheduler is None and args.timeout is None and (jobs == 1 or len(stages) < 2):
+    if args.scheduler is None and args.timeout is None and (args.jobs == 1 or len(stages) < 2):
+        return lint_paths(stages, config, args.time)
+    from usdlight.batch import BatchError, default_jobs, lint_batch, tty_progress
+
+    jobs = args.jobs if args.jobs is not None else default_jobs()
+    if args.scheduler is None and args.timeout is None and jobs == 1:
         return lint_paths(stages, config, args.time)
     progress = tty_progress(sys.stderr) if sys.stderr.isatty() else None
     try:
