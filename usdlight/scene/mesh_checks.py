@@ -215,15 +215,17 @@ def _uniform_face_normals(
     k: int,
     n_faces: int,
     then: _FaceBlock | None = None,
-) -> tuple[FloatArray, BoolArray, BoolArray]:
+    keep: bool = True,
+) -> tuple[FloatArray | None, BoolArray, BoolArray]:
     """Unit Newell normals (float32) and whether each face has area, for k-gons, chunked.
 
     Corners are taken relative to each face's first corner, in float64, so small faces far
     from the origin keep their precision. Columns are gathered one coordinate at a time
     (`np.take` on contiguous columns is several times faster than row fancy-indexing).
     `then(f0, f1, normals, alive, sound)` is called after each block of faces f0:f1, while
-    its normals are still in the processor's cache."""
-    normals = np.zeros((n_faces, 3), dtype=np.float32)
+    its normals are still in the processor's cache; without `keep` the normals of a block
+    are not kept past it (`then` gets the block's rows only, and None is returned)."""
+    normals = np.zeros((n_faces if keep else min(n_faces, _FACE_CHUNK), 3), dtype=np.float32)
     alive = np.zeros(n_faces, dtype=np.bool_)
     sound = np.zeros(n_faces, dtype=np.bool_)
     # Work in the points' own precision: float32 points are subtracted exactly when near
@@ -255,14 +257,15 @@ def _uniform_face_normals(
             length = np.sqrt(nx * nx + ny * ny + nz * nz)
             ok = (length > rel * edge_sq) & np.isfinite(length) & np.isfinite(edge_sq)
             inv = np.where(ok, 1.0 / np.where(ok, length, 1.0), 0.0)
-            normals[f0:f1, 0] = nx * inv
-            normals[f0:f1, 1] = ny * inv
-            normals[f0:f1, 2] = nz * inv
+            rows = normals[f0:f1] if keep else normals[: f1 - f0]
+            rows[:, 0] = nx * inv
+            rows[:, 1] = ny * inv
+            rows[:, 2] = nz * inv
             alive[f0:f1] = ok
             sound[f0:f1] = ok & (length >= SLIVER_REL * edge_sq)
             if then is not None:
-                then(f0, f1, normals, alive, sound)
-    return normals, alive, sound
+                then(f0, f1, normals if keep else rows, alive, sound)
+    return (normals if keep else None), alive, sound
 
 
 def _face_normals(
@@ -277,7 +280,9 @@ def _face_normals(
 
     `then` (see `_uniform_face_normals`) only for faces of equal size."""
     if k is not None and columns is not None:
-        return _uniform_face_normals(pts, columns, k, counts.shape[0], then)
+        normals, alive, sound = _uniform_face_normals(pts, columns, k, counts.shape[0], then)
+        assert normals is not None
+        return normals, alive, sound
     assert then is None
     c = np.maximum(counts, 0)
     normals, areas = face_normals(pts, c, fvi)
@@ -666,8 +671,10 @@ def _last_corners(fvi: IntArray, bad_corner: BoolArray | None, n_points: int) ->
     if bad_corner is not None:
         good = np.flatnonzero(~bad_corner).astype(index_type)
         last[fvi[good]] = good
-    else:
-        last[fvi] = np.arange(fvi.shape[0], dtype=index_type)
+    else:  # in runs, so that the corner numbers are never a corner-sized array
+        for c0 in range(0, fvi.shape[0], _CHUNK):
+            c1 = min(c0 + _CHUNK, fvi.shape[0])
+            last[fvi[c0:c1]] = np.arange(c0, c1, dtype=index_type)
     return last
 
 
@@ -748,7 +755,7 @@ def _count_fans(
 
     ok_count = n_corners if corner_ok is None else int(np.count_nonzero(corner_ok))
     if sum(run(reached, parts)) == ok_count:  # every corner reached: one fan per point
-        return used.astype(np.int64)
+        return used.astype(np.int8)
     visited = np.zeros(n_corners, dtype=np.bool_)  # else: which corners the walks miss
     visited[first] = True
 
@@ -761,7 +768,7 @@ def _count_fans(
             visited[cur] = True
 
     list(run(walk, parts))
-    fans = used.astype(np.int64)  # the points of the walks' first corners
+    fans = used.astype(np.int8)  # the points of the walks' first corners
     others = np.flatnonzero(~visited if corner_ok is None else corner_ok & ~visited)
     fans[fvi[others]] = 2
     return fans
@@ -941,10 +948,19 @@ class _NormalsPass:
         return _chunks(self.counts, self.k, _NORMALS_CHUNK if self.direct else _CHUNK)
 
     def faces(
-        self, f0: int, f1: int, c0: int, c1: int, geometric: FloatArray, alive: BoolArray
+        self,
+        f0: int,
+        f1: int,
+        c0: int,
+        c1: int,
+        geometric: FloatArray,
+        alive: BoolArray,
+        base: int = 0,
     ) -> None:
-        """Judge the normals of faces f0:f1 (corners c0:c1) against their face normals
-        (`alive`: the faces that are judged). Under np.errstate(all="ignore")."""
+        """Judge the normals of faces f0:f1 (corners c0:c1) against their face normals, face
+        f's at `geometric[f - base]` (`alive`: the faces that are judged). Under
+        np.errstate(all="ignore")."""
+        geometric = geometric[f0 - base : f1 - base]
         flipped, candidate, facts = self.flipped, self.candidate, self.facts
         assert flipped is not None
         assert candidate is not None
@@ -955,7 +971,7 @@ class _NormalsPass:
                 # Every normal of the chunk is unit within NORMAL_UNIT_TOLERANCE: its dot
                 # products are its cosines (to 0.1 %, what a renderer that does not
                 # renormalize uses), so no lengths, masks or divisions are needed.
-                cos = np.einsum("fkj,fj->fk", v.reshape(-1, k, 3), geometric[f0:f1])
+                cos = np.einsum("fkj,fj->fk", v.reshape(-1, k, 3), geometric)
                 if cos.size and float(cos.min()) >= limit:
                     return  # every corner within the angle: no flip, no candidate
                 live = alive[f0:f1]
@@ -978,9 +994,9 @@ class _NormalsPass:
                                        self.fvi[c0:c1])  # fmt: skip
             v, length = np.take(values, elem, axis=0), np.take(self.lengths, elem)
         if k is not None:
-            dots = np.einsum("fkj,fj->fk", v.reshape(-1, k, 3), geometric[f0:f1]).reshape(-1)
+            dots = np.einsum("fkj,fj->fk", v.reshape(-1, k, 3), geometric).reshape(-1)
         else:
-            dots = np.einsum("ij,ij->i", v, geometric[f0:f1][local])
+            dots = np.einsum("ij,ij->i", v, geometric[local])
         ok = np.isfinite(length) & (length > NORMAL_ZERO_LENGTH)
         cos = np.where(ok, dots / np.where(ok, length, np.float32(1.0)), np.float32(0.0))
         if k is not None:
@@ -1017,13 +1033,14 @@ def _smoothing_outliers(
     counts: IntArray,
     fvi: IntArray,
     pts: FloatArray,
-    geometric: FloatArray,
+    face_normal: Callable[[IntArray], FloatArray],
     alive: BoolArray,
     candidate: BoolArray,
     values: FloatArray,
 ) -> tuple[BoolArray, float]:
     """Among the candidate corners, those also far from every standard average (unweighted,
     area- and angle-weighted) of the face normals around their point; and the worst angle.
+    `face_normal(faces)` gives the unit normals of the given faces, oriented.
 
     Only the corners of the candidate points are read, so a mesh with a handful of odd
     normals costs a handful of corners here."""
@@ -1041,7 +1058,7 @@ def _smoothing_outliers(
     first = starts[face]
     nxt = first + np.mod(near - first + 1, size)
     prv = first + np.mod(near - first - 1, size)
-    g = geometric[face].astype(np.float64)
+    g = face_normal(face).astype(np.float64)  # oriented as the judged normals were
     winding = -g if mesh.orientation == "leftHanded" else g  # the angle's sign follows it
     here = pts[fvi[near]]
     with np.errstate(all="ignore"):
@@ -1141,18 +1158,26 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
         fused = judged is not None and orient and judged.direct and columns is not None
         per_run = max(1, _NORMALS_CHUNK // (k or 1))
 
-        def judge(f0: int, f1: int, geo: FloatArray, _: BoolArray, sound: BoolArray) -> None:
-            """The normals of faces f0:f1 (every face is ok when the normals are judged)."""
+        def judge(f0: int, f1: int, rows: FloatArray, _: BoolArray, sound: BoolArray) -> None:
+            """The normals of faces f0:f1, whose face normals are `rows` (every face is ok
+            when the normals are judged)."""
             assert judged is not None
             assert k is not None
             if left:
-                np.negative(geo[f0:f1], out=geo[f0:f1])
+                np.negative(rows, out=rows)
             for a in range(f0, f1, per_run):
                 b = min(a + per_run, f1)
-                judged.faces(a, b, a * k, b * k, geo, sound)
+                judged.faces(a, b, a * k, b * k, rows, sound, base=f0)
 
-        geometric, alive, sound = _face_normals(pts, counts, safe_fvi, k, columns,
-                                                judge if fused else None)  # fmt: skip
+        geometric: FloatArray | None
+        if fused:  # the face normals are not kept: they are judged block by block
+            assert k is not None
+            assert columns is not None
+            geometric, alive, sound = _uniform_face_normals(
+                pts, columns, k, n_faces, judge, keep=False
+            )
+        else:
+            geometric, alive, sound = _face_normals(pts, counts, safe_fvi, k, columns)
         bad_points: BoolArray | None = None
         if pts.dtype.kind == "f" and not math.isfinite(float(pts.sum(dtype=np.float64))):
             # A finite float64 sum proves every coordinate finite (one pass); only a NaN, an
@@ -1163,13 +1188,13 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
             touched = bad_points[safe_fvi].astype(np.float64)
             face_nonfinite = np.bincount(np.repeat(np.arange(n_faces), np.maximum(counts, 0)),
                                          weights=touched, minlength=n_faces) > 0  # fmt: skip
-        if left and not fused:
+        if left and geometric is not None:
             np.negative(geometric, out=geometric)
         alive &= face_ok
         sound &= face_ok
         normals = None
         if judged is not None:
-            if orient and not fused:
+            if orient and geometric is not None:
                 with np.errstate(all="ignore"):
                     for f0, f1, c0, c1 in judged.chunks():
                         judged.faces(f0, f1, c0, c1, geometric, sound)
@@ -1181,7 +1206,6 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
         nonmanifold, flips, nm_points = _fan_facts(
             links, safe_fvi, counts, k, n_points, pool, last_corner
         )
-    del columns
     checks = MeshChecks(
         mesh=mesh,
         small_faces=Elements.of(small),
@@ -1221,8 +1245,18 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
     if not bool(np.any(candidate)):
         return checks
     assert n is not None
+
+    def face_normal(faces: IntArray) -> FloatArray:
+        if geometric is not None:
+            return geometric[faces]
+        assert k is not None
+        assert columns is not None  # a fused pass: the same arithmetic on just these faces
+        some, _, _ = _uniform_face_normals(pts, columns[:, faces], k, faces.shape[0])
+        assert some is not None
+        return -some if mesh.orientation == "leftHanded" else some
+
     outliers, worst = _smoothing_outliers(
-        mesh, counts, safe_fvi, pts, geometric, sound, candidate, n.values.reshape(-1, 3)
+        mesh, counts, safe_fvi, pts, face_normal, sound, candidate, n.values.reshape(-1, 3)
     )
     return replace(checks, smoothing_outliers=Elements.of(outliers), max_smoothing_deg=worst)
 
