@@ -91,6 +91,13 @@ def _corner_topology(counts: IntArray) -> tuple[IntArray, IntArray, IntArray, In
     starts = np.zeros(n_faces, dtype=np.int64)
     if n_faces > 1:
         starts[1:] = np.cumsum(counts)[:-1]
+    k = int(counts[0]) if n_faces else 0
+    if k > 0 and bool(np.all(counts == k)):  # faces of one size: no division needed
+        fid = np.repeat(np.arange(n_faces, dtype=np.int64), k)
+        grid = np.arange(n_faces * k, dtype=np.int64).reshape(n_faces, k)
+        nxt = np.concatenate([grid[:, 1:], grid[:, :1]], axis=1).reshape(-1)
+        prv = np.concatenate([grid[:, -1:], grid[:, :-1]], axis=1).reshape(-1)
+        return fid, starts, nxt, prv
     fid = np.repeat(np.arange(n_faces, dtype=np.int64), counts)
     first = starts[fid]
     size = counts[fid]  # > 0 for every corner that exists
@@ -120,8 +127,8 @@ def _normalize_rows(v: FloatArray) -> tuple[FloatArray, FloatArray, BoolArray]:
 
     Parameters
     ----------
-    v : (n, k) float64
-      Vectors, possibly non-finite or zero.
+    v : (n, k) float
+      Vectors, possibly non-finite or zero (computed in float64 whatever their type).
 
     Returns
     -------
@@ -138,7 +145,7 @@ def _normalize_rows(v: FloatArray) -> tuple[FloatArray, FloatArray, BoolArray]:
     ok = np.zeros(n, dtype=np.bool_)
     with np.errstate(all="ignore"):
         for r0 in range(0, n, _ROWS):  # cache-sized runs: the temporaries stay in cache
-            b = v[r0 : r0 + _ROWS]
+            b = np.asarray(v[r0 : r0 + _ROWS], dtype=np.float64)
             # column by column: numpy's reductions over a short last axis are slow
             finite = np.ones(b.shape[0], dtype=np.bool_)
             big = np.zeros(b.shape[0], dtype=np.float64)
@@ -450,8 +457,13 @@ def expand_to_corners(
     face_vertex_counts: IntArray,
     face_vertex_indices: IntArray,
     n_points: int,
+    *,
+    copy: bool = True,
 ) -> FloatArray | None:
     """Per-corner values of a primvar, whatever its interpolation.
+
+    Always a new array, except with ``copy=False`` for faceVarying values without indices,
+    which are then returned as given (as float64).
 
     Parameters
     ----------
@@ -504,7 +516,7 @@ def expand_to_corners(
         return vals[face_ids(counts)]
     if interpolation in ("vertex", "varying"):
         return vals[fvi]
-    return vals.copy()
+    return vals.copy() if copy else vals
 
 
 def vertex_average_normals(
@@ -649,7 +661,9 @@ def normals_kind(
     fvi = _as_indices(face_vertex_indices)
     if not _topology_ok(counts, fvi, n_points):
         return "invalid"
-    authored = np.asarray(normals, dtype=np.float64)
+    authored = np.asarray(normals)  # float64 run by run in _normalize_rows
+    if authored.dtype.kind != "f":
+        authored = authored.astype(np.float64)
     if authored.ndim == 1 and authored.shape[0] == 3:
         authored = authored.reshape(1, 3)
     if authored.ndim != 2 or authored.shape[1] != 3:
@@ -657,7 +671,7 @@ def normals_kind(
     unit, _, ok = _normalize_rows(authored)
     if not bool(np.all(ok)):
         return "invalid"
-    corner_all = expand_to_corners(unit, interpolation, indices, counts, fvi, n_points)
+    corner_all = expand_to_corners(unit, interpolation, indices, counts, fvi, n_points, copy=False)
     if corner_all is None:
         return "invalid"
 
@@ -670,9 +684,10 @@ def normals_kind(
 
     cos_tol = float(np.cos(np.radians(max(float(angle_tol_deg), 0.0)))) - 1e-12
     keep = alive[fid_all]
-    c_normal = corner_all[keep]
-    c_face = fid_all[keep]
-    c_vertex = fvi[keep]
+    if bool(np.all(alive)):  # every corner counts: no compacted copies
+        c_normal, c_face, c_vertex = corner_all, fid_all, fvi
+    else:
+        c_normal, c_face, c_vertex = corner_all[keep], fid_all[keep], fvi[keep]
     c_face_normal = oriented[c_face]
 
     # flat: every corner carries its face's normal.
