@@ -182,7 +182,13 @@ def _segment_sum(ids: IntArray, values: FloatArray, n_groups: int) -> FloatArray
 
 
 def _newell(
-    pts: FloatArray, counts: IntArray, fvi: IntArray, starts: IntArray, fid: IntArray, nxt: IntArray
+    pts: FloatArray,
+    counts: IntArray,
+    fvi: IntArray,
+    starts: IntArray,
+    fid: IntArray,
+    nxt: IntArray,
+    cols: list[FloatArray] | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Newell vector and sum of squared edge lengths of every face.
 
@@ -201,33 +207,58 @@ def _newell(
     edge_sq = np.zeros(n_faces, dtype=np.float64)
     if fvi.size == 0:
         return newell, edge_sq
+    cols = cols if cols is not None else _columns(pts)
+    every = bool(np.all(counts > 0))
     with np.errstate(all="ignore"):
         for f0, f1, c0, c1 in face_chunks(counts, _ROWS):
-            corner = pts[fvi[c0:c1]]
-            rel = corner - corner[starts[fid[c0:c1]] - c0]
-            rel_next = rel[nxt[c0:c1] - c0]
-            cross = _cross(rel, rel_next)
-            edge = rel_next - rel
-            sq = np.sum(edge * edge, axis=1)
             nonempty = counts[f0:f1] > 0
             if not bool(np.any(nonempty)):
                 continue
+            # column by column: gathers from contiguous columns beat row gathers
+            idx = fvi[c0:c1]
+            first = starts[fid[c0:c1]] - c0
+            following = nxt[c0:c1] - c0
+            rel = []
+            for col in cols:
+                corner = np.take(col, idx)
+                rel.append(corner - corner[first])
+            rel_next = [r[following] for r in rel]
             seg = starts[f0:f1][nonempty] - c0
-            newell[f0:f1][nonempty] = np.add.reduceat(cross, seg, axis=0)
+            rows = newell[f0:f1]
+            for j, (a, b) in enumerate(((1, 2), (2, 0), (0, 1))):
+                cross = rel[a] * rel_next[b] - rel[b] * rel_next[a]
+                if every:
+                    rows[:, j] = np.add.reduceat(cross, seg)
+                else:
+                    rows[nonempty, j] = np.add.reduceat(cross, seg)
+            edge = [n - r for n, r in zip(rel_next, rel, strict=True)]
+            sq = edge[0] * edge[0] + edge[1] * edge[1] + edge[2] * edge[2]
             edge_sq[f0:f1][nonempty] = np.add.reduceat(sq, seg)
     return newell, edge_sq
 
 
+def _columns(pts: FloatArray) -> list[FloatArray]:
+    """The x, y and z columns of (n, 3) points, contiguous float64."""
+    return [np.ascontiguousarray(pts[:, j], dtype=np.float64) for j in range(3)]
+
+
 def _face_normals_from(
-    pts: FloatArray, counts: IntArray, fvi: IntArray, starts: IntArray, fid: IntArray, nxt: IntArray
-) -> tuple[FloatArray, FloatArray]:
-    newell, edge_sq = _newell(pts, counts, fvi, starts, fid, nxt)
+    pts: FloatArray,
+    counts: IntArray,
+    fvi: IntArray,
+    starts: IntArray,
+    fid: IntArray,
+    nxt: IntArray,
+    cols: list[FloatArray] | None = None,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Unit normals, areas and sums of squared edge lengths (see `face_normals`)."""
+    newell, edge_sq = _newell(pts, counts, fvi, starts, fid, nxt, cols)
     unit, length, ok = _normalize_rows(newell)
     with np.errstate(all="ignore"):
         good = ok & (counts >= 3) & np.isfinite(edge_sq) & (length > _DEGENERATE_REL * edge_sq)
     normals = np.where(good[:, None], unit, 0.0)
     areas = np.where(good, 0.5 * length, 0.0)
-    return normals, areas
+    return normals, areas, edge_sq
 
 
 def _corner_angles(
@@ -371,6 +402,15 @@ def face_normals(
     ValueError
       The counts do not add up to the number of indices, or a count is negative.
     """
+    normals, areas, _ = face_normals_with_edges(points, face_vertex_counts, face_vertex_indices)
+    return normals, areas
+
+
+def face_normals_with_edges(
+    points: FloatArray, face_vertex_counts: IntArray, face_vertex_indices: IntArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """`face_normals`, and the sum of the squared lengths of every face's edges (float64;
+    what a face's area is measured against to tell a sliver)."""
     pts = _as_points(points)
     counts = _as_counts(face_vertex_counts)
     fvi = _as_indices(face_vertex_indices)
@@ -381,12 +421,14 @@ def face_normals(
         )
     normals = np.zeros((counts.shape[0], 3), dtype=np.float64)
     areas = np.zeros(counts.shape[0], dtype=np.float64)
+    edge_sq = np.zeros(counts.shape[0], dtype=np.float64)
+    cols = _columns(pts)
     for f0, f1, c0, c1 in face_chunks(counts):
         fid, starts, nxt, _ = _corner_topology(counts[f0:f1])
-        normals[f0:f1], areas[f0:f1] = _face_normals_from(
-            pts, counts[f0:f1], fvi[c0:c1], starts, fid, nxt
+        normals[f0:f1], areas[f0:f1], edge_sq[f0:f1] = _face_normals_from(
+            pts, counts[f0:f1], fvi[c0:c1], starts, fid, nxt, cols
         )
-    return normals, areas
+    return normals, areas, edge_sq
 
 
 CHUNK_CORNERS: Final = 1 << 20
@@ -579,7 +621,7 @@ def vertex_average_normals(
     fid, starts, nxt, prv = _corner_topology(counts)
     if weighting == "angle":
         pts = _as_points(points)
-        geometric, _ = _face_normals_from(pts, counts, fvi, starts, fid, nxt)
+        geometric, _, _ = _face_normals_from(pts, counts, fvi, starts, fid, nxt)
         angles = _corner_angles(pts, counts, fvi, fid, nxt, prv, geometric)
     else:
         angles = np.zeros(fid.shape[0], dtype=np.float64)
@@ -676,7 +718,7 @@ def normals_kind(
         return "invalid"
 
     fid_all, starts, nxt, prv = _corner_topology(counts)
-    geometric, areas = _face_normals_from(pts, counts, fvi, starts, fid_all, nxt)
+    geometric, areas, _ = _face_normals_from(pts, counts, fvi, starts, fid_all, nxt)
     oriented = -geometric if left_handed else geometric
     alive = areas > 0.0
     if not bool(np.any(alive)):

@@ -35,7 +35,7 @@ from usdlight.scene.geometry import (
     _normalize_rows,
     expected_count,
     face_chunks,
-    face_normals,
+    face_normals_with_edges,
 )
 from usdlight.scene.model import MeshRecord
 from usdlight.tolerances import (
@@ -285,15 +285,8 @@ def _face_normals(
         return normals, alive, sound
     assert then is None
     c = np.maximum(counts, 0)
-    normals, areas = face_normals(pts, c, fvi)
-    edge_sq = np.zeros(counts.shape[0], dtype=np.float64)
+    normals, areas, edge_sq = face_normals_with_edges(pts, c, fvi)
     with np.errstate(all="ignore"):
-        for f0, f1, c0, c1 in face_chunks(c, _CHUNK):
-            here = pts[fvi[c0:c1]].astype(np.float64)
-            d = pts[fvi[c0:c1][_next_in_face(c, f0, f1, None)]] - here
-            edge_sq[f0:f1] = np.bincount(_corner_faces(c, f0, f1, None),
-                                         weights=np.einsum("ij,ij->i", d, d),
-                                         minlength=f1 - f0)  # fmt: skip
         alive = areas > 0.0
         sound = alive & (2.0 * areas >= SLIVER_REL * edge_sq)
     return normals.astype(np.float32), alive, sound
@@ -322,6 +315,16 @@ def _next_in_face(counts: IntArray, f0: int, f1: int, k: int | None) -> IntArray
 
 
 # --- edges -------------------------------------------------------------------------------
+
+
+def _next_corners(counts: IntArray, dtype: type[np.signedinteger[Any]]) -> IntArray:
+    """The next corner of the same face, for every corner (a table: no search per corner)."""
+    c = np.maximum(counts, 0)
+    ends = np.cumsum(c, dtype=np.int64)
+    out: IntArray = np.arange(1, int(ends[-1]) + 1 if ends.size else 1, dtype=dtype)
+    has = c > 0
+    out[ends[has] - 1] = (ends - c)[has]
+    return out
 
 
 def _next_corner(counts: IntArray, k: int | None, corners: IntArray) -> IntArray:
@@ -566,6 +569,7 @@ class _LinkJob:
         )
         self.cut = np.zeros(n_points, dtype=np.bool_)
         self.step: IntArray | None = None
+        self.following: IntArray | None = None  # faces of several sizes: each next corner
         self.found: list[tuple[int, int, IntArray, int, IntArray, IntArray]] = []
         self.n_edges = 0
         self._todo = iter(range(0, m, _LINK_CHUNK))
@@ -591,11 +595,15 @@ class _LinkJob:
         counts, k = self.counts, self.k
         if at is not None and self.order is not None:  # the half-edges are in corner order
             c = self.order[at].astype(self.index_type)
-            return c, _next_corner(counts, k, c)
-        if self.slot_bits is not None and k is not None:
+        elif self.slot_bits is not None and k is not None:
             return _slot_corners(keys & self.mask, k, self.slot_bits, self.index_type)
-        c = (keys & self.mask).astype(self.index_type)
-        return c, _next_corner(counts, None, c)
+        else:
+            c = (keys & self.mask).astype(self.index_type)
+        if k is not None:
+            return c, _next_corner(counts, k, c)
+        if self.following is None:  # made once, by whichever thread gets here first
+            self.following = _next_corners(counts, self.index_type)
+        return c, self.following[c]
 
     def work(self) -> None:
         """Link chunks until none is left (safe to run on several threads at once)."""
