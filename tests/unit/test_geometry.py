@@ -793,3 +793,59 @@ def test_normals_far_from_origin() -> None:
     vn = unit(pts - 0.5)
     assert normals_kind(far, counts, fvi, vn, "vertex", None) == "averaged"
     assert normals_kind(far, counts, fvi, CUBE_FACE_NORMALS, "uniform", None) == "flat"
+
+
+def _kind_cases() -> list[tuple[str, tuple[object, ...]]]:
+    """(expected kind, normals_kind arguments) of the hand-checked cases above."""
+    cases: list[tuple[str, tuple[object, ...]]] = []
+    pts, counts, fvi = cube()
+    cases.append(("flat", (pts, counts, fvi, cube_corner_face_normals(), "faceVarying", None)))
+    cases.append(("averaged", (pts, counts, fvi, unit(pts - 0.5), "vertex", None)))
+    cases.append(("averaged", (pts, counts, fvi, unit(pts - 0.5)[fvi], "faceVarying", None)))
+    bent = cube_corner_face_normals()
+    bent[0] = unit([1, 0, 0.1])
+    cases.append(("custom", (pts, counts, fvi, bent, "faceVarying", None)))
+    opts, ocounts, ofvi = octahedron()
+    cases.append(("averaged", (opts, ocounts, ofvi, opts, "vertex", None)))
+    rpts, rcounts, rfvi = roof()
+    roof_normals = np.array([[0, -0.5, 1], [0, -0.5, 1], [0, 0, 1], [0, -1, 0]], dtype=float)
+    cases.append(("averaged", (rpts, rcounts, rfvi, roof_normals, "vertex", None)))
+    n = 8
+    cpts, ccounts, cfvi = cylinder(n)
+    fid = face_ids(ccounts)
+    hard = radial(cpts)[cfvi]
+    hard[fid == n] = [0, 0, 1]
+    cases.append(("mixed", (cpts, ccounts, cfvi, hard, "faceVarying", None)))
+    smooth = radial(cpts)
+    smooth[n:] = unit(2 * math.cos(math.pi / n) * radial(cpts)[n:] + [0, 0, 1])
+    cases.append(("averaged", (cpts, ccounts, cfvi, smooth, "vertex", None)))
+    return cases
+
+
+def test_normals_kind_in_runs_and_in_any_point_order(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The hand-checked kinds again, with the per-point sums gathered over runs of a few
+    corners (both ways a run adds into them), and with the points numbered at random."""
+    import usdlight.scene.geometry as geometry
+
+    cases = _kind_cases()
+    for expected, args in cases:
+        assert normals_kind(*args) == expected  # type: ignore[arg-type]
+    rng = np.random.default_rng(3)
+    monkeypatch.setattr(geometry, "_RUN_CORNERS", 4)
+    for slack in (4, 0):  # into the window of points a run touches; into its points only
+        monkeypatch.setattr(geometry, "_WINDOW_SLACK", slack)
+        _check_kinds(cases, rng)
+
+
+def _check_kinds(cases: list[tuple[str, tuple[object, ...]]], rng: np.random.Generator) -> None:
+    for expected, args in cases:
+        assert normals_kind(*args) == expected  # type: ignore[arg-type]
+        pts, counts, fvi, normals, interpolation, indices = args
+        assert isinstance(pts, np.ndarray)
+        assert isinstance(fvi, np.ndarray)
+        assert isinstance(normals, np.ndarray)
+        order = rng.permutation(pts.shape[0])  # new point i is old point order[i]
+        renumber = np.argsort(order)
+        moved = normals[order] if interpolation == "vertex" else normals
+        got = normals_kind(pts[order], counts, renumber[fvi], moved, interpolation, indices)  # type: ignore[arg-type]
+        assert got == expected

@@ -717,6 +717,148 @@ def normals_kind(
     if corner_all is None:
         return "invalid"
 
+    cos_tol = float(np.cos(np.radians(max(float(angle_tol_deg), 0.0)))) - 1e-12
+    found = _flat_or_averaged(pts, counts, fvi, corner_all, cos_tol, left_handed)
+    if found is not None:
+        return found
+    return _mixed_or_custom(pts, counts, fvi, corner_all, cos_tol, left_handed)
+
+
+_RUN_CORNERS: Final = 1 << 18
+"""Corners `_flat_or_averaged` takes at once (measured at 1M triangles: the time of runs of
+2^20, with a fifth less memory)."""
+
+
+_WINDOW_SLACK: Final = 4
+"""A run adds into the window of points it touches when the window is at most this many times
+the run's corners (a point-ordered mesh), else into its distinct points (found by a sort)."""
+
+
+class _PointSums:
+    """Per-point sums accumulated run by run. A run adds into the window of points it
+    touches; when that window is much wider than the run (points in no useful order), into
+    the run's distinct points only, so that no run costs more than its own size."""
+
+    def __init__(self, points: IntArray) -> None:
+        lo, hi = int(points.min()), int(points.max()) + 1
+        self.where: slice | IntArray
+        if hi - lo <= _WINDOW_SLACK * points.shape[0]:
+            self.at, self.size, self.where = points - lo, hi - lo, slice(lo, hi)
+        else:
+            distinct, inverse = np.unique(points, return_inverse=True)
+            self.at, self.size, self.where = inverse.reshape(-1), distinct.shape[0], distinct
+
+    def add(self, total: FloatArray, values: FloatArray) -> None:
+        """total[point] += the sum of `values` (rows, or scalars) over the run's corners."""
+        if values.ndim == 1:
+            total[self.where] += np.bincount(self.at, weights=values, minlength=self.size)
+        else:
+            total[self.where] += _segment_sum(self.at, values, self.size)
+
+    def mark(self, used: BoolArray) -> None:
+        """used[point] = True for the run's points."""
+        if isinstance(self.where, slice):
+            used[self.where] |= np.bincount(self.at, minlength=self.size) > 0
+        else:
+            used[self.where] = True
+
+
+def _flat_or_averaged(
+    pts: FloatArray,
+    counts: IntArray,
+    fvi: IntArray,
+    corner_all: FloatArray,
+    cos_tol: float,
+    left_handed: bool,
+) -> str | None:
+    """`normals_kind`'s answer when it is ``flat``, ``averaged`` or ``custom`` for a mesh
+    without a live face; None when it is ``mixed`` or ``custom`` (see `_mixed_or_custom`).
+
+    Run by run of faces (`face_chunks`), keeping per point only the sums the averages need,
+    and per face whether it is live: no corner-sized array is made besides `corner_all`."""
+    n_points = pts.shape[0]
+    cols = _columns(pts)
+    chunks = face_chunks(counts, _RUN_CORNERS)
+    alive_all = np.zeros(counts.shape[0], dtype=np.bool_)
+    normal_sum = np.zeros((n_points, 3), dtype=np.float64)  # of the corners' normals
+    average_sum = {w: np.zeros((n_points, 3), dtype=np.float64) for w in WEIGHTINGS}
+    weight_sum = {w: np.zeros(n_points, dtype=np.float64) for w in WEIGHTINGS}
+    used = np.zeros(n_points, dtype=np.bool_)
+    flat = planar = True
+    first_live: FloatArray | None = None
+
+    for f0, f1, c0, c1 in chunks:
+        fid, starts, nxt, prv = _corner_topology(counts[f0:f1])
+        geometric, areas, _ = _face_normals_from(
+            pts, counts[f0:f1], fvi[c0:c1], starts, fid, nxt, cols
+        )
+        alive = alive_all[f0:f1]
+        alive[...] = areas > 0.0
+        if not bool(np.any(alive)):
+            continue
+        keep = alive[fid]
+        oriented = -geometric if left_handed else geometric
+        c_normal, c_face, c_vertex = corner_all[c0:c1][keep], fid[keep], fvi[c0:c1][keep]
+        c_face_normal = oriented[c_face]
+        # flat: every corner carries its face's normal
+        flat = flat and bool(np.all(_rowdot(c_normal, c_face_normal) >= cos_tol))
+        live = oriented[alive]
+        if first_live is None:
+            first_live = live[0].copy()
+        planar = planar and bool(
+            np.all(_rowdot(live, np.broadcast_to(first_live, live.shape)) >= cos_tol)
+        )
+        angles = _corner_angles(pts, counts[f0:f1], fvi[c0:c1], fid, nxt, prv, geometric)[keep]
+        sums = _PointSums(c_vertex)
+        sums.mark(used)
+        sums.add(normal_sum, c_normal)
+        for w in WEIGHTINGS:
+            weights = _corner_weights(w, areas, c_face, angles)
+            sums.add(average_sum[w], c_face_normal * weights[:, None])
+            sums.add(weight_sum[w], np.abs(weights))
+    if first_live is None:
+        return "custom"  # no live face
+
+    # averaged: one normal per point, a standard average of all its faces' normals
+    v_normal, _, v_ok = _normalize_rows(normal_sum)
+    shared = exactly_shared = bool(np.all(v_ok[used]))
+    for f0, f1, c0, c1 in chunks:
+        if not shared:
+            break
+        keep = np.repeat(alive_all[f0:f1], counts[f0:f1])
+        agreement = _rowdot(corner_all[c0:c1][keep], v_normal[fvi[c0:c1][keep]])
+        shared = bool(np.all(agreement >= cos_tol))
+        exactly_shared = exactly_shared and bool(np.all(agreement >= _EXACTLY_SHARED_COS))
+    # Normals authored one per point (all corners of a point identical) are smooth normals
+    # even when a fine tessellation also puts them within tolerance of each face's normal;
+    # on a planar mesh the two cannot be told apart and it is called flat.
+    exactly_shared = exactly_shared and shared
+    if flat and (planar or not exactly_shared):
+        return "flat"
+    if shared:
+        hit = np.zeros(n_points, dtype=np.bool_)
+        for w in WEIGHTINGS:
+            unit, length, ok = _normalize_rows(average_sum[w])
+            defined = ok & (length > _CANCEL_REL * weight_sum[w])
+            average = np.where(defined[:, None], unit, 0.0)
+            hit |= defined & (_rowdot(v_normal, average) >= cos_tol)
+        if bool(np.all(hit[used])):
+            return "averaged"
+    if flat:
+        return "flat"
+    return None
+
+
+def _mixed_or_custom(
+    pts: FloatArray,
+    counts: IntArray,
+    fvi: IntArray,
+    corner_all: FloatArray,
+    cos_tol: float,
+    left_handed: bool,
+) -> str:
+    """`normals_kind`'s answer for normals that are neither flat nor averaged: ``mixed``
+    (smooth with hard edges) or ``custom``. On whole arrays (a sort groups the corners)."""
     fid_all, starts, nxt, prv = _corner_topology(counts)
     geometric, areas, _ = _face_normals_from(pts, counts, fvi, starts, fid_all, nxt)
     oriented = -geometric if left_handed else geometric
@@ -724,16 +866,12 @@ def normals_kind(
     if not bool(np.any(alive)):
         return "custom"
 
-    cos_tol = float(np.cos(np.radians(max(float(angle_tol_deg), 0.0)))) - 1e-12
     keep = alive[fid_all]
     if bool(np.all(alive)):  # every corner counts: no compacted copies
         c_normal, c_face, c_vertex = corner_all, fid_all, fvi
     else:
         c_normal, c_face, c_vertex = corner_all[keep], fid_all[keep], fvi[keep]
     c_face_normal = oriented[c_face]
-
-    # flat: every corner carries its face's normal.
-    flat = bool(np.all(_rowdot(c_normal, c_face_normal) >= cos_tol))
 
     angles = _corner_angles(pts, counts, fvi, fid_all, nxt, prv, geometric)[keep]
     weights = [_corner_weights(w, areas, c_face, angles) for w in WEIGHTINGS]
@@ -745,27 +883,6 @@ def normals_kind(
             average, defined = _group_average(ids, n_groups, w, c_face_normal)
             hit |= defined & (_rowdot(reference, average) >= cos_tol)
         return hit
-
-    # averaged: one normal per point, a standard average of all its faces' normals. The
-    # groups are the points themselves (those without a live corner are left out).
-    v_group = c_vertex.astype(np.int64, copy=False)
-    n_vertices = n_points
-    used = np.bincount(v_group, minlength=n_vertices) > 0
-    v_normal, _, v_ok = _normalize_rows(_segment_sum(v_group, c_normal, n_vertices))
-    agreement = _rowdot(c_normal, v_normal[v_group])
-    shared = bool(np.all(v_ok[used])) and bool(np.all(agreement >= cos_tol))
-    # Normals authored one per point (all corners of a point identical) are smooth normals
-    # even when a fine tessellation also puts them within tolerance of each face's normal;
-    # on a planar mesh the two cannot be told apart and it is called flat.
-    exactly_shared = shared and bool(np.all(agreement >= _EXACTLY_SHARED_COS))
-    live = oriented[alive]
-    planar = bool(np.all(_rowdot(live, np.broadcast_to(live[0], live.shape)) >= cos_tol))
-    if flat and (planar or not exactly_shared):
-        return "flat"
-    if shared and bool(np.all(matches_average(v_group, n_vertices, v_normal)[used])):
-        return "averaged"
-    if flat:
-        return "flat"
 
     # mixed: groups of corners of a point sharing a normal, each a standard average.
     quantized = np.round(c_normal * _QUANTUM).astype(np.int64)
