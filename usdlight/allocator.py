@@ -12,6 +12,10 @@ time went to page faults. Two settings remove that without changing any result:
 * numpy's `madvise(MADV_HUGEPAGE)` on large arrays is turned off: huge pages save TLB misses
   but fault in 2 MiB at a time with compaction, which costs more than they save here.
 
+With both, memory touched for the first time still costs about 0.3 ms per MiB (measured: a
+96 MiB array filled in 31 ms the first time, 12 ms once its pages were the process's), which
+is why the mesh checks allocate no corner-sized array they do not need.
+
 Both are best-effort: on a platform without glibc nothing happens. Library users (the Python
 API) keep their process as it is; only `usdlight.cli.main` calls `tune`.
 """

@@ -3,10 +3,17 @@
 Pure numpy on a `MeshRecord`: topology (faces with fewer than 3 corners, out-of-range
 indices, zero-area faces, non-manifold edges and vertices, inconsistent winding, unused
 points) and normals (count, non-finite, zero-length, not unit, flipped per face, smoothing far
-from anything the topology implies). Nothing loops over elements in Python. Faces are
-processed in runs of about a million corners (`geometry.face_chunks`), so a 4M-triangle mesh
-never holds more than a few corner-sized float64 arrays; meshes whose faces all have the
-same number of corners (all triangles, all quads) take a faster path for the face normals.
+from anything the topology implies). Nothing loops over elements in Python. Work is done in
+runs small enough that their temporaries stay in the processor's cache (the `_*_CHUNK`
+sizes), so a 4M-triangle mesh holds few corner-sized arrays: on the 2-core VM this is
+measured on, every MiB of freshly touched memory costs about 0.25 ms of page faults. Meshes
+whose faces all have the same number of corners (all triangles, all quads) take a faster path:
+their face normals are computed block by block and the authored normals judged against each
+block at once, and a half-edge's face and corner come back from its key without a division.
+
+`check_mesh` uses two threads (numpy releases the GIL): one packs and sorts the half-edge keys
+while the other does the faces and the normals; then both link the sorted half-edges
+(`_LinkJob`), and the fans are walked on both.
 
 Comparisons are made in the mesh's local space: a mirroring (negative-determinant) world
 transform flips both the winding's normal and the transformed normals, and renderers flip
@@ -349,10 +356,11 @@ _KEY_BITS: Final = 63
 """Bits of a packed half-edge key (an int64's, less its sign): a mesh whose (edge, direction,
 corner) needs more is sorted with an argsort instead."""
 _WALK_CHUNK: Final = 1 << 16
-"""Fans walked at once (each walk step's arrays stay in the processor's cache)."""
+"""Fans walked at once: many runs share out evenly between the two threads, and each walk
+step's arrays stay in the processor's cache (measured: no slower than two halves)."""
 _KEY_CHUNK: Final = 1 << 18
 """Corners keyed at once: the chunk's few int32 and int64 temporaries (1-2 MiB each) stay in
-the processor's cache (measured: faster than runs of 2^20)."""
+the processor's cache (measured: no slower than runs of 2^20)."""
 
 
 def _edge_chunks(
@@ -417,7 +425,8 @@ def _sort_half_edges(
     wound edge are those edges' findings and not counted. When the packed key would not fit
     63 bits, the same is done with an argsort. Everything after the sort runs in chunks, so
     the only corner-sized arrays are the keys, a bool per half-edge and the links: on this
-    kind of machine every MiB of peak memory costs about 1.5 ms of page faults.
+    kind of machine every MiB of peak memory costs about 0.25 ms of page faults (with
+    `usdlight.allocator`'s settings; 1.5 ms without).
 
     With faces of equal size k the from-corner is packed as the slot `face << s | i`
     (s = bits of k - 1), so its face position, and the next corner, come back without a
