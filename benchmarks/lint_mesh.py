@@ -27,7 +27,7 @@ this process imports neither numpy nor pxr and builds each stage in a child of i
 Exits 0 whether or not a target is met (this is a measurement), and 2 when a child fails: a
 non-zero exit (other than lint's 1), a traceback, a timeout or an INT000 finding.
 
-    python benchmarks/lint_mesh.py [--sizes 1000000 4000000] [--keep DIR] [--repeat 3]
+    python benchmarks/lint_mesh.py [--sizes 1000000 4000000] [--keep DIR] [--repeat 5] [--source]
 """
 
 from __future__ import annotations
@@ -295,7 +295,7 @@ def main() -> int:
         help="triangle counts (1000000 4000000)",
     )
     parser.add_argument("--keep", type=Path, metavar="DIR", help="write stages here and keep them")
-    parser.add_argument("--repeat", type=int, default=3, help="runs of each child (3)")
+    parser.add_argument("--repeat", type=int, default=5, help="runs of each child (5)")
     parser.add_argument("--timeout", type=float, default=600.0, help="seconds per child (600)")
     parser.add_argument("--time-target", type=float, default=3.0, help="lint/bare time (3)")
     parser.add_argument("--memory-target", type=float, default=2.0, help="lint/bare RSS (2)")
