@@ -113,3 +113,70 @@ def test_clean_stage_gets_an_empty_override(tmp_path: Path) -> None:
     result = fix_stage(str(source), str(tmp_path / "fix.usda"))
     assert result.repaired == {}
     assert lint_file(str(tmp_path / "fix.usda")).findings == ()
+
+
+_SAMPLED = """#usda 1.0
+(
+    upAxis = "Z"
+    metersPerUnit = 1
+    startTimeCode = 1
+    endTimeCode = 3
+    timeCodesPerSecond = 30
+)
+def Mesh "M"
+{
+    uniform token subdivisionScheme = "none"
+    int[] faceVertexCounts = [3, 3]
+    int[] faceVertexIndices = [0, 1, 2, 0, 2, 3]
+    point3f[] points.timeSamples = {
+        1: [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)],
+        2: [(0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)],
+        3: [(0, 0, 2), (2, 0, 2), (2, 2, 2), (0, 2, 2)]
+    }
+    normal3f[] primvars:normals.timeSamples = {
+        1: [(0, 0, 1), (0, 0, 1), (0, 0, 1), (0, 0, 1), (0, 0, 1), (0, 0, 1)],
+        2: [(0, 0, 1), (0, 0, 1), (0, 0, 1), (0, 0, -1), (0, 0, -1), (0, 0, -1)],
+        3: [(0, 0, 3), (0, 0, 1), (0, 0, 1), (0, 0, 1), (0, 0, 1), (0, 0, 1)]
+    }
+    normal3f[] primvars:normals DEFAULT(
+        interpolation = "faceVarying"
+    )
+}
+"""
+
+
+def test_time_sampled_normals_are_repaired_sample_by_sample(tmp_path: Path) -> None:
+    """Sample 2 has its second face flipped, sample 3 one normal three long: each is
+    repaired against the mesh at its own time, sample 1 is written as authored."""
+    from pxr import Usd, UsdGeom
+
+    source = tmp_path / "asset" / "anim.usda"
+    source.parent.mkdir()
+    source.write_text(_SAMPLED.replace("DEFAULT", ""))
+    before = _digest(source.parent)
+    assert "GEO304" in {f.code for f in lint_file(str(source), time=2.0).findings}
+
+    output = tmp_path / "fix.usda"
+    result = fix_stage(str(source), str(output))
+    assert set(result.repaired["/M"].codes) == {"GEO301", "GEO304"}
+    assert result.sampled["/M"] == (1.0, 2.0, 3.0)
+    assert _digest(source.parent) == before
+    # the override keeps the source's time frame (else its samples would be retimed)
+    assert "timeCodesPerSecond = 30" in output.read_text()
+    for t in (1.0, 2.0, 3.0):  # every sample lints clean for what was fixed
+        codes = {f.code for f in lint_file(str(output), time=t).findings}
+        assert not codes & {"GEO301", "GEO302", "GEO304"}, (t, codes)
+    fixed = Usd.Stage.Open(str(output))
+    attr = UsdGeom.PrimvarsAPI(fixed.GetPrimAtPath("/M")).GetPrimvar("normals").GetAttr()
+    up = np.tile([0.0, 0.0, 1.0], (6, 1))
+    for t in (1.0, 2.0, 3.0):  # a flat plane facing +Z: the only right answer is +Z
+        np.testing.assert_allclose(np.asarray(attr.Get(t), dtype=np.float64), up, atol=1e-7)
+
+
+def test_time_sampled_normals_with_a_default_are_skipped(tmp_path: Path) -> None:
+    source = tmp_path / "anim.usda"
+    default = "= [(0, 0, 1), (0, 0, 1), (0, 0, 1), (0, 0, 1), (0, 0, 1), (0, 0, 1)] "
+    source.write_text(_SAMPLED.replace("DEFAULT", default))
+    result = fix_stage(str(source), str(tmp_path / "fix.usda"))
+    assert result.repaired == {}
+    assert "default value and time samples" in result.skipped["/M"]

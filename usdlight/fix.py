@@ -1,14 +1,18 @@
 """`usdlight fix`: an override layer holding only the repairs; the source is never written.
 
 The new layer sublayers the stage (by a path relative to the new layer), repeats its
-`upAxis`, `metersPerUnit` and `defaultPrim`, and holds one `over` per repaired mesh with
-`primvars:normals` (it wins over a `normals` attribute) and their interpolation; indices of
-indexed normals are blocked, since the repaired values are written one per element. Opening
-the new layer composes the asset with the repairs; the source files stay byte-identical
-(every layer of the stage is read, none is saved).
+`upAxis`, `metersPerUnit`, time metadata and `defaultPrim`, and holds one `over` per
+repaired mesh with `primvars:normals` (it wins over a `normals` attribute) and their
+interpolation; indices of indexed normals are blocked, since the repaired values are written
+one per element. Opening the new layer composes the asset with the repairs; the source files
+stay byte-identical (every layer of the stage is read, none is saved).
 
-The repairs themselves are computed by `usdlight.scene.repair` (pure numpy). Meshes inside
-instances, with time-sampled normals, or on subdivision surfaces are reported as skipped.
+The repairs themselves are computed by `usdlight.scene.repair` (pure numpy). Time-sampled
+normals are repaired sample by sample, each against the mesh at that time (a deforming mesh's
+points included), and every sample is written, repaired or as authored (expanded when
+indexed): the strongest layer's samples replace the weaker layers' whole. Meshes inside
+instances, on subdivision surfaces, or with time-sampled normals that also have a default
+value or whose samples would need different interpolations are reported as skipped.
 """
 
 from __future__ import annotations
@@ -17,9 +21,10 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 from pxr import Sdf, Usd, UsdGeom, Vt
 
-from usdlight.scene.extract import scene_from_stage
+from usdlight.scene.extract import mesh_at, scene_from_stage
 from usdlight.scene.mesh_checks import check_mesh
 from usdlight.scene.repair import NormalsRepair, repair_normals
 from usdlight.stage import open_stage, trapped_diagnostics
@@ -28,8 +33,32 @@ FIXABLE = ("GEO301", "GEO302", "GEO303", "GEO304", "GEO311")
 """The codes `fix` repairs."""
 
 
+_ROOT_METADATA = (
+    "upAxis",
+    "metersPerUnit",
+    "timeCodesPerSecond",
+    "framesPerSecond",
+    "startTimeCode",
+    "endTimeCode",
+)
+"""Layer metadata the override repeats from the stage's root layer."""
+
+
 class FixError(Exception):
     """The fix cannot be written (one line): output is an input, unwritable, ..."""
+
+
+@dataclass(frozen=True)
+class SampledRepair:
+    """Time-sampled normals to author over a mesh's: every sample, repaired or as authored."""
+
+    interpolation: str
+    samples: dict[float, np.ndarray]
+    """Time -> (n, 3) float32 normals."""
+    block_indices: bool
+    repair: NormalsRepair
+    """What was done (its codes, and actions naming the times); its values are the first
+    repaired sample's."""
 
 
 @dataclass
@@ -38,6 +67,8 @@ class FixResult:
     repaired: dict[str, NormalsRepair] = field(default_factory=dict)
     skipped: dict[str, str] = field(default_factory=dict)
     """Mesh path -> why a mesh with a fixable finding was left alone."""
+    sampled: dict[str, tuple[float, ...]] = field(default_factory=dict)
+    """Mesh path -> the time samples written, for repaired time-sampled normals."""
 
     def summary(self) -> str:
         lines = [f"{self.output}: {len(self.repaired)} mesh(es) repaired"]
@@ -73,8 +104,20 @@ def fix_stage(
         raise FixError(f"--output {output}: the override must be a .usda, .usd or .usdc file")
     scene = scene_from_stage(opened, time)
     result = FixResult(output=output)
-    repairs: dict[str, NormalsRepair] = {}
+    repairs: dict[str, NormalsRepair | SampledRepair] = {}
     for mesh in scene.meshes:
+        prim = opened.stage.GetPrimAtPath(mesh.path)
+        attr = _normals_attr(prim)
+        if attr and attr.ValueMightBeTimeVarying() and mesh.subdivision_scheme == "none":
+            if prim.IsInstanceProxy():
+                result.skipped[mesh.path] = "inside an instance: fix the prototype's source"
+                continue
+            sampled, why = _sampled_repair(prim, attr, codes)
+            if why is not None:
+                result.skipped[mesh.path] = why
+            elif sampled is not None:
+                repairs[mesh.path] = sampled
+            continue
         checks = check_mesh(mesh)
         rep = repair_normals(mesh, checks)
         if rep is None or not set(rep.codes) & set(codes):
@@ -85,31 +128,82 @@ def fix_stage(
             ):
                 result.skipped[mesh.path] = "a subdivision surface: renderers ignore its normals"
             continue
-        prim = opened.stage.GetPrimAtPath(mesh.path)
         if prim.IsInstanceProxy():
             result.skipped[mesh.path] = "inside an instance: fix the prototype's source"
             continue
-        attr = UsdGeom.PrimvarsAPI(prim).GetPrimvar("normals").GetAttr()
-        if not attr:
-            attr = UsdGeom.Mesh(prim).GetNormalsAttr()
-        if attr and attr.ValueMightBeTimeVarying():
-            result.skipped[mesh.path] = "normals are time-sampled: the fix writes one value"
-            continue
         repairs[mesh.path] = rep
     _write(opened.stage, stage_path, target, repairs)
-    result.repaired = repairs
+    for path, made in repairs.items():
+        if isinstance(made, SampledRepair):
+            result.repaired[path] = made.repair
+            result.sampled[path] = tuple(sorted(made.samples))
+        else:
+            result.repaired[path] = made
     return result
 
 
+def _normals_attr(prim: Usd.Prim) -> Usd.Attribute:
+    """The attribute the mesh's normals come from: `primvars:normals`, else `normals`."""
+    attr = UsdGeom.PrimvarsAPI(prim).GetPrimvar("normals").GetAttr()
+    return attr if attr else UsdGeom.Mesh(prim).GetNormalsAttr()
+
+
+def _sampled_repair(
+    prim: Usd.Prim, attr: Usd.Attribute, codes: tuple[str, ...]
+) -> tuple[SampledRepair | None, str | None]:
+    """(the repair of every time sample, None) when one needs it; (None, None) when none
+    does; (None, why) when they cannot be written as one set of samples."""
+    if any(spec.HasDefaultValue() for spec in attr.GetPropertyStack()):
+        return None, "normals have a default value and time samples: fix one or the other"
+    samples: dict[float, np.ndarray] = {}
+    interpolations: set[str] = set()
+    indexed = False
+    actions: list[str] = []
+    found: list[str] = []
+    first: NormalsRepair | None = None
+    for t in attr.GetTimeSamples():
+        mesh = mesh_at(prim, float(t))
+        n = mesh.normals
+        if n is None:
+            return None, f"normals at time {t:g} cannot be read"
+        indexed = indexed or n.indices is not None
+        rep = repair_normals(mesh, check_mesh(mesh))
+        if rep is not None and set(rep.codes) & set(codes):
+            samples[float(t)] = rep.values
+            interpolations.add(rep.interpolation)
+            actions += [f"at {t:g}: {a}" for a in rep.actions]
+            found += [c for c in rep.codes if c not in found]
+            first = first or rep
+            continue
+        values = np.asarray(n.values, dtype=np.float32).reshape(-1, 3)
+        if n.indices is not None:
+            values = values[np.asarray(n.indices, dtype=np.int64)]
+        samples[float(t)] = values
+        interpolations.add(n.interpolation)
+    if first is None:
+        return None, None
+    if len(interpolations) > 1:
+        return None, ("its time samples would need different interpolations "
+                      f"({', '.join(sorted(interpolations))})")  # fmt: skip
+    (interpolation,) = interpolations
+    summary = NormalsRepair(first.values, interpolation, tuple(actions), tuple(found), indexed)
+    return SampledRepair(interpolation, samples, indexed, summary), None
+
+
 def _write(
-    stage: Usd.Stage, stage_path: str, target: Path, repairs: dict[str, NormalsRepair]
+    stage: Usd.Stage,
+    stage_path: str,
+    target: Path,
+    repairs: dict[str, NormalsRepair | SampledRepair],
 ) -> None:
     root = stage.GetRootLayer()
     with trapped_diagnostics():
         layer = Sdf.Layer.CreateAnonymous(target.suffix)
         source = Path(root.realPath or stage_path).resolve()
         layer.subLayerPaths.append(Path(os.path.relpath(source, target.parent)).as_posix())
-        for key in ("upAxis", "metersPerUnit"):
+        # the time metadata too: a sublayer whose timeCodesPerSecond differs from its root's
+        # is retimed, and the repaired samples would no longer line up with the source's
+        for key in _ROOT_METADATA:
             if root.pseudoRoot.HasInfo(key):
                 layer.pseudoRoot.SetInfo(key, root.pseudoRoot.GetInfo(key))
         if root.defaultPrim:
@@ -119,9 +213,15 @@ def _write(
             spec = Sdf.CreatePrimInLayer(layer, Sdf.Path(path))
             spec.specifier = Sdf.SpecifierOver
             normals = Sdf.AttributeSpec(spec, "primvars:normals", Sdf.ValueTypeNames.Normal3fArray)
-            normals.default = Vt.Vec3fArray.FromNumpy(rep.values)
             normals.SetInfo("interpolation", rep.interpolation)
-            if rep.replaces_indices:
+            if isinstance(rep, SampledRepair):
+                for t, values in sorted(rep.samples.items()):
+                    layer.SetTimeSample(normals.path, t, Vt.Vec3fArray.FromNumpy(values))
+                blocked = rep.block_indices
+            else:
+                normals.default = Vt.Vec3fArray.FromNumpy(rep.values)
+                blocked = rep.replaces_indices
+            if blocked:
                 indices = Sdf.AttributeSpec(spec, "primvars:normals:indices",
                                             Sdf.ValueTypeNames.IntArray)  # fmt: skip
                 indices.default = Sdf.ValueBlock()
