@@ -109,10 +109,12 @@ def render_stage(
     from usdlight.shading.build import render_scene
     from usdlight.stage import open_stage
 
-    scene = scene_from_stage(open_stage(stage_path), time)
+    opened = open_stage(stage_path)
+    scene = scene_from_stage(opened, time)
     if camera is None and scene.cameras:  # the stage's own camera, else a framing of bounds
         camera = sorted(c.path for c in scene.cameras)[0]
     rs = render_scene(scene, width, height, camera)
+    del scene, opened  # the scene first: USD copies any array still viewing a file it closes
     folder = Path(output)
     folder.mkdir(parents=True, exist_ok=True)
     stem = Path(stage_path).name.split(".")[0] or "stage"
