@@ -307,18 +307,9 @@ def _corner_faces(counts: IntArray, f0: int, f1: int, k: int | None) -> IntArray
     return np.repeat(np.arange(m, dtype=np.int64), np.maximum(counts[f0:f1], 0))
 
 
-def _next_in_face(counts: IntArray, f0: int, f1: int, k: int | None) -> IntArray:
+def _next_in_face(counts: IntArray, f0: int, f1: int) -> IntArray:
     """Local index of the next corner of the same face for every corner of faces f0:f1."""
-    if k is not None:
-        local = np.arange((f1 - f0) * k, dtype=np.int64).reshape(-1, k)
-        return np.roll(local, -1, axis=1).reshape(-1)
-    c = np.maximum(counts[f0:f1], 0)
-    ends = np.cumsum(c)
-    nxt = np.arange(int(ends[-1]) if ends.size else 0, dtype=np.int64) + 1
-    starts = ends - c
-    has = c > 0
-    nxt[ends[has] - 1] = starts[has]
-    return nxt
+    return _next_corners(counts[f0:f1], np.int64)
 
 
 # --- edges -------------------------------------------------------------------------------
@@ -334,19 +325,13 @@ def _next_corners(counts: IntArray, dtype: type[np.signedinteger[Any]]) -> IntAr
     return out
 
 
-def _next_corner(counts: IntArray, k: int | None, corners: IntArray) -> IntArray:
-    """The next corner of the same face, for the given corners."""
-    if k is not None:
-        last = corners % k == k - 1
-        following = corners + 1
-        following[last] -= k
-        return following
-    c = np.maximum(counts, 0).astype(np.int64)
-    ends = np.cumsum(c)
-    face = np.searchsorted(ends, corners, side="right")
-    start = ends[face] - c[face]
-    general = np.asarray(start + (corners - start + 1) % c[face], dtype=np.int64)
-    return general.astype(corners.dtype, copy=False)
+def _next_corner(k: int, corners: IntArray) -> IntArray:
+    """The next corner of the same face, for the given corners of faces of k corners (faces
+    of several sizes use the `_next_corners` table)."""
+    last = corners % k == k - 1
+    following = corners + 1
+    following[last] -= k
+    return following
 
 
 _LINK_CHUNK: Final = 1 << 18
@@ -382,7 +367,7 @@ def _edge_chunks(
         return
     for f0, f1, c0, c1 in face_chunks(counts, _KEY_CHUNK):
         a = fvi[c0:c1]
-        yield c0, c1, f0, f1, a, a[_next_in_face(counts, f0, f1, None)]
+        yield c0, c1, f0, f1, a, a[_next_in_face(counts, f0, f1)]
 
 
 def _faces_at(local: IntArray, counts: IntArray, k: int | None, f0: int, f1: int) -> IntArray:
@@ -609,7 +594,7 @@ class _LinkJob:
         else:
             c = (keys & self.mask).astype(self.index_type)
         if k is not None:
-            return c, _next_corner(counts, k, c)
+            return c, _next_corner(k, c)
         if self.following is None:  # made once, by whichever thread gets here first
             self.following = _next_corners(counts, self.index_type)
         return c, self.following[c]
