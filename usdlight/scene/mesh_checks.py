@@ -391,12 +391,7 @@ class _SortedEdges:
 
 
 def _sort_half_edges(
-    fvi: IntArray,
-    counts: IntArray,
-    face_ok: BoolArray,
-    k: int | None,
-    n_points: int,
-    columns: IntArray | None,
+    fvi: IntArray, counts: IntArray, face_ok: BoolArray, k: int | None, n_points: int
 ) -> _SortedEdges:
     """Non-manifold edges, inconsistently wound edges, and non-manifold points (exact).
 
@@ -549,12 +544,11 @@ class _LinkJob:
         counts: IntArray,
         k: int | None,
         n_points: int,
-        columns: IntArray | None,
     ) -> None:
         self.key, self.order, self.shift = prepared.key, prepared.order, prepared.shift
         self.span, self.slot_bits = prepared.span, prepared.slot_bits
         self.ok_face = prepared.ok_face
-        self.counts, self.k, self.columns = counts, k, columns
+        self.k = k
         self.mask = np.int64((1 << prepared.corner_bits) - 1)
         n_corners = fvi.shape[0]
         self.m = m = self.key.shape[0]
@@ -563,7 +557,7 @@ class _LinkJob:
         )
         self.cut = np.zeros(n_points, dtype=np.bool_)
         self.step: IntArray | None = None
-        self.following: IntArray | None = None  # faces of several sizes: each next corner
+        self.following: IntArray | None = None  # faces of several sizes: every next corner
         self.found: list[tuple[int, int, IntArray, int, IntArray, IntArray]] = []
         self.n_edges = 0
         self._todo = iter(range(0, m, _LINK_CHUNK))
@@ -578,6 +572,8 @@ class _LinkJob:
         self.eq = eq
         self.n_edges = m - int(np.count_nonzero(eq))
         self.step = np.arange(n_corners, dtype=self.index_type)
+        if k is None:
+            self.following = _next_corners(counts, self.index_type)
 
     def ends(self, e: IntArray) -> tuple[IntArray, IntArray]:
         lo = e // self.span
@@ -586,7 +582,7 @@ class _LinkJob:
     def _corners(self, keys: IntArray, at: IntArray | None) -> tuple[IntArray, IntArray]:
         """(from corner, its next corner) of half-edges with these keys (at these sorted
         positions, used when the key holds no corner)."""
-        counts, k = self.counts, self.k
+        k = self.k
         if at is not None and self.order is not None:  # the half-edges are in corner order
             c = self.order[at].astype(self.index_type)
         elif self.slot_bits is not None and k is not None:
@@ -595,8 +591,7 @@ class _LinkJob:
             c = (keys & self.mask).astype(self.index_type)
         if k is not None:
             return c, _next_corner(k, c)
-        if self.following is None:  # made once, by whichever thread gets here first
-            self.following = _next_corners(counts, self.index_type)
+        assert self.following is not None
         return c, self.following[c]
 
     def work(self) -> None:
@@ -686,15 +681,14 @@ def _edge_job(
     face_ok: BoolArray,
     k: int | None,
     n_points: int,
-    columns: IntArray | None,
     bad_corner: BoolArray | None,
     ready: Future[_LinkJob],
 ) -> tuple[_LinkJob, IntArray]:
     """Sort the half-edges and hand the link job to `ready`; then find every point's last
     corner, and link beside the thread that took the job. Returns the job and the corners."""
     try:
-        job = _LinkJob(_sort_half_edges(fvi, counts, face_ok, k, n_points, columns),
-                       fvi, counts, k, n_points, columns)  # fmt: skip
+        job = _LinkJob(_sort_half_edges(fvi, counts, face_ok, k, n_points), fvi, counts, k,
+                       n_points)  # fmt: skip
     except BaseException as exc:  # the waiting thread must not wait forever
         ready.set_exception(exc)
         raise
@@ -1147,7 +1141,7 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
         # sort and link on the worker while this thread does the faces and the normals,
         # then links beside it
         ready: Future[_LinkJob] = Future()
-        edges = pool.submit(_edge_job, safe_fvi, counts, face_ok, k, n_points, columns,
+        edges = pool.submit(_edge_job, safe_fvi, counts, face_ok, k, n_points,
                             bad_corner if any_bad else None, ready)  # fmt: skip
         judged = (
             _NormalsPass(mesh, counts, safe_fvi, k, orient)
