@@ -203,7 +203,7 @@ def _chunks(counts: IntArray, k: int | None, size: int = _CHUNK) -> list[tuple[i
 
 
 _FaceBlock = Callable[[int, int, FloatArray, BoolArray, BoolArray], None]
-"""Called with (f0, f1, face normals, alive, sound) once faces f0:f1 are computed."""
+"""Called with (f0, f1, the normals of faces f0:f1, alive, sound) once they are computed."""
 
 
 def _uniform_size(counts: IntArray) -> int | None:
@@ -222,16 +222,16 @@ def _uniform_face_normals(
     k: int,
     n_faces: int,
     then: _FaceBlock | None = None,
-    keep: bool = True,
 ) -> tuple[FloatArray | None, BoolArray, BoolArray]:
     """Unit Newell normals (float32) and whether each face has area, for k-gons, chunked.
 
     Corners are taken relative to each face's first corner, in float64, so small faces far
     from the origin keep their precision. Columns are gathered one coordinate at a time
     (`np.take` on contiguous columns is several times faster than row fancy-indexing).
-    `then(f0, f1, normals, alive, sound)` is called after each block of faces f0:f1, while
-    its normals are still in the processor's cache; without `keep` the normals of a block
-    are not kept past it (`then` gets the block's rows only, and None is returned)."""
+    With `then`, the normals are not kept: `then(f0, f1, rows, alive, sound)` gets each
+    block's normals (`rows`, faces f0:f1) while they are still in the processor's cache, and
+    None is returned in their place."""
+    keep = then is None
     normals = np.zeros((n_faces if keep else min(n_faces, _FACE_CHUNK), 3), dtype=np.float32)
     alive = np.zeros(n_faces, dtype=np.bool_)
     sound = np.zeros(n_faces, dtype=np.bool_)
@@ -271,7 +271,7 @@ def _uniform_face_normals(
             alive[f0:f1] = ok
             sound[f0:f1] = ok & (length >= SLIVER_REL * edge_sq)
             if then is not None:
-                then(f0, f1, normals if keep else rows, alive, sound)
+                then(f0, f1, rows, alive, sound)
     return (normals if keep else None), alive, sound
 
 
@@ -281,16 +281,12 @@ def _face_normals(
     fvi: IntArray,
     k: int | None,
     columns: IntArray | None,
-    then: _FaceBlock | None = None,
 ) -> tuple[FloatArray, BoolArray, BoolArray]:
-    """Unit face normals (float32), faces with an area, and faces that are not slivers.
-
-    `then` (see `_uniform_face_normals`) only for faces of equal size."""
+    """Unit face normals (float32), faces with an area, and faces that are not slivers."""
     if k is not None and columns is not None:
-        normals, alive, sound = _uniform_face_normals(pts, columns, k, counts.shape[0], then)
+        normals, alive, sound = _uniform_face_normals(pts, columns, k, counts.shape[0])
         assert normals is not None
         return normals, alive, sound
-    assert then is None
     c = np.maximum(counts, 0)
     normals, areas, edge_sq = face_normals_with_edges(pts, c, fvi)
     with np.errstate(all="ignore"):
@@ -307,12 +303,12 @@ def _corner_faces(counts: IntArray, f0: int, f1: int, k: int | None) -> IntArray
     return np.repeat(np.arange(m, dtype=np.int64), np.maximum(counts[f0:f1], 0))
 
 
-def _next_in_face(counts: IntArray, f0: int, f1: int) -> IntArray:
-    """Local index of the next corner of the same face for every corner of faces f0:f1."""
-    return _next_corners(counts[f0:f1], np.int64)
-
-
 # --- edges -------------------------------------------------------------------------------
+
+
+def _index_type(n_corners: int) -> type[np.signedinteger[Any]]:
+    """The smallest integer type that numbers `n_corners` corners (int32 below 2^31)."""
+    return np.int32 if n_corners < (1 << 31) else np.int64
 
 
 def _next_corners(counts: IntArray, dtype: type[np.signedinteger[Any]]) -> IntArray:
@@ -367,7 +363,7 @@ def _edge_chunks(
         return
     for f0, f1, c0, c1 in face_chunks(counts, _KEY_CHUNK):
         a = fvi[c0:c1]
-        yield c0, c1, f0, f1, a, a[_next_in_face(counts, f0, f1)]
+        yield c0, c1, f0, f1, a, a[_next_corners(counts[f0:f1], np.int64)]
 
 
 def _faces_at(local: IntArray, counts: IntArray, k: int | None, f0: int, f1: int) -> IntArray:
@@ -507,12 +503,12 @@ def _fan_facts(
     k: int | None,
     n_points: int,
     pool: ThreadPoolExecutor | None,
-    last_corner: IntArray | None = None,
+    last_corner: IntArray,
 ) -> tuple[EdgeSet, EdgeSet, BoolArray]:
     """Non-manifold edges, same-direction edges, and non-manifold points.
 
-    `last_corner`, when given, is the last corner of every point over all corners (-1 for
-    an unused point), which the caller has already computed; it is modified."""
+    `last_corner` is the last corner of every point over all corners (-1 for an unused
+    point, see `_last_corners`); it is modified."""
     if links.step is None or links.starts is None:
         return links.nonmanifold, links.flips, np.zeros(n_points, dtype=np.bool_)
     ok_face = links.ok_face
@@ -552,9 +548,7 @@ class _LinkJob:
         self.mask = np.int64((1 << prepared.corner_bits) - 1)
         n_corners = fvi.shape[0]
         self.m = m = self.key.shape[0]
-        self.index_type: type[np.signedinteger[Any]] = (
-            np.int32 if n_corners < (1 << 31) else np.int64
-        )
+        self.index_type = _index_type(n_corners)
         self.cut = np.zeros(n_points, dtype=np.bool_)
         self.step: IntArray | None = None
         self.following: IntArray | None = None  # faces of several sizes: every next corner
@@ -663,7 +657,7 @@ class _LinkJob:
 def _last_corners(fvi: IntArray, bad_corner: BoolArray | None, n_points: int) -> IntArray:
     """The last corner of every point (-1 for a point no corner uses), over the corners that
     are not `bad_corner` (out of range)."""
-    index_type = np.int32 if fvi.shape[0] < 1 << 31 else np.int64
+    index_type = _index_type(fvi.shape[0])
     last: IntArray = np.full(n_points, -1, dtype=index_type)
     if bad_corner is not None:
         good = np.flatnonzero(~bad_corner).astype(index_type)
@@ -704,23 +698,21 @@ def _count_fans(
     starts: IntArray,
     corner_ok: BoolArray | None,
     n_points: int,
-    pool: ThreadPoolExecutor | None = None,
-    rep: IntArray | None = None,
+    pool: ThreadPoolExecutor | None,
+    rep: IntArray | None,
 ) -> IntArray:
     """1 for every point whose corners form one fan, 2 where they form more (0 if unused).
 
     `starts` are the corners with no partner across their previous edge (where open fans
-    start). `corner_ok` None means every corner is in a face the fans are made of; `rep`, any
-    corner of each point (-1 where unused) when that is so (computed here when not given, and
-    modified). Walks one fan per point, all points at once: from a start where the point has
-    one, else from its `rep` corner (a closed fan is a cycle). A corner of an ok face the
-    walks never reach belongs to another fan of its point."""
+    start). `corner_ok` None means every corner is in a face the fans are made of, and `rep`
+    is then any corner of each point (-1 where unused; it is modified); otherwise `rep` is
+    found here among the ok corners. Walks one fan per point, all points at once: from a
+    start where the point has one, else from its `rep` corner (a closed fan is a cycle). A
+    corner of an ok face the walks never reach belongs to another fan of its point."""
     n_corners = fvi.shape[0]
     starts = starts.astype(step.dtype, copy=False)
     if corner_ok is None:
-        if rep is None:
-            rep = np.full(n_points, -1, dtype=step.dtype)
-            rep[fvi] = np.arange(n_corners, dtype=step.dtype)
+        assert rep is not None
     else:
         rep = np.full(n_points, -1, dtype=step.dtype)
         ok_corners = np.flatnonzero(corner_ok).astype(step.dtype)
@@ -939,10 +931,6 @@ class _NormalsPass:
         self.flipped = np.zeros(counts.shape[0], dtype=np.bool_) if orient else None
         self.candidate = np.zeros(fvi.shape[0], dtype=np.bool_) if orient else None
 
-    def chunks(self) -> list[tuple[int, int, int, int]]:
-        """(f0, f1, c0, c1) runs of faces for `faces`."""
-        return _chunks(self.counts, self.k, _NORMALS_CHUNK if self.direct else _CHUNK)
-
     def faces(
         self,
         f0: int,
@@ -1002,6 +990,13 @@ class _NormalsPass:
         flipped[f0:f1] = alive[f0:f1] & (score < NORMAL_FLIP_COS)
         candidate[c0:c1] = ok & alive[f0:f1][local] & (cos < limit)
 
+    def every_face(self, geometric: FloatArray, alive: BoolArray) -> None:
+        """`faces` over the whole mesh, run by run (geometric: every face's normal)."""
+        with np.errstate(all="ignore"):
+            size = _NORMALS_CHUNK if self.direct else _CHUNK
+            for f0, f1, c0, c1 in _chunks(self.counts, self.k, size):
+                self.faces(f0, f1, c0, c1, geometric, alive)
+
     def result(self) -> tuple[_Facts, BoolArray | None, BoolArray | None]:
         return self.facts, self.flipped, self.candidate
 
@@ -1018,9 +1013,7 @@ def _normals_pass(
     """`_NormalsPass` over every face."""
     judged = _NormalsPass(mesh, counts, fvi, k, orient)
     if orient:
-        with np.errstate(all="ignore"):
-            for f0, f1, c0, c1 in judged.chunks():
-                judged.faces(f0, f1, c0, c1, geometric, alive)
+        judged.every_face(geometric, alive)
     return judged.result()
 
 
@@ -1150,7 +1143,8 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
         )
         left = mesh.orientation == "leftHanded"
         # Judging the normals of each block of faces right after its face normals, while
-        # they are in the cache, is what this mesh layout allows (measured: ~15 % of lint).
+        # they are in the cache, is what this mesh layout allows (measured: about 5 % of the
+        # checks of the 4M-triangle grid, and 48 MiB of face normals never allocated).
         fused = judged is not None and orient and judged.direct and columns is not None
         per_run = max(1, _NORMALS_CHUNK // (k or 1))
 
@@ -1169,9 +1163,7 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
         if fused:  # the face normals are not kept: they are judged block by block
             assert k is not None
             assert columns is not None
-            geometric, alive, sound = _uniform_face_normals(
-                pts, columns, k, n_faces, judge, keep=False
-            )
+            geometric, alive, sound = _uniform_face_normals(pts, columns, k, n_faces, judge)
         else:
             geometric, alive, sound = _face_normals(pts, counts, safe_fvi, k, columns)
         bad_points: BoolArray | None = None
@@ -1191,9 +1183,7 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
         normals = None
         if judged is not None:
             if orient and geometric is not None:
-                with np.errstate(all="ignore"):
-                    for f0, f1, c0, c1 in judged.chunks():
-                        judged.faces(f0, f1, c0, c1, geometric, sound)
+                judged.every_face(geometric, sound)
             normals = judged.result()
         ready.result().work()
         job, last_corner = edges.result()
@@ -1249,7 +1239,7 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
         assert columns is not None  # a fused pass: the same arithmetic on just these faces
         some, _, _ = _uniform_face_normals(pts, columns[:, faces], k, faces.shape[0])
         assert some is not None
-        return -some if mesh.orientation == "leftHanded" else some
+        return -some if left else some
 
     outliers, worst = _smoothing_outliers(
         mesh, counts, safe_fvi, pts, face_normal, sound, candidate, n.values.reshape(-1, 3)
