@@ -108,30 +108,29 @@ def fix_stage(
     for mesh in scene.meshes:
         prim = opened.stage.GetPrimAtPath(mesh.path)
         attr = _normals_attr(prim)
+        made: NormalsRepair | SampledRepair | None
         if attr and attr.ValueMightBeTimeVarying() and mesh.subdivision_scheme == "none":
-            if prim.IsInstanceProxy():
-                result.skipped[mesh.path] = "inside an instance: fix the prototype's source"
-                continue
-            sampled, why = _sampled_repair(prim, attr, codes)
+            made, why = _sampled_repair(prim, attr, codes)
             if why is not None:
                 result.skipped[mesh.path] = why
-            elif sampled is not None:
-                repairs[mesh.path] = sampled
-            continue
-        checks = check_mesh(mesh)
-        rep = repair_normals(mesh, checks)
-        if rep is None or not set(rep.codes) & set(codes):
-            if (
+                continue
+        else:
+            checks = check_mesh(mesh)
+            made = repair_normals(mesh, checks)
+            if made is not None and not set(made.codes) & set(codes):
+                made = None
+            if made is None and (
                 mesh.normals is not None
                 and mesh.subdivision_scheme != "none"
                 and (checks.normals_not_unit or checks.normals_zero or checks.normals_nonfinite)
             ):
                 result.skipped[mesh.path] = "a subdivision surface: renderers ignore its normals"
+        if made is None:
             continue
         if prim.IsInstanceProxy():
             result.skipped[mesh.path] = "inside an instance: fix the prototype's source"
             continue
-        repairs[mesh.path] = rep
+        repairs[mesh.path] = made
     _write(opened.stage, stage_path, target, repairs)
     for path, made in repairs.items():
         if isinstance(made, SampledRepair):

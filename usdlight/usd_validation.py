@@ -503,7 +503,7 @@ def _plan(error: Any, edit_target: Any, time_code: Any) -> _Plan | None:
     primvar = UsdGeom.PrimvarsAPI(prim).GetPrimvar("normals")
     for attr in (primvar.GetAttr() if primvar else None, UsdGeom.Mesh(prim).GetNormalsAttr()):
         if attr and attr.ValueMightBeTimeVarying():
-            return None  # the fix writes one value, as `usdlight fix` does
+            return None  # this fixer writes one value (`usdlight fix` repairs every sample)
     time = None if time_code.IsDefault() else float(time_code.GetValue())
     mesh = mesh_at(prim, time)
     repair = repair_normals(mesh, check_mesh(mesh))
