@@ -203,12 +203,13 @@ def _lint(args: argparse.Namespace, config: Any) -> Any:
     if args.timeout is not None and not (args.timeout > 0 and math.isfinite(args.timeout)):
         raise UsageError("--timeout must be a positive number of seconds")
     stages = discover(args.paths)  # once: the files given are then taken as they are
-    if args.scheduler is None and args.timeout is None and (args.jobs == 1 or len(stages) < 2):
+    here = args.scheduler is None and args.timeout is None  # no reason for worker processes
+    if here and (args.jobs == 1 or len(stages) < 2):
         return lint_paths(stages, config, args.time)
     from usdlight.batch import BatchError, default_jobs, lint_batch, tty_progress
 
     jobs = args.jobs if args.jobs is not None else default_jobs()
-    if args.scheduler is None and args.timeout is None and jobs == 1:
+    if here and jobs == 1:
         return lint_paths(stages, config, args.time)
     progress = tty_progress(sys.stderr) if sys.stderr.isatty() else None
     try:

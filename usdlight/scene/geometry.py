@@ -333,6 +333,12 @@ def _group_average(
     """
     summed = _segment_sum(ids, corner_normals * weights[:, None], n_groups)
     total = np.bincount(ids, weights=np.abs(weights), minlength=n_groups).astype(np.float64)
+    return _average_of(summed, total)
+
+
+def _average_of(summed: FloatArray, total: FloatArray) -> tuple[FloatArray, BoolArray]:
+    """The unit average of weighted sums of unit normals, and where it is defined: not where
+    the sum is shorter than _CANCEL_REL times the total weight (the normals cancel out)."""
     unit, length, ok = _normalize_rows(summed)
     ok = ok & (length > _CANCEL_REL * total)
     return np.where(ok[:, None], unit, 0.0), ok
@@ -838,9 +844,7 @@ def _flat_or_averaged(
     if shared:
         hit = np.zeros(n_points, dtype=np.bool_)
         for w in WEIGHTINGS:
-            unit, length, ok = _normalize_rows(average_sum[w])
-            defined = ok & (length > _CANCEL_REL * weight_sum[w])
-            average = np.where(defined[:, None], unit, 0.0)
+            average, defined = _average_of(average_sum[w], weight_sum[w])
             hit |= defined & (_rowdot(v_normal, average) >= cos_tol)
         if bool(np.all(hit[used])):
             return "averaged"
