@@ -862,9 +862,31 @@ GEO_GENERATORS = (
 )
 
 
+# --------------------------------------------------------------------------- geometry sources: gprims, point instancers, native instances, skinned meshes (prod/)
+
+SOURCE_GENERATORS: tuple[Callable[[Path], None], ...] = ()
+
+
+# --------------------------------------------------------------------------- production materials: UDIM tiles, textured surfaces, referenced .mtlx documents (prod/)
+
+PROD_MAT_GENERATORS: tuple[Callable[[Path], None], ...] = ()
+
+
+# --------------------------------------------------------------------------- a fix that converges: planted normal and winding defects (fix/)
+
+FIX_GENERATORS: tuple[Callable[[Path], None], ...] = ()
+
+
+# --------------------------------------------------------------------------- previews a person can see: bright lights, framing, a mis-tagged up axis (prod/)
+
+PREVIEW_GENERATORS: tuple[Callable[[Path], None], ...] = ()
+
+
 def generate(out: Path = HERE) -> None:
     """Write every sample stage under `out`."""
-    for make in (*GENERATORS, *LUX_GENERATORS, *MAT_GENERATORS, *GEO_GENERATORS):
+    for make in (*GENERATORS, *LUX_GENERATORS, *MAT_GENERATORS, *GEO_GENERATORS,
+                 *SOURCE_GENERATORS, *PROD_MAT_GENERATORS, *FIX_GENERATORS,
+                 *PREVIEW_GENERATORS):  # fmt: skip
         make(out)
 
 

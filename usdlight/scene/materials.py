@@ -33,6 +33,7 @@ from usdlight.scene.model import (
     ShaderInput,
     ShaderNode,
 )
+from usdlight.scene.texture_map import TermTexture
 
 RGB = tuple[float, float, float]
 Vec = tuple[float, ...]
@@ -332,6 +333,9 @@ class NormalizedMaterial:
     shader_id: str | None = None
     render_context: str | None = None
     textures: tuple[TextureUse, ...] = ()
+    term_textures: tuple[TermTexture, ...] = ()
+    """Terms a texture feeds, as per-pixel lookups for the previews (the numbers above stay
+    the texture's mean: the model's numbers)."""
 
     def to_dict(self) -> dict[str, Any]:
         return {

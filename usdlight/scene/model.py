@@ -193,6 +193,9 @@ class MeshRecord:
     points_time_varying: bool = False
     primvar_means: Mapping[str, PrimvarMean] = field(default_factory=dict)
     """Every authored numeric primvar's mean by name (normals excluded), for primvar readers."""
+    texcoords: Mapping[str, PrimvarData] = field(default_factory=dict)
+    """Every authored 2-component float primvar (texCoord2f[], float2[], ...) by name without
+    the `primvars:` namespace, e.g. `st`: what a per-pixel texture lookup reads."""
 
     @property
     def n_points(self) -> int:
