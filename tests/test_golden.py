@@ -84,6 +84,10 @@ EXPECTED: dict[str, tuple[str, str, str | None]] = {
     "geo/bad_non_manifold.usda": ("GEO309", "warning", "/World/Fin"),
     "geo/bad_unused_points.usda": ("GEO310", "info", "/World/Floor"),
     "geo/bad_normals_wrong_type.usda": ("GEO311", "error", "/World/Floor"),
+    # geometry sources (gprims, instancers, skinned meshes)
+    # production materials (UDIM, textures, .mtlx documents)
+    # a fix that converges (winding, slivers)
+    # previews (exposure, framing, up axis)
 }
 """Checked by hand against each stage: the finding its `bad_*` name promises."""
 
