@@ -136,6 +136,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="do not add a camera light to a stage that has no light",
     )
     ren.add_argument("--view", choices=["un-tone-mapped", "tone-mapped"], default="un-tone-mapped")
+    ren.add_argument(
+        "--exposure",
+        type=_exposure,
+        default="auto",
+        metavar="EV",
+        help="stops applied to every mode alike, or 'auto' (default: key 0.18 on the "
+        "reference's log-average luminance); 0 = un-exposed",
+    )
 
     sub.add_parser("rules", help="list every rule")
     one = sub.add_parser("rule", help="show one rule's documentation")
@@ -296,6 +304,20 @@ def _size(text: str) -> tuple[int, int]:
     return w, h
 
 
+def _exposure(text: str) -> float | str:
+    """`--exposure`: "auto" or a finite number of stops."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        value = float(text)
+    except ValueError:
+        message = f"expected a number of stops or 'auto', not {text!r}"
+        raise argparse.ArgumentTypeError(message) from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number of stops, not {text!r}")
+    return value
+
+
 def _cmd_render(args: argparse.Namespace) -> int:
     from usdlight.render.run import MODES, render_stage
     from usdlight.stage import StageOpenError
@@ -320,6 +342,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
             exr=args.exr,
             view=args.view,
             default_light=not args.no_default_light,
+            exposure=args.exposure,
         )
     except StageOpenError as exc:
         raise UsageError(f"{exc.path}: cannot be opened as a USD stage: {exc.reason}") from None

@@ -45,6 +45,7 @@ __all__ = [
     "camera_from_record",
     "configure_vtk_camera",
     "conform_window_fit",
+    "framed_bounds",
     "pixel_rays",
     "project",
     "projection_matrix",
@@ -64,8 +65,20 @@ AUTO_VIEW_ANGLE_DEG: Final = 30.0
 AUTO_AZIMUTH_DEG: Final = 30.0
 AUTO_ELEVATION_DEG: Final = 20.0
 """`auto_camera` looks at the bounds from 30° to the side and 20° above (a product shot)."""
-AUTO_MARGIN: Final = 1.1
-"""`auto_camera` frames the bounding sphere with 10 % to spare on its tighter side."""
+FRAME_MARGIN: Final = 0.05
+"""`auto_camera` leaves this fraction of the image's width (height) free on each side of the
+framed box on the tighter of the two axes: the box's 8 projected corners span the central
+90 % of the frame, close enough to read the asset, far enough that a silhouette's
+anti-aliased edge and a highlight on it are not cut by the border."""
+FRAME_MIN_EXTENT: Final = 1.0
+"""The side of the cube `auto_camera` frames around degenerate bounds (a single point, a
+zero-size or non-finite scene): one scene unit, the size USD's own unit cube has."""
+FRAME_NEAR_PAD: Final = 0.05
+"""Near and far enclose the box's corners with this fraction of the box's depth range (plus
+`FRAME_NEAR_FLOOR` of the far distance) to spare, so no corner is clipped by rounding."""
+FRAME_NEAR_FLOOR: Final = 1e-4
+"""The near plane of `auto_camera` is at least this fraction of the far one (a 24-bit depth
+buffer keeps about 10^-4 of the range resolved at the near plane)."""
 
 
 def _unit3(v: npt.ArrayLike) -> FloatArray | None:
@@ -159,6 +172,41 @@ def camera_from_record(record: CameraRecord, width: int, height: int) -> Camera:
     )
 
 
+def _box_corners(lo: FloatArray, hi: FloatArray) -> FloatArray:
+    """(8, 3) corners of the box `[lo, hi]`."""
+    sel = np.array([[(k >> 2) & 1, (k >> 1) & 1, k & 1] for k in range(8)], dtype=bool)
+    out: FloatArray = np.where(sel, hi[None, :], lo[None, :])
+    return out
+
+
+def framed_bounds(
+    bounds_lo: npt.ArrayLike, bounds_hi: npt.ArrayLike
+) -> tuple[FloatArray, FloatArray]:
+    """The box `auto_camera` frames: `[lo, hi]` itself, or a cube of side `FRAME_MIN_EXTENT`
+    about its centre when it is degenerate (a single point, zero size) or non-finite (about
+    the origin). A flat or thin box (a plane, a line) is framed as it is."""
+    lo = np.asarray(bounds_lo, dtype=np.float64).reshape(3)
+    hi = np.asarray(bounds_hi, dtype=np.float64).reshape(3)
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(hi >= lo)):
+        lo, hi = np.zeros(3), np.zeros(3)
+    if not float(np.max(hi - lo)) > 0.0:
+        half = FRAME_MIN_EXTENT / 2.0
+        center = (lo + hi) / 2.0
+        lo, hi = center - half, center + half
+    return lo, hi
+
+
+def _fit_axis(u: FloatArray, z: FloatArray, slope: float) -> tuple[float, float]:
+    """The smallest pull-back `t` along the view axis, and the sideways shift `a`, that put
+    every point (sideways coordinate `u`, depth `z` from a reference plane) inside
+    `|u − a| <= slope · (z + t)`. Both bounds are met with equality by the extreme points,
+    so the fit is tight: `t = (U + L) / (2 slope)`, `a = (U − L) / 2` with
+    `U = max(u − slope z)` and `L = max(−u − slope z)`."""
+    upper = float(np.max(u - slope * z))
+    lower = float(np.max(-u - slope * z))
+    return (upper + lower) / (2.0 * slope), (upper - lower) / 2.0
+
+
 def auto_camera(
     bounds_lo: npt.ArrayLike,
     bounds_hi: npt.ArrayLike,
@@ -167,22 +215,20 @@ def auto_camera(
     height: int,
     *,
     view_angle_deg: float = AUTO_VIEW_ANGLE_DEG,
+    orthographic: bool = False,
 ) -> Camera:
-    """A perspective camera framing the box `[bounds_lo, bounds_hi]`.
+    """A camera framing the box `[bounds_lo, bounds_hi]` tightly.
 
-    It looks at the box centre from `AUTO_AZIMUTH_DEG` to the side of the stage's front
-    (+Z for a Y-up stage, −Y for Z-up) and `AUTO_ELEVATION_DEG` above, far enough that the
-    bounding sphere fits the tighter of the two fields of view with `AUTO_MARGIN`. Near and
-    far enclose the sphere. Empty or non-finite bounds frame the unit sphere at the origin.
+    It looks along a fixed direction: from `AUTO_AZIMUTH_DEG` to the side of the stage's
+    front (+Z for a Y-up stage, −Y for Z-up) and `AUTO_ELEVATION_DEG` above, with the
+    stage's up axis up in the image. The box's 8 corners are projected, and the camera is
+    placed (pulled back along the view and shifted sideways, with the window centre left at
+    0) so that they fill the frame in both width and height up to `FRAME_MARGIN` on each
+    side, exactly on the tighter axis (perspective: vertical angle `view_angle_deg` and the
+    horizontal one the image aspect gives; orthographic: the parallel scale). Degenerate
+    bounds are framed as `framed_bounds` says. Near and far enclose the corners.
     """
-    lo = np.asarray(bounds_lo, dtype=np.float64).reshape(3)
-    hi = np.asarray(bounds_hi, dtype=np.float64).reshape(3)
-    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
-        lo, hi = -np.ones(3), np.ones(3)
-    center = (lo + hi) / 2.0
-    radius = float(np.linalg.norm(hi - lo)) / 2.0
-    if not radius > 0.0:
-        radius = 1.0  # a point (or nothing): the unit sphere around it
+    lo, hi = framed_bounds(bounds_lo, bounds_hi)
     az, el = math.radians(AUTO_AZIMUTH_DEG), math.radians(AUTO_ELEVATION_DEG)
     if up_axis.upper() == "Z":
         up = np.array([0.0, 0.0, 1.0])
@@ -194,21 +240,43 @@ def auto_camera(
         to_camera = np.array(
             [math.sin(az) * math.cos(el), math.sin(el), math.cos(az) * math.cos(el)]
         )
-    aspect = float(width) / float(height)
-    half_v = math.radians(view_angle_deg) / 2.0
-    half_h = math.atan(math.tan(half_v) * aspect)
-    distance = AUTO_MARGIN * radius / math.sin(min(half_v, half_h))
-    position = center + to_camera * distance
     forward = -to_camera
     view_up = up - float(np.dot(up, forward)) * forward
     view_up /= np.linalg.norm(view_up)
+    right = np.cross(forward, view_up)
+    center = (lo + hi) / 2.0
+    rel = _box_corners(lo, hi) - center
+    x, y, z = rel @ right, rel @ view_up, rel @ forward  # depth from the centre's plane
+    aspect = float(width) / float(height)
+    fill = 1.0 - 2.0 * FRAME_MARGIN
+    diag = float(np.linalg.norm(hi - lo))
+    if orthographic:
+        shift_x = (float(x.max()) + float(x.min())) / 2.0
+        shift_y = (float(y.max()) + float(y.min())) / 2.0
+        half_h = max((float(y.max()) - float(y.min())) / 2.0,
+                     (float(x.max()) - float(x.min())) / 2.0 / aspect) / fill  # fmt: skip
+        pull = diag  # any distance in front of every corner: the image does not depend on it
+        parallel_scale = half_h
+    else:
+        tan_v = math.tan(math.radians(view_angle_deg) / 2.0)
+        pull_x, shift_x = _fit_axis(x, z, tan_v * aspect * fill)
+        pull_y, shift_y = _fit_axis(y, z, tan_v * fill)
+        pull = max(pull_x, pull_y, float(-z.min()) + 0.01 * diag)
+        parallel_scale = 1.0
+    position = center + right * shift_x + view_up * shift_y - forward * pull
+    depth = z + pull
+    pad = FRAME_NEAR_PAD * (float(depth.max()) - float(depth.min())) + FRAME_NEAR_FLOOR * diag
+    far = float(depth.max()) + pad
+    near = max(float(depth.min()) - pad, far * FRAME_NEAR_FLOOR)
     return Camera(
         position=_tuple3(position),
-        focal_point=_tuple3(center),
+        focal_point=_tuple3(position + forward * pull),
         view_up=_tuple3(view_up),
         view_angle_deg=float(view_angle_deg),
-        near=max(distance - 1.05 * radius, distance * 1e-4),
-        far=distance + 1.05 * radius,
+        near=near,
+        far=far,
+        orthographic=orthographic,
+        parallel_scale=parallel_scale,
         source="auto",
     )
 

@@ -8,6 +8,9 @@
   (Rec.709)" (tone-mapped). Clamped to [0, 1] before rounding to the nearest code value.
 * `write_png`: 8-bit RGB with the metadata as PNG text chunks.
 * `read_image`: pixels and the `usdlight:*` attributes back (tests, the HTML report).
+* `auto_exposure` / `apply_exposure`: the exposure of a preview, in EV (stops): the linear
+  image is multiplied by ``2^EV`` before the display transform (and before the EXR is
+  written). See `auto_exposure` for how the automatic value is chosen.
 
 Identical inputs give identical bytes: no timestamps, no host names, sorted attributes.
 """
@@ -15,6 +18,7 @@ Identical inputs give identical bytes: no timestamps, no host names, sorted attr
 from __future__ import annotations
 
 import functools
+import math
 import os
 from collections.abc import Mapping
 from typing import Any, Final, Literal
@@ -28,10 +32,18 @@ from usdlight.color import CONFIG_URI, DEFAULT_RENDERING_SPACE, canonical_space
 
 __all__ = [
     "DISPLAY",
+    "EXPOSURE_EPSILON",
+    "EXPOSURE_HIGHLIGHT_PERCENTILE",
+    "EXPOSURE_KEY",
+    "EXPOSURE_RANGE_EV",
+    "LUMINANCE_WEIGHTS",
     "METADATA_PREFIX",
     "VIEWS",
     "ImageWriteError",
     "View",
+    "apply_exposure",
+    "auto_exposure",
+    "luminance",
     "read_image",
     "to_display",
     "write_exr",
@@ -50,6 +62,78 @@ _EXACT: Final = ocio.OptimizationFlags(
     int(ocio.OPTIMIZATION_DEFAULT) & ~int(ocio.OPTIMIZATION_FAST_LOG_EXP_POW)
 )
 """No fast pow approximation (errs by up to 2.5e-5 on the sRGB curve; see usdlight.color)."""
+
+
+EXPOSURE_KEY: Final = 0.18
+"""The linear value the log-average luminance of the covered pixels is mapped to: Reinhard's
+key for a normally lit scene ("middle grey", 18 % reflectance; sRGB code value 118)."""
+EXPOSURE_EPSILON: Final = 1e-6
+"""Covered pixels darker than this fraction of the brightest covered pixel (shadowed back
+sides, unlit faces with no ambient: 120 dB below the highlight) are left out of the
+geometric mean: clamped to a floor they would drag it towards the floor, an arbitrary
+number, and overexpose everything lit."""
+EXPOSURE_HIGHLIGHT_PERCENTILE: Final = 99.0
+"""The automatic exposure is never brighter than the one that maps this percentile of the
+covered pixels' luminance to display white (1.0): at most 1 % of what is drawn clips, even
+when a few strong lights make the key's exposure burn the lit sides out."""
+EXPOSURE_RANGE_EV: Final = (-50.0, 50.0)
+"""The automatic exposure is clamped to this range of stops (2^±50 ≈ 1e±15, far inside
+float32; UsdLux clamps its own `inputs:exposure` to the same range, MODEL.md §3)."""
+LUMINANCE_WEIGHTS: Final = (0.2126, 0.7152, 0.0722)
+"""Relative luminance Y of linear Rec.709 / sRGB primaries (ITU-R BT.709), the rendering
+space of the previews; stages in another rendering space are weighted the same (the
+exposure is a preview setting, not a measurement)."""
+
+
+def luminance(image_linear: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """(H, W) relative luminance (`LUMINANCE_WEIGHTS`) of an (H, W, 3) linear image;
+    non-finite values count as 0."""
+    img = np.asarray(image_linear, dtype=np.float64)
+    with np.errstate(all="ignore"):
+        y = img @ np.asarray(LUMINANCE_WEIGHTS, dtype=np.float64)
+    out: npt.NDArray[np.float64] = np.where(np.isfinite(y), np.maximum(y, 0.0), 0.0)
+    return out
+
+
+def auto_exposure(
+    image_linear: npt.ArrayLike, covered: npt.ArrayLike
+) -> tuple[float, str | None]:
+    """The automatic exposure (EV) of an image, and a note when none could be measured.
+
+    ``L_avg = exp(mean(ln Y))`` over the covered pixels whose luminance ``Y`` is at least
+    `EXPOSURE_EPSILON` times the brightest covered one (the geometric mean, taken in
+    float64 logs); ``EV = log2(EXPOSURE_KEY / L_avg)``, lowered to
+    ``log2(1 / Y_p)`` when that is smaller, ``Y_p`` the `EXPOSURE_HIGHLIGHT_PERCENTILE`
+    percentile of the same pixels' luminance, then clamped to `EXPOSURE_RANGE_EV`.
+    An image with no covered pixel, or black everywhere it is covered (no light, no
+    emission, no ambient), gets 0 EV and a note saying why: nothing is divided by zero.
+    """
+    mask = np.asarray(covered, dtype=bool)
+    y = luminance(image_linear)[mask]
+    if y.size == 0:
+        return 0.0, "exposure 0 EV: nothing is drawn, so there is no luminance to expose for"
+    brightest = float(y.max())
+    if not brightest > 0.0:
+        return 0.0, (
+            "exposure 0 EV: the image is black wherever something is drawn "
+            "(no light, no emission and no ambient reach the camera)"
+        )
+    used = y[y >= EXPOSURE_EPSILON * brightest]
+    log_average = float(np.exp(np.mean(np.log(used))))
+    key_ev = math.log2(EXPOSURE_KEY / log_average)
+    highlight = float(np.percentile(used, EXPOSURE_HIGHLIGHT_PERCENTILE))
+    ev = min(key_ev, -math.log2(highlight)) if highlight > 0.0 else key_ev
+    lo, hi = EXPOSURE_RANGE_EV
+    return float(min(max(ev, lo), hi)), None
+
+
+def apply_exposure(image_linear: npt.ArrayLike, ev: float) -> npt.NDArray[np.float64]:
+    """The linear image times ``2^ev`` (float64; 0 EV returns the same values)."""
+    img = np.asarray(image_linear, dtype=np.float64)
+    if ev == 0.0:
+        return img
+    out: npt.NDArray[np.float64] = img * (2.0**ev)
+    return out
 
 
 class ImageWriteError(OSError):

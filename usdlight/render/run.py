@@ -1,23 +1,49 @@
 """`usdlight render`: previews and the reference image of a stage, written to files.
 
 For each mode asked for (flat, gouraud, phong, reference) one display PNG (OpenColorIO's sRGB
-display) and, with `exr=True`, one linear EXR carrying the shading mode, camera, stage and
-time in its metadata. The previews are compared with the reference on the same pixels, and
-the agreement (share of covered pixels within 1 LSB of 8 bits, worst difference) and the
-timings are returned: the speed/accuracy trade the user makes by picking a mode.
+display) and, with `exr=True`, one linear EXR carrying the shading mode, camera, stage, time
+and exposure in its metadata. The previews are compared with the reference on the same
+pixels, and the agreement (share of covered pixels within 1 LSB of 8 bits, worst difference)
+and the timings are returned: the speed/accuracy trade the user makes by picking a mode.
+
+Exposure. Every image of one run is multiplied by the same ``2^EV`` before it is encoded
+(PNG) or written (EXR), and the agreement figures compare the exposed images, so the
+comparison between modes stays fair. ``exposure="auto"`` (the default) takes EV from the
+**reference** image (`usdlight.render.images.auto_exposure`: key 0.18 on the log-average
+luminance of the covered pixels, never clipping more than 1 % of them); when the reference is
+not among the modes asked for, a reference of at most `EXPOSURE_PROBE_PIXELS` pixels on its
+long side is rendered for that only (the previews' own luminance is not used: it would make
+the exposure depend on which modes were asked for). A number is used as given, in stops; 0
+reproduces the un-exposed image. The EXR holds the exposed values (scene-linear values can
+exceed half floats' 65504; exposed ones sit near 0.18, where half floats are most precise):
+divide by ``2^usdlight:exposure`` for scene-linear radiance (`usdlight:pixel_values` says so).
+
+Empty images. When the image covers fewer than `EMPTY_COVERED_SHARE` of its pixels the result
+says why (`RenderResult.empty_reason`: no geometry, every mesh excluded or invisible,
+everything outside the view or the clipping range, or too small) and no agreement figure is
+printed as a success (`agreement` gives NaN for no common pixel).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 import time as _time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Final
 
 import numpy as np
 
 MODES = ("flat", "gouraud", "phong", "reference")
+EMPTY_COVERED_SHARE: Final = 1e-3
+"""An image that covers fewer than this share of its pixels (under 0.1 %: 9 pixels of a
+96x96 image, 262 of 512x512) is reported as empty: a speck no one can judge shading on, and
+too few pixels for an agreement figure to mean anything."""
+EXPOSURE_PROBE_PIXELS: Final = 128
+"""Long side of the reference rendered only to measure the automatic exposure when no
+reference is asked for (128x128 is 1/16 of the 512x512 default: ~20 ms, and 16k pixels are
+plenty for a log-average and a 99th percentile)."""
 
 
 @dataclass
@@ -31,17 +57,38 @@ class RenderResult:
     agreement: dict[str, dict[str, float]] = field(default_factory=dict)
     excluded: tuple[str, ...] = ()
     notes: list[str] = field(default_factory=list)
+    exposure: float = 0.0
+    """EV (stops) every image of the run was multiplied by (``2^exposure``)."""
+    exposure_source: str = "given"
+    """How `exposure` was chosen: "given", "auto (reference)" or "auto (probe reference)"."""
+    covered_pixels: dict[str, int] = field(default_factory=dict)
+    """Pixels each mode's image covers."""
+    clipped: dict[str, float] = field(default_factory=dict)
+    """Share of each PNG's pixels that are white in all three channels (255, 255, 255)."""
+    empty_reason: str | None = None
+    """Why the image is (almost) empty, or None when enough is drawn."""
 
     def summary(self) -> str:
-        lines = [f"{self.stage}: {self.width}x{self.height}, camera {self.camera}"]
+        lines = [f"{self.stage}: {self.width}x{self.height}, camera {self.camera}, "
+                 f"exposure {self.exposure:+.2f} EV ({self.exposure_source})"]  # fmt: skip
+        if self.empty_reason is not None:
+            lines.append(f"  EMPTY IMAGE: {self.empty_reason}")
         for mode in MODES:
             if mode not in self.files:
                 continue
             line = f"  {mode:<9} {self.seconds[mode] * 1000:8.1f} ms  {', '.join(self.files[mode])}"
+            clipped = self.clipped.get(mode, 0.0)
+            if clipped > 0.0:
+                line += f"  ({clipped * 100:.1f} % clipped white)"
             if mode in self.agreement:
                 a = self.agreement[mode]
-                line += (f"  ({a['within_1_lsb'] * 100:.2f} % of pixels within 1 LSB of the "
-                         f"reference, worst {a['worst_lsb']:.0f} LSB)")  # fmt: skip
+                if self.empty_reason is not None:
+                    line += "  (no agreement figure: the image is empty)"
+                elif not a["pixels"] > 0:
+                    line += "  (no agreement figure: no pixel is covered by both images)"
+                else:
+                    line += (f"  ({a['within_1_lsb'] * 100:.2f} % of pixels within 1 LSB of the "
+                             f"reference, worst {a['worst_lsb']:.0f} LSB)")  # fmt: skip
             lines.append(line)
         lines.extend(f"  excluded {e}" for e in self.excluded)
         lines.extend(f"  note: {n}" for n in self.notes)
@@ -53,16 +100,52 @@ def _lsb(image: Any) -> Any:
 
 
 def agreement(image: Any, covered: Any, reference: Any, ref_covered: Any) -> dict[str, float]:
-    """Share of pixels covered by both within 1 LSB (8-bit, linear) and the worst gap."""
+    """Share of pixels covered by both within 1 LSB (8-bit, linear) and the worst gap.
+
+    With no pixel covered by both there is nothing to agree on: `within_1_lsb` and
+    `worst_lsb` are NaN and `pixels` is 0 (never a "100 %" for an empty image)."""
     both = np.asarray(covered, bool) & np.asarray(ref_covered, bool)
     if not bool(np.any(both)):
-        return {"within_1_lsb": 1.0, "worst_lsb": 0.0, "pixels": 0.0}
+        return {"within_1_lsb": math.nan, "worst_lsb": math.nan, "pixels": 0.0}
     diff = np.abs(_lsb(image) - _lsb(reference)).max(axis=2)[both]
     return {
         "within_1_lsb": float(np.mean(diff <= 1.0)),
         "worst_lsb": float(diff.max()),
         "pixels": float(both.sum()),
     }
+
+
+def empty_reason(rs: Any, covered: int) -> str | None:
+    """Why a render of `rs` covering `covered` pixels is (almost) empty, or None when it
+    covers at least `EMPTY_COVERED_SHARE` of the image."""
+    from usdlight.render.camera import project
+
+    total = int(rs.width) * int(rs.height)
+    if covered >= EMPTY_COVERED_SHARE * total:
+        return None
+    if not rs.meshes:
+        if not rs.excluded:
+            return "the stage has no geometry usdlight draws (no mesh)"
+        if all(e.endswith(": invisible") for e in rs.excluded):
+            return f"everything is invisible ({len(rs.excluded)} meshes)"
+        return f"every mesh is excluded: {'; '.join(rs.excluded)}"
+    points = np.concatenate([m.positions.reshape(-1, 3) for m in rs.meshes])
+    xyd = project(rs.camera, rs.width, rs.height, points)
+    cam = rs.camera
+    depth = xyd[:, 2]
+    in_depth = (depth >= cam.near) & (depth <= cam.far)
+    if not bool(in_depth.any()):
+        return (f"everything is outside the camera's clipping range [{cam.near:.4g}, "
+                f"{cam.far:.4g}] (depths {float(depth.min()):.4g} to "
+                f"{float(depth.max()):.4g}; camera {cam.source})")  # fmt: skip
+    with np.errstate(invalid="ignore"):
+        in_view = (in_depth & (xyd[:, 0] >= 0.0) & (xyd[:, 0] <= rs.width)
+                   & (xyd[:, 1] >= 0.0) & (xyd[:, 1] <= rs.height))  # fmt: skip
+    if not bool(in_view.any()):
+        return f"everything is outside the camera's view (camera {cam.source})"
+    return (f"the drawn geometry covers {covered} of {total} pixels (fewer than "
+            f"{EMPTY_COVERED_SHARE:.1%}): too small, too far away or seen edge-on from "
+            f"camera {cam.source}")  # fmt: skip
 
 
 def _camera_light(rs: Any) -> Any:
@@ -86,6 +169,11 @@ def _camera_light(rs: Any) -> Any:
     )
 
 
+def _probe_size(width: int, height: int) -> tuple[int, int]:
+    scale = min(1.0, EXPOSURE_PROBE_PIXELS / max(width, height))
+    return max(1, round(width * scale)), max(1, round(height * scale))
+
+
 def render_stage(
     stage_path: str,
     output: str,
@@ -100,15 +188,28 @@ def render_stage(
     exr: bool = False,
     view: str = "un-tone-mapped",
     default_light: bool = True,
+    exposure: float | str = "auto",
 ) -> RenderResult:
-    """Render `stage_path` in each of `modes` into the folder `output` (created)."""
-    from usdlight.render.images import to_display, write_exr, write_png
+    """Render `stage_path` in each of `modes` into the folder `output` (created).
+
+    `exposure` is "auto" (see the module docs) or a finite number of stops applied to
+    every mode alike."""
+    from usdlight.render.images import (
+        apply_exposure,
+        auto_exposure,
+        to_display,
+        write_exr,
+        write_png,
+    )
     from usdlight.render.preview import render_preview
     from usdlight.render.reference import render_reference
     from usdlight.scene.extract import scene_from_stage
     from usdlight.shading.build import render_scene
     from usdlight.stage import open_stage
 
+    if exposure != "auto" and not (isinstance(exposure, int | float)
+                                   and math.isfinite(float(exposure))):  # fmt: skip
+        raise ValueError(f"exposure must be 'auto' or a finite number of stops, not {exposure!r}")
     opened = open_stage(stage_path)
     scene = scene_from_stage(opened, time)
     if camera is None and scene.cameras:  # the stage's own camera, else a framing of bounds
@@ -132,35 +233,73 @@ def render_stage(
             f"({', '.join(f'{c:.3g}' for c in rs.ambient)}) light the scene "
             "(emissive meshes do not light others in local illumination)"
         )
-    reference = None
-    for mode in sorted(modes, key=lambda m: m != "reference"):  # the reference first
+    lobe: Any = specular
+    rendered: dict[str, tuple[Any, Any, float]] = {}
+    covered_share = 0.0
+    if "reference" in modes:
         start = _time.perf_counter()
-        lobe: Any = specular
-        if mode == "reference":
-            image, covered, info = render_reference(
-                rs, specular=lobe, energy_normalized=energy_normalized
-            )
-            reference = (image, covered)
+        image, covered, _ = render_reference(rs, specular=lobe, energy_normalized=energy_normalized)
+        rendered["reference"] = (image, covered, _time.perf_counter() - start)
+        covered_share = float(np.count_nonzero(covered)) / covered.size
+    if exposure == "auto":
+        if "reference" in rendered:
+            ev, note = auto_exposure(rendered["reference"][0], rendered["reference"][1])
+            result.exposure_source = "auto from the reference"
         else:
-            shading: Any = mode
-            image, covered, info = render_preview(
-                rs, shading, specular=lobe, energy_normalized=energy_normalized
+            pw, ph = _probe_size(width, height)
+            probe = dataclasses.replace(rs, width=pw, height=ph)
+            p_image, p_covered, _ = render_reference(
+                probe, specular=lobe, energy_normalized=energy_normalized
             )
-            for loss in info.get("losses", ()):
-                result.notes.append(f"{mode}: {loss}")
-        result.seconds[mode] = _time.perf_counter() - start
+            ev, note = auto_exposure(p_image, p_covered)
+            covered_share = max(covered_share, float(np.count_nonzero(p_covered)) / p_covered.size)
+            result.exposure_source = f"auto from a {pw}x{ph} reference"
+        if note is not None:
+            result.notes.append(note)
+    else:
+        ev = float(exposure)
+    result.exposure = ev
+    for mode in modes:
+        if mode == "reference" or mode in rendered:
+            continue
+        start = _time.perf_counter()
+        shading: Any = mode
+        image, covered, info = render_preview(
+            rs, shading, specular=lobe, energy_normalized=energy_normalized, float_output=True
+        )
+        rendered[mode] = (image, covered, _time.perf_counter() - start)
+        covered_share = max(covered_share, float(np.count_nonzero(covered)) / covered.size)
+        for loss in info.get("losses", ()):
+            result.notes.append(f"{mode}: {loss}")
+    reference = None
+    for mode in sorted(rendered, key=lambda m: (m != "reference", MODES.index(m))):
+        image, covered, seconds = rendered[mode]
+        result.seconds[mode] = seconds
+        exposed = apply_exposure(image, ev)
         meta = {"usdlight:mode": mode, "usdlight:camera": rs.camera.source,
                 "usdlight:stage": stage_path, "usdlight:time": "default" if time is None
-                else repr(time), "usdlight:specular": specular}  # fmt: skip
+                else repr(time), "usdlight:specular": specular,
+                "usdlight:exposure": repr(ev)}  # fmt: skip
         png = folder / f"{stem}.{mode}.png"
         display_view: Any = view
-        write_png(png, to_display(image, display_view), meta)
+        code = to_display(exposed, display_view)
+        write_png(png, code, meta)
+        result.clipped[mode] = float(np.count_nonzero(np.all(code == 255, axis=2))) / (
+            code.shape[0] * code.shape[1]
+        )
+        result.covered_pixels[mode] = int(np.count_nonzero(covered))
         files = [str(png)]
         if exr:
             path = folder / f"{stem}.{mode}.exr"
-            write_exr(path, image, meta, alpha=covered.astype(np.float64))
+            exr_meta = {**meta, "usdlight:pixel_values":
+                        "exposed: scene-linear radiance times 2^usdlight:exposure"}  # fmt: skip
+            write_exr(path, exposed, exr_meta, alpha=covered.astype(np.float64))
             files.append(str(path))
         result.files[mode] = files
-        if mode != "reference" and reference is not None:
-            result.agreement[mode] = agreement(image, covered, *reference)
+        if mode == "reference":
+            reference = (exposed, covered)
+        elif reference is not None:
+            result.agreement[mode] = agreement(exposed, covered, *reference)
+    covered_px = round(covered_share * width * height)
+    result.empty_reason = empty_reason(rs, covered_px)
     return result
