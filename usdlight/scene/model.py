@@ -27,6 +27,9 @@ class AssetValue:
     authored: str
     resolved: str | None
     """Resolved path (may be a package path such as `a.usdz[tex.png]`); None when unresolved."""
+    tiles: tuple[tuple[int, str], ...] = ()
+    """For a `<UDIM>` pattern: every tile that exists, (tile number, resolved file), sorted;
+    `resolved` is then the anchored pattern (None when no tile exists)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -196,6 +199,39 @@ class MeshRecord:
     texcoords: Mapping[str, PrimvarData] = field(default_factory=dict)
     """Every authored 2-component float primvar (texCoord2f[], float2[], ...) by name without
     the `primvars:` namespace, e.g. `st`: what a per-pixel texture lookup reads."""
+    source_type: str = "Mesh"
+    """The prim type the record was made from: `Mesh`, or a gprim tessellated by
+    `scene.gprims` (`Sphere`, `Cube`, `Cylinder`, `Cone`, `Capsule`, `Plane`, `Cylinder_1`,
+    `Capsule_1`)."""
+    instance_matrices: FloatArray | None = None
+    """(k, 4, 4) float64 world matrices (row-vector convention, like `world_matrix`) of every
+    place the mesh is drawn, when it is drawn through instancing (a PointInstancer, or
+    native instances grouped by prototype and bindings); None: drawn once at
+    `world_matrix`. When set, `world_matrix` is its first row."""
+    instance_source: str | None = None
+    """Where the instances come from: the PointInstancer's path (the outermost one, for
+    nested instancers), or `native` for instance proxies of one prototype mesh."""
+    skinning: str | None = None
+    """For a mesh bound to a UsdSkel skeleton: `posed` (points, and normals where authored,
+    skinned at the time code, in skeleton space with `world_matrix` the skeleton's), or
+    `unposed: <reason>` (drawn in its bind pose). None for a mesh without skinning."""
+    authored_extent: FloatArray | None = None
+    """(2, 3) the gprim's authored `extent` (min, max), or None (meshes, or not authored)."""
+    schema_extent: FloatArray | None = None
+    """(2, 3) the extent the gprim's schema gives for its parameters (gprims only)."""
+
+    @property
+    def instances(self) -> int:
+        """How many places the mesh is drawn at (1 unless instanced)."""
+        return 1 if self.instance_matrices is None else int(self.instance_matrices.shape[0])
+
+    @property
+    def placements(self) -> FloatArray:
+        """(k, 4, 4) every world matrix the mesh is drawn with (`world_matrix` alone if not
+        instanced)."""
+        if self.instance_matrices is not None:
+            return self.instance_matrices
+        return np.asarray(self.world_matrix, dtype=np.float64).reshape(1, 4, 4)
 
     @property
     def n_points(self) -> int:
@@ -321,6 +357,36 @@ class CameraRecord:
         return Location(prim=self.path, property=prop, layer=self.layer)
 
 
+MAX_DRAWN_INSTANCE_TRIANGLES = 4_000_000
+"""A render draws instances of instanced meshes until their triangles add up to this many;
+the rest are left out and listed in `excluded`. Each drawn triangle costs the renderer about
+220 bytes (world positions, normals, face normals, centroids, indices), so this keeps the
+instanced part of a preview under about 1 GB on a machine that also holds the stage."""
+
+MAX_INSTANCER_DEPTH = 8
+"""PointInstancers nested deeper than this inside each other's prototypes are not expanded
+(a GEO313 finding says so): a guard against a prototype that instances itself, far above
+the two or three levels of real scatters (a forest of trees of leaves)."""
+
+
+@dataclass(frozen=True, slots=True)
+class UndrawnGeometry:
+    """A geometry prim that lint and render do not draw, and why (GEO313)."""
+
+    path: str
+    layer: str | None
+    type_name: str
+    """The prim's type, e.g. `BasisCurves`, `Points`, `PointInstancer`."""
+    reason: str
+    """One line: `not supported` (a type usdlight does not tessellate) or what is wrong
+    with the data (e.g. a PointInstancer's protoIndices out of range)."""
+    kind: str = "unsupported"
+    """`unsupported` (a type not drawn) or `invalid` (a drawable type whose data is broken)."""
+
+    def location(self, prop: str | None = None) -> Location:
+        return Location(prim=self.path, property=prop, layer=self.layer)
+
+
 @dataclass(frozen=True, slots=True, weakref_slot=True)
 class Scene:
     """Everything extracted from one stage at one time code."""
@@ -332,3 +398,5 @@ class Scene:
     lights: tuple[RawLight, ...] = ()
     materials: tuple[RawMaterial, ...] = ()
     cameras: tuple[CameraRecord, ...] = ()
+    undrawn: tuple[UndrawnGeometry, ...] = ()
+    """Geometry prims neither linted nor drawn (curves, points, broken instancers, ...)."""
