@@ -25,6 +25,7 @@ agree either way.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -256,7 +257,7 @@ def _arc(radius: float, centre_z: float, lat0: float, lat1: float, steps: int) -
     (radians, -π/2 at the bottom pole), with the sphere's normals."""
     lats = np.linspace(lat0, lat1, max(steps, 1) + 1)
     out = []
-    for la, lb in zip(lats[:-1], lats[1:], strict=True):
+    for la, lb in itertools.pairwise(lats):
         na, nb = (math.cos(la), math.sin(la)), (math.cos(lb), math.sin(lb))
         ra = 0.0 if abs(la) == math.pi / 2 else radius * na[0]
         rb = 0.0 if abs(lb) == math.pi / 2 else radius * nb[0]
