@@ -25,7 +25,7 @@ of a stage start from the same numbers:
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 
 import numpy as np
 
@@ -35,9 +35,15 @@ from usdlight.scene.geometry import expand_to_corners, face_normals, vertex_aver
 from usdlight.scene.lights import NormalizedLight, scene_ambient
 from usdlight.scene.materials import DEFAULT_DIFFUSE, MeshShading, NormalizedMaterial
 from usdlight.scene.model import MeshRecord, Scene
-from usdlight.scene.normalize import normalized_lights, normalized_materials
+from usdlight.scene.normalize import normalized_lights, normalized_materials, rendering_space
 from usdlight.scene.triangulate import triangulate
-from usdlight.shading.scene import Camera, RenderMesh, RenderScene, ShadingMaterial
+from usdlight.shading.scene import (
+    Camera,
+    MeshTexcoords,
+    RenderMesh,
+    RenderScene,
+    ShadingMaterial,
+)
 
 __all__ = ["MeshExcluded", "render_mesh", "render_scene", "shading_material"]
 
@@ -61,6 +67,7 @@ def shading_material(m: NormalizedMaterial) -> ShadingMaterial:
         p_blinn=m.p_blinn,
         emission=m.emission,
         opacity=m.opacity,
+        textures=tuple(m.term_textures),
     )
 
 
@@ -72,13 +79,19 @@ def _unit_rows(v: FloatArray) -> FloatArray:
     return out
 
 
-def render_mesh(mesh: MeshRecord, face_material: Sequence[int] | IntArray) -> RenderMesh:
+def render_mesh(
+    mesh: MeshRecord,
+    face_material: Sequence[int] | IntArray,
+    texcoords: Collection[str] | None = None,
+) -> RenderMesh:
     """One mesh as world-space triangles (see the module docs).
 
     Parameters
     ----------
     mesh : the mesh record.
     face_material : (n_faces,) int, the RenderScene material index of every face.
+    texcoords : the texture-coordinate primvars to carry (expanded to the triangle corners,
+        any interpolation, indexed or not); None carries every one the mesh has.
 
     Raises
     ------
@@ -131,6 +144,7 @@ def render_mesh(mesh: MeshRecord, face_material: Sequence[int] | IntArray) -> Re
     sums = np.zeros((counts.shape[0], 3))
     sums[nonempty] = np.add.reduceat(world[fvi], starts[nonempty], axis=0)
     centroids = sums / np.maximum(counts, 1)[:, None]
+    uv, uv_problems = _texcoords(mesh, texcoords, counts, fvi, n_points, tri, face, starts)
     return RenderMesh(
         path=mesh.path,
         positions=np.ascontiguousarray(world[fvi[tri]]),
@@ -139,7 +153,46 @@ def render_mesh(mesh: MeshRecord, face_material: Sequence[int] | IntArray) -> Re
         face_centroids=np.ascontiguousarray(centroids[face]),
         material=fm[face],
         face=face,
+        texcoords=uv,
+        texcoord_problems=uv_problems,
     )
+
+
+def _texcoords(
+    mesh: MeshRecord,
+    names: Collection[str] | None,
+    counts: IntArray,
+    fvi: IntArray,
+    n_points: int,
+    tri: IntArray,
+    face: IntArray,
+    starts: IntArray,
+) -> tuple[dict[str, MeshTexcoords], dict[str, str]]:
+    """The mesh's texture coordinates at its triangles' corners and polygon centroids."""
+    out: dict[str, MeshTexcoords] = {}
+    problems: dict[str, str] = {}
+    nonempty = counts > 0
+    for name in sorted(mesh.texcoords if names is None else set(names) & set(mesh.texcoords)):
+        data = mesh.texcoords[name]
+        values = np.asarray(data.values, dtype=np.float64)
+        if values.ndim != 2 or values.shape[1] != 2:
+            problems[name] = f"values of shape {values.shape}, not (n, 2)"
+            continue
+        corners = expand_to_corners(values, data.interpolation, data.indices, counts, fvi, n_points)
+        if corners is None:
+            problems[name] = (
+                f"{values.shape[0]} {data.interpolation} values"
+                f"{' (indexed)' if data.indices is not None else ''} do not match the mesh"
+            )
+            continue
+        sums = np.zeros((counts.shape[0], 2))
+        sums[nonempty] = np.add.reduceat(corners, starts[nonempty], axis=0)
+        polygon = sums / np.maximum(counts, 1)[:, None]
+        out[name] = MeshTexcoords(
+            corners=np.ascontiguousarray(corners[tri]),
+            centroids=np.ascontiguousarray(polygon[face]),
+        )
+    return out, problems
 
 
 def _authored_corner_normals(
@@ -280,6 +333,7 @@ def render_scene(
         width=int(width),
         height=int(height),
         excluded=tuple(excluded),
+        rendering_space=rendering_space(scene),
     )
 
 

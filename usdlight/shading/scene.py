@@ -7,12 +7,15 @@ numbers. Everything is float64, world space, stage units.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from usdlight.color import DEFAULT_RENDERING_SPACE
 from usdlight.scene.arrays import FloatArray, IntArray
 from usdlight.scene.lights import NormalizedLight
+from usdlight.scene.texture_map import TermTexture
 
 RGB = tuple[float, float, float]
 
@@ -29,6 +32,22 @@ class ShadingMaterial:
     p_blinn: float
     emission: RGB = (0.0, 0.0, 0.0)
     opacity: float = 1.0
+    textures: tuple[TermTexture, ...] = ()
+    """Terms (`kd`, `ks`, `roughness`) fed by a texture: the previews and the reference look
+    them up per pixel; `kd`, `ks`, `p`, `p_blinn` above are the texture's mean (what a mesh
+    without the texture coordinates, and `normalize`, use)."""
+
+
+@dataclass(frozen=True, slots=True)
+class MeshTexcoords:
+    """One texture-coordinate primvar of a RenderMesh, expanded to the triangles."""
+
+    corners: FloatArray
+    """(m, 3, 2) float64: the primvar at corner c of triangle t (any authored
+    interpolation, indexed or not, expanded the way normals are)."""
+    centroids: FloatArray
+    """(m, 2) float64: the mean over the source polygon's corners (where flat shading
+    looks a texture up, with the polygon's centroid)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -54,6 +73,10 @@ class RenderMesh:
     """(m,) index into RenderScene.materials (GeomSubsets get their own)."""
     face: IntArray
     """(m,) the source polygon's index in the mesh."""
+    texcoords: Mapping[str, MeshTexcoords] = field(default_factory=dict)
+    """Texture-coordinate primvars by name (`st`, ...): what a textured material reads."""
+    texcoord_problems: Mapping[str, str] = field(default_factory=dict)
+    """Primvars that could not be expanded to the corners, with the reason."""
 
     @property
     def n_triangles(self) -> int:
@@ -95,6 +118,14 @@ class RenderScene:
     height: int
     excluded: tuple[str, ...] = field(default_factory=tuple)
     """Meshes left out, each with the reason (NaN points, no faces, ...)."""
+    rendering_space: str = DEFAULT_RENDERING_SPACE
+    """The colour space textures are linearized into (the stage's `colorSpace`, else linear
+    Rec.709), as `normalize` does for their means."""
+
+    @property
+    def textured(self) -> bool:
+        """Whether any material has a term fed by a texture."""
+        return any(m.textures for m in self.materials)
 
     def bounds(self) -> tuple[FloatArray, FloatArray]:
         """(lo, hi) corners of every drawn triangle's box; zeros for an empty scene."""
