@@ -879,7 +879,106 @@ FIX_GENERATORS: tuple[Callable[[Path], None], ...] = ()
 
 # --------------------------------------------------------------------------- previews a person can see: bright lights, framing, a mis-tagged up axis (prod/)
 
-PREVIEW_GENERATORS: tuple[Callable[[Path], None], ...] = ()
+
+def _box_mesh(
+    stage: Usd.Stage, path: str, lo: Vec3, hi: Vec3, color: tuple[float, float, float]
+) -> UsdGeom.Mesh:
+    """An axis-aligned box from `lo` to `hi` (the unit cube scaled and moved, flat normals),
+    with a UsdPreviewSurface of `color` bound."""
+    cube = _cube_mesh(stage, path)
+    xf = UsdGeom.Xformable(cube)
+    xf.AddTranslateOp().Set(Gf.Vec3d(*[(a + b) / 2.0 for a, b in zip(lo, hi, strict=True)]))
+    xf.AddScaleOp().Set(Gf.Vec3f(*[b - a for a, b in zip(lo, hi, strict=True)]))
+    looks = path.rsplit("/", 1)[0] + "/Looks"
+    UsdGeom.Scope.Define(stage, looks)
+    _bind(cube.GetPrim(), _preview_material(stage, f"{looks}/{path.rsplit('/', 1)[1]}", color))
+    return cube
+
+
+def _ground(stage: Usd.Stage, path: str, half: float, up_axis: str) -> UsdGeom.Mesh:
+    """A square quad of side 2·`half` at height 0, facing up (+Y or +Z), with a bound grey
+    material."""
+    if up_axis == "Y":
+        points = [(-half, 0.0, half), (half, 0.0, half), (half, 0.0, -half), (-half, 0.0, -half)]
+        up: Vec3 = (0.0, 1.0, 0.0)
+    else:
+        points = [(-half, -half, 0.0), (half, -half, 0.0), (half, half, 0.0), (-half, half, 0.0)]
+        up = (0.0, 0.0, 1.0)
+    mesh = _geo_mesh(stage, path, points, [4], [0, 1, 2, 3], [up] * 4)
+    mesh.CreateOrientationAttr(UsdGeom.Tokens.rightHanded)
+    mesh.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(*points[0]), Gf.Vec3f(*points[2])]))
+    looks = path.rsplit("/", 1)[0] + "/Looks"
+    UsdGeom.Scope.Define(stage, looks)
+    _bind(mesh.GetPrim(), _preview_material(stage, f"{looks}/Ground", (0.3, 0.35, 0.4)))
+    return mesh
+
+
+def clean_bright_lights(out: Path) -> None:
+    """Physically large light values, as real assets author them: three sphere lights of
+    radius 1 and intensity 750,000 (so c = L r² = 750,000, MODEL.md §3) over a ground and
+    three boxes, and an untextured dome of 34.7; no camera. Without exposure every preview
+    is a white silhouette. Zero findings."""
+    stage = _new_stage(out / "clean" / "bright_lights.usda")
+    _set_metadata(stage)
+    _world(stage)
+    UsdGeom.Scope.Define(stage, "/World/Geo")
+    _ground(stage, "/World/Geo/Ground", 6.0, "Y")
+    _box_mesh(stage, "/World/Geo/Red", (-3.0, 0.0, -1.0), (-1.0, 2.0, 1.0), (0.7, 0.15, 0.1))
+    _box_mesh(stage, "/World/Geo/Green", (0.0, 0.0, -2.0), (1.5, 3.5, -0.5), (0.2, 0.6, 0.2))
+    _box_mesh(stage, "/World/Geo/Blue", (2.0, 0.0, 1.0), (3.0, 1.0, 2.0), (0.15, 0.25, 0.7))
+    UsdGeom.Scope.Define(stage, "/World/Lights")
+    for name, pos in (("Left", (-5.0, 6.0, 4.0)), ("Right", (5.0, 7.0, 3.0)),
+                      ("Back", (0.0, 8.0, -6.0))):  # fmt: skip
+        light = UsdLux.SphereLight.Define(stage, f"/World/Lights/{name}")
+        light.CreateIntensityAttr(750000.0)
+        light.CreateRadiusAttr(1.0)
+        UsdGeom.Xformable(light).AddTranslateOp().Set(Gf.Vec3d(*pos))
+    dome = UsdLux.DomeLight.Define(stage, "/World/Lights/Sky")
+    dome.CreateIntensityAttr(34.7)
+    _save(stage)
+
+
+def clean_framing_wide(out: Path) -> None:
+    """A Z-up stage, no camera: a long low bench (8 x 1 x 0.5) and a thin post (0.2 x 0.2 x
+    3) at one end, far from the origin, so the bounds are wide, tall and off-centre: what
+    the automatic camera must frame tightly. Zero findings."""
+    stage = _new_stage(out / "clean" / "framing_wide.usda")
+    _set_metadata(stage, up_axis="Z")
+    _world(stage)
+    UsdGeom.Scope.Define(stage, "/World/Geo")
+    _box_mesh(stage, "/World/Geo/Bench", (96.0, 49.5, 0.0), (104.0, 50.5, 0.5), (0.6, 0.45, 0.3))
+    _box_mesh(stage, "/World/Geo/Post", (103.6, 49.9, 0.5), (103.8, 50.1, 3.5), (0.5, 0.5, 0.5))
+    sun = UsdLux.DistantLight.Define(stage, "/World/Sun")
+    sun.CreateIntensityAttr(50000.0)  # radiance: E = L · π sin²(0.265°) ≈ 3.4, c ≈ 1.07
+    sun.CreateAngleAttr(0.53)
+    UsdGeom.Xformable(sun).AddRotateXYZOp().Set(Gf.Vec3f(40.0, 0.0, 30.0))
+    _save(stage)
+
+
+def stg_bad_up_axis(out: Path) -> None:
+    """STG006: tagged upAxis = Z, but plainly Y-up: a 40 x 40 water plane at y = 0 facing
+    +Y and three buildings standing on it, rising along +Y (what a Y-up DCC exported into a
+    Z-up pipeline without converting): every consumer shows it as a wall."""
+    stage = _new_stage(out / "stg" / "bad_up_axis.usda")
+    _set_metadata(stage, up_axis="Z")
+    _world(stage)
+    UsdGeom.Scope.Define(stage, "/World/City")
+    _ground(stage, "/World/City/Water", 20.0, "Y")
+    _box_mesh(stage, "/World/City/Tower", (-6.0, 0.0, -4.0), (-2.0, 12.0, 0.0), (0.6, 0.6, 0.65))
+    _box_mesh(stage, "/World/City/Hall", (0.0, 0.0, -2.0), (8.0, 4.0, 4.0), (0.7, 0.5, 0.4))
+    _box_mesh(stage, "/World/City/House", (-3.0, 0.0, 5.0), (0.0, 3.0, 8.0), (0.8, 0.8, 0.7))
+    sun = UsdLux.DistantLight.Define(stage, "/World/Sun")
+    sun.CreateIntensityAttr(50000.0)  # radiance: E = L · π sin²(0.265°) ≈ 3.4, c ≈ 1.07
+    sun.CreateAngleAttr(0.53)
+    UsdGeom.Xformable(sun).AddRotateXYZOp().Set(Gf.Vec3f(-50.0, 30.0, 0.0))
+    _save(stage)
+
+
+PREVIEW_GENERATORS: tuple[Callable[[Path], None], ...] = (
+    clean_bright_lights,
+    clean_framing_wide,
+    stg_bad_up_axis,
+)
 
 
 def generate(out: Path = HERE) -> None:

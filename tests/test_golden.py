@@ -88,6 +88,7 @@ EXPECTED: dict[str, tuple[str, str, str | None]] = {
     # production materials (UDIM, textures, .mtlx documents)
     # a fix that converges (winding, slivers)
     # previews (exposure, framing, up axis)
+    "stg/bad_up_axis.usda": ("STG006", "warning", None),
 }
 """Checked by hand against each stage: the finding its `bad_*` name promises."""
 

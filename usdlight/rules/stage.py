@@ -2,14 +2,20 @@
 
 from __future__ import annotations
 
+import math
 import re
 from collections import defaultdict
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import PurePath
+from typing import Final
+
+import numpy as np
 
 from usdlight.findings import Finding, Severity
 from usdlight.rules.base import RuleContext, rule
-from usdlight.scene.model import Diagnostic, StageFailure, StageRecord
+from usdlight.scene.arrays import FloatArray
+from usdlight.scene.geometry import face_ids, face_normals
+from usdlight.scene.model import Diagnostic, MeshRecord, Scene, StageFailure, StageRecord
 
 _ASSET = re.compile(r"Could not open asset @([^@]+)@")
 _UNSUPPORTED_FORMAT = "Cannot determine file format"
@@ -246,4 +252,167 @@ def usd_diagnostic(stage: StageRecord, ctx: RuleContext) -> Iterator[Finding]:
         },
         severity=worst,
         fix="Follow USD's message (re-save deprecated files, apply the API schemas it names).",
+    )
+
+
+# --------------------------------------------------------------------------- STG006 up axis
+
+UP_AXIS_FLAT_COS: Final = math.cos(math.radians(10.0))
+"""A face counts as facing up along an axis when its normal is within 10° of it: a ground,
+a roof, a table top, allowing for the slight tilt of real terrain and water meshes."""
+UP_AXIS_LOW_BAND: Final = 0.1
+"""A ground face lies in the lowest 10 % of the bounds' extent along the axis: the floor the
+rest stands on, not a roof or a shelf higher up."""
+UP_AXIS_MIN_GROUND_SHARE: Final = 0.2
+"""STG006 needs at least 20 % of the stage's surface area to be ground along the axis the
+geometry suggests: a plane large enough that it is plainly the ground (a floor, water,
+terrain), not a few coincidental faces."""
+UP_AXIS_DOMINANCE: Final = 4.0
+"""... and at least 4 times the ground share along the tagged axis, so a stage with ground
+evidence both ways (a room: a floor and a back wall at the bounds' edge) is not judged."""
+UP_AXIS_MIN_RISE: Final = 0.05
+"""... and something standing on that ground: the bounds' extent along the suggested axis
+is at least 5 % of their largest extent. A lone plane, card or triangle proves nothing (a
+floor in XY tagged Y-up may just as well be a wall)."""
+UP_AXIS_MAX_RISE: Final = 0.5
+"""... and the bounds agree: along the suggested axis they extend at most half as far as
+along the tagged one, which lies in the ground (a landscape, a city block, a room seen
+whole). A small floor with a tall fin or a plinth under a statue is not judged: with so
+little ground either reading is plausible."""
+UP_AXIS_MAX_FACES: Final = 200_000
+"""Faces examined per mesh, evenly strided beyond that: area shares of a large mesh are
+estimated to well under a percent from 200k faces, and lint of a 4M-triangle mesh stays
+within its time budget (README, "Normals and mesh checks")."""
+_AXES: Final = ("X", "Y", "Z")
+
+
+def _ground_areas(
+    meshes: Sequence[MeshRecord],
+) -> tuple[FloatArray, float, FloatArray, FloatArray, int]:
+    """Per axis (X, Y, Z): the area of faces facing +axis (within `UP_AXIS_FLAT_COS`) whose
+    centroid lies in the lowest `UP_AXIS_LOW_BAND` of the world bounds along it; the total
+    area; the world bounds; and the number of faces examined. Visible meshes with a valid
+    topology and a finite, non-singular transform only (the others are other rules'
+    findings); normals follow the winding, `orientation` and a mirroring transform."""
+    faces: list[tuple[FloatArray, FloatArray, FloatArray]] = []
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    examined = 0
+    for mesh in meshes:
+        if not mesh.visible:
+            continue
+        counts = np.asarray(mesh.face_vertex_counts, dtype=np.int64).reshape(-1)
+        fvi = np.asarray(mesh.face_vertex_indices, dtype=np.int64).reshape(-1)
+        pts = np.asarray(mesh.points, dtype=np.float64).reshape(-1, 3)
+        m = np.asarray(mesh.world_matrix, dtype=np.float64).reshape(4, 4)
+        if (counts.size == 0 or int(counts.min()) < 0 or int(counts.sum()) != fvi.size
+                or (fvi.size and (int(fvi.min()) < 0 or int(fvi.max()) >= pts.shape[0]))
+                or not np.all(np.isfinite(m)) or not np.all(np.isfinite(pts))):  # fmt: skip
+            continue
+        det = float(np.linalg.det(m[:3, :3]))
+        if not (math.isfinite(det) and det != 0.0):
+            continue
+        world = pts @ m[:3, :3] + m[3, :3]
+        if world.shape[0]:
+            lo, hi = np.minimum(lo, world.min(axis=0)), np.maximum(hi, world.max(axis=0))
+        stride = max(1, -(-counts.size // UP_AXIS_MAX_FACES))
+        if stride > 1:
+            keep = (face_ids(counts) % stride) == 0
+            counts, fvi = counts[::stride], fvi[keep]
+        normals, areas = face_normals(world, counts, fvi)
+        if (mesh.orientation == "leftHanded") != (det < 0.0):
+            normals = -normals
+        starts = np.zeros(counts.size, dtype=np.int64)
+        starts[1:] = np.cumsum(counts)[:-1]
+        nonempty = counts > 0
+        centroids = np.zeros((counts.size, 3))
+        centroids[nonempty] = np.add.reduceat(world[fvi], starts[nonempty], axis=0)
+        centroids /= np.maximum(counts, 1)[:, None]
+        faces.append((normals, areas * stride, centroids))
+        examined += int(counts.size)
+    ground = np.zeros(3)
+    if not faces:
+        return ground, 0.0, np.zeros(3), np.zeros(3), 0
+    normals = np.concatenate([f[0] for f in faces])
+    areas = np.concatenate([f[1] for f in faces])
+    centroids = np.concatenate([f[2] for f in faces])
+    band = lo + UP_AXIS_LOW_BAND * (hi - lo)
+    up = normals >= UP_AXIS_FLAT_COS
+    low = centroids <= band[None, :]
+    ground = ((up & low) * areas[:, None]).sum(axis=0)
+    return ground, float(areas.sum()), lo, hi, examined
+
+
+@rule(code="STG006", name="up-axis-suspect", target=Scene, severity="warning")
+def up_axis_suspect(scene: Scene, ctx: RuleContext) -> Iterator[Finding]:
+    """The geometry looks Y-up while the stage says Z-up, or the other way round.
+
+    ## What it does
+    A heuristic. It looks for the ground: faces facing up (within 10°) along an axis and
+    lying in the lowest 10 % of the world bounds along it, as a share of all the visible
+    surface area. It reports the stage when the other axis than `upAxis` has a large ground
+    (at least 20 % of the area, and 4 times the tagged axis's share) with something standing
+    on it (the bounds rise along it by at least 5 % of their largest extent), and the bounds
+    are flat that way (they extend at most half as far along it as along the tagged axis,
+    which then lies in the ground). A lone plane is never judged. `data` holds
+    the evidence: the tagged and the suggested axis, the ground share of each axis, the
+    bounds and their extent, the faces examined (large meshes are sampled evenly).
+
+    ## Why it matters
+    Every consumer orients the asset by `upAxis`: a Y-up city tagged Z-up arrives standing
+    on its edge, a wall where the ground should be, in the layout, the render and the
+    physics. Nothing else fails, so the mistake is found late.
+
+    ## Example
+    ```usda
+    #usda 1.0
+    (
+        upAxis = "Z"
+    )
+    def Mesh "Water"   # a plane at y = 0 facing +Y, with buildings rising along +Y
+    {
+        point3f[] points = [(-20, 0, 20), (20, 0, 20), (20, 0, -20), (-20, 0, -20)]
+        ...
+    }
+    ```
+
+    ## Fix
+    Author the axis the geometry was built in (`upAxis = "Y"`), or, when the pipeline
+    needs Z-up, rotate the asset +90° about X (Y-up to Z-up; −90° the other way) at its
+    root and keep `upAxis = "Z"`.
+    """
+    tagged = scene.stage.meta.up_axis.upper()
+    if tagged not in ("Y", "Z"):
+        return
+    other = "Z" if tagged == "Y" else "Y"
+    ground, total, lo, hi, examined = _ground_areas(scene.meshes)
+    if not total > 0.0:
+        return
+    share = ground / total
+    extent = hi - lo
+    t, o = _AXES.index(tagged), _AXES.index(other)
+    largest = float(extent.max())
+    if not (share[o] >= UP_AXIS_MIN_GROUND_SHARE
+            and share[o] >= UP_AXIS_DOMINANCE * share[t]
+            and largest > 0.0 and extent[o] >= UP_AXIS_MIN_RISE * largest
+            and extent[o] <= UP_AXIS_MAX_RISE * extent[t]):  # fmt: skip
+        return
+    yield ctx.finding(
+        scene.stage.location(),
+        f"upAxis is {tagged}, but the geometry looks {other}-up: {share[o]:.0%} of its surface "
+        f"area is ground facing +{other} at the bottom of the bounds, {share[t]:.0%} faces "
+        f"+{tagged} there; the bounds extend {extent[o]:.4g} along {other} and "
+        f"{extent[t]:.4g} along {tagged}",
+        data={
+            "tagged_axis": tagged,
+            "suggested_axis": other,
+            "ground_share": {a: round(float(share[i]), 4) for i, a in enumerate(_AXES)},
+            "bounds": {
+                "lo": [round(float(v), 6) for v in lo],
+                "hi": [round(float(v), 6) for v in hi],
+            },
+            "extent": [round(float(v), 6) for v in extent],
+            "faces_examined": examined,
+        },
+        fix=f'Author upAxis = "{other}" on the root layer, or rotate the asset to '
+        f"{tagged}-up at its root ({'+' if other == 'Y' else '-'}90° about X).",
     )
