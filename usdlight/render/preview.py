@@ -39,7 +39,7 @@ import math
 import os
 import time
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from types import TracebackType
 from typing import Any, Literal
 
@@ -48,13 +48,26 @@ import numpy as np
 from usdlight.render.camera import configure_vtk_camera
 from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
 from usdlight.scene.lights import NormalizedLight
+from usdlight.scene.materials import MAX_BLINN_EXPONENT, ROUGHNESS_FLOOR
+from usdlight.scene.texture_map import TermTexture
 from usdlight.shading.model import (
     NORMAL_MIN_LENGTH,
     light_illuminates,
-    shade_material,
+    shade,
     specular_normalization,
 )
-from usdlight.shading.scene import Camera, RenderScene, ShadingMaterial
+from usdlight.shading.scene import Camera, RenderMesh, RenderScene, ShadingMaterial
+from usdlight.shading.texturing import (
+    OUTPUT_CHANNELS,
+    UDIM_COLUMNS,
+    UDIM_FIRST,
+    TextureAtlas,
+    TextureCache,
+    lookup_primvar,
+    material_arrays,
+    sample,
+    texture_output,
+)
 
 Mode = Literal["flat", "gouraud", "phong"]
 SpecularLobe = Literal["phong", "blinn"]
@@ -111,6 +124,10 @@ class _Triangles:
     """(t,) int64 index into `paths`."""
     paths: tuple[str, ...]
     """Prim path of each mesh (for light linking)."""
+    meshes: tuple[RenderMesh, ...] = ()
+    """The drawn meshes (`mesh` indexes them): their texture coordinates."""
+    local: IntArray = field(default_factory=lambda: np.zeros(0, np.int64))
+    """(t,) int64 each triangle's index within its mesh."""
 
     @property
     def count(self) -> int:
@@ -183,6 +200,8 @@ def _gather(rs: RenderScene) -> _Gathered:
         material=material,
         mesh=np.concatenate([np.full(m.n_triangles, i, np.int64) for i, m in enumerate(meshes)]),
         paths=tuple(m.path for m in meshes),
+        meshes=tuple(meshes),
+        local=np.concatenate([np.arange(m.n_triangles, dtype=np.int64) for m in meshes]),
     )
     return tris, materials, notes
 
@@ -286,18 +305,34 @@ def _shade(
     per_point: int,
     lobe: SpecularLobe,
     energy_normalized: bool,
+    cache: TextureCache | None = None,
+    notes: list[str] | None = None,
 ) -> FloatArray:
-    """`shade_material` at `points`/`normals` (n, 3), `per_point` points per triangle."""
+    """`shade` at `points`/`normals` (n, 3), `per_point` points per triangle (1: the source
+    polygon's centroid, 3: the corners); textured terms looked up there through `cache`."""
     view = _view(rs.camera)
     paths = None
     if _has_links(rs.lights):
         paths = np.asarray(tris.paths, dtype=object)[np.repeat(tris.mesh, per_point)]
-    return shade_material(
+    weights = None
+    if per_point == 3:
+        weights = np.tile(np.eye(3), (tris.count, 1))
+    arrays, texture_notes = material_arrays(
+        materials,
+        np.repeat(tris.material, per_point),
+        tris.meshes,
+        np.repeat(tris.mesh, per_point),
+        np.repeat(tris.local, per_point),
+        weights,
+        cache,
+    )
+    if notes is not None:
+        notes.extend(texture_notes)
+    return shade(
         points,
         normals,
         view.back if view.orthographic else view.eye,
-        materials,
-        np.repeat(tris.material, per_point),
+        arrays,
         rs.lights,
         rs.ambient,
         specular=lobe,
@@ -307,16 +342,32 @@ def _shade(
     )
 
 
-def _flat(rs: RenderScene, g: _Gathered, lobe: SpecularLobe, normalized: bool) -> FloatArray:
+def _flat(
+    rs: RenderScene,
+    g: _Gathered,
+    lobe: SpecularLobe,
+    normalized: bool,
+    cache: TextureCache | None = None,
+    notes: list[str] | None = None,
+) -> FloatArray:
     tris, materials, _ = g
     if tris.count == 0:
         return np.zeros((0, 3))
     sign = _facing_sign(tris.face_normals, tris.face_centroids, _view(rs.camera))
     normals = tris.face_normals * sign[:, None]
-    return _shade(rs, tris, materials, tris.face_centroids, normals, 1, lobe, normalized)
+    return _shade(
+        rs, tris, materials, tris.face_centroids, normals, 1, lobe, normalized, cache, notes
+    )
 
 
-def _gouraud(rs: RenderScene, g: _Gathered, lobe: SpecularLobe, normalized: bool) -> FloatArray:
+def _gouraud(
+    rs: RenderScene,
+    g: _Gathered,
+    lobe: SpecularLobe,
+    normalized: bool,
+    cache: TextureCache | None = None,
+    notes: list[str] | None = None,
+) -> FloatArray:
     tris, materials, _ = g
     if tris.count == 0:
         return np.zeros((0, 3, 3))
@@ -324,37 +375,55 @@ def _gouraud(rs: RenderScene, g: _Gathered, lobe: SpecularLobe, normalized: bool
     geometric = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     sign = _facing_sign(geometric, p[:, 0], _view(rs.camera))
     normals = (tris.normals * sign[:, None, None]).reshape(-1, 3)
-    colours = _shade(rs, tris, materials, p.reshape(-1, 3), normals, 3, lobe, normalized)
+    colours = _shade(
+        rs, tris, materials, p.reshape(-1, 3), normals, 3, lobe, normalized, cache, notes
+    )
     return colours.reshape(-1, 3, 3)
 
 
+def _cache(rs: RenderScene, textures: bool) -> TextureCache | None:
+    return TextureCache(rs.rendering_space) if textures and rs.textured else None
+
+
 def flat_colours(
-    rs: RenderScene, *, specular: SpecularLobe = "phong", energy_normalized: bool = True
+    rs: RenderScene,
+    *,
+    specular: SpecularLobe = "phong",
+    energy_normalized: bool = True,
+    textures: bool = True,
 ) -> FloatArray:
     """The flat-shaded colour of every triangle: its source polygon's, float64.
 
     The model at the polygon centroid with the polygon normal (flipped when the polygon is
-    seen from behind), so all triangles of one polygon share one colour.
+    seen from behind), so all triangles of one polygon share one colour. A textured term is
+    looked up once per polygon, at the mean of its corners' texture coordinates (the
+    centroid's, for a planar polygon); `textures=False` uses the texture's mean.
 
     Returns
     -------
     colours : (t, 3) float64, the triangles of `rs.meshes` in order.
     """
-    return _flat(rs, _gather(rs), specular, energy_normalized)
+    return _flat(rs, _gather(rs), specular, energy_normalized, _cache(rs, textures))
 
 
 def gouraud_colours(
-    rs: RenderScene, *, specular: SpecularLobe = "phong", energy_normalized: bool = True
+    rs: RenderScene,
+    *,
+    specular: SpecularLobe = "phong",
+    energy_normalized: bool = True,
+    textures: bool = True,
 ) -> FloatArray:
     """The model at every triangle corner, float64 (what ``gouraud`` interpolates).
 
-    Normals are flipped on triangles the camera sees from behind.
+    Normals are flipped on triangles the camera sees from behind. A textured term is looked
+    up at each corner's texture coordinates (lighting per vertex with the vertex's `k_d`,
+    `k_s`, `p`; the texture's detail between vertices is lost, as the highlight's is).
 
     Returns
     -------
     colours : (t, 3, 3) float64, corner c of triangle t.
     """
-    return _gouraud(rs, _gather(rs), specular, energy_normalized)
+    return _gouraud(rs, _gather(rs), specular, energy_normalized, _cache(rs, textures))
 
 
 # --------------------------------------------------------------------------- what stock VTK can say
@@ -661,22 +730,43 @@ def _shader_actor(
     code: tuple[str, str],
     table: FloatArray,
     with_base: bool = True,
+    texturing: _Texturing | None = None,
 ) -> Any:
     """Triangles of one material (and mesh) lit per fragment by the §5 replacement.
 
     `table` holds the lights (`_light_table`); without `with_base` the emission and ambient
-    are left out (the later passes of a scene drawn in light batches)."""
+    are left out (the later passes of a scene drawn in light batches). With `texturing`
+    (`_texturing`) the material's terms are computed per fragment from its textures."""
     poly = _polydata(positions)
     pd = poly.GetPointData()
     pd.AddArray(_vtk_array(positions.reshape(-1, 3) - view.eye[None, :], "ulRel"))
     pd.AddArray(_vtk_array(normals.reshape(-1, 3), "ulNormal"))
+    names = ["ulRel", "ulNormal"]
+    for name, corners in texturing.uvs if texturing is not None else ():
+        uvw = np.zeros((corners.shape[0] * 3, 3))
+        uvw[:, :2] = corners.reshape(-1, 2)
+        pd.AddArray(_vtk_array(uvw, name))
+        names.append(name)
     actor, mapper = _actor(poly)
-    mapper.MapDataArrayToVertexAttribute("ulRelIn", "ulRel", 0, -1)
-    mapper.MapDataArrayToVertexAttribute("ulNormalIn", "ulNormal", 0, -1)
+    for name in names:
+        mapper.MapDataArrayToVertexAttribute(f"{name}In", name, 0, -1)
     actor.GetProperty().LightingOff()
     decl, body = code
-    _pass_through(actor, ["ulRel", "ulNormal"], fs_extra=decl)
+    _pass_through(actor, names, fs_extra=decl)
     sp = actor.GetShaderProperty()
+    if texturing is not None:
+        for sampler, atlas in texturing.textures:
+            actor.GetProperty().SetTexture(sampler, _float_texture(atlas))
+        sp.AddFragmentShaderReplacement(
+            "//VTK::TMap::Dec", True, f"//VTK::TMap::Dec\n{texturing.functions}", False
+        )
+        sp.AddFragmentShaderReplacement(
+            "//VTK::Light::Impl", True, texturing.prologue + body, False
+        )
+        if table.size:
+            uniforms = sp.GetFragmentCustomUniforms()
+            uniforms.SetUniform1fv("ulL", int(table.size), [float(x) for x in table.reshape(-1)])
+        return actor
     sp.AddFragmentShaderReplacement("//VTK::Light::Impl", True, body, False)
     uniforms = sp.GetFragmentCustomUniforms()
     ks = np.asarray(material.ks, float) * _energy_factor(material, lobe, energy_normalized)
@@ -690,6 +780,207 @@ def _shader_actor(
     if table.size:
         uniforms.SetUniform1fv("ulL", int(table.size), [float(x) for x in table.reshape(-1)])
     return actor
+
+
+@dataclass(frozen=True, slots=True)
+class _Texturing:
+    """What a textured material's shader actor needs (see `_texturing`)."""
+
+    functions: str
+    """GLSL sampler functions (after VTK's sampler declarations at ``//VTK::TMap::Dec``)."""
+    prologue: str
+    """GLSL statements defining ``ulBase``, ``ulKd``, ``ulKs``, ``ulP`` for the fragment."""
+    uvs: list[tuple[str, FloatArray]]
+    """Vertex attribute name -> (t, 3, 2) texture coordinates at the triangles' corners."""
+    textures: list[tuple[str, TextureAtlas]]
+    """Sampler name -> texels."""
+
+
+def _float_texture(atlas: TextureAtlas) -> Any:
+    """The atlas as an RGBA float32 vtkTexture: direct scalars (no 8-bit mapping, no sRGB
+    decode), no interpolation, no mipmaps; the shader fetches texels and filters them."""
+    vtk = _vtk()
+    numpy_to_vtk = _numpy_support().numpy_to_vtk
+    rows, cols = atlas.texels.shape[:2]
+    image = vtk.vtkImageData()
+    image.SetDimensions(cols, rows, 1)
+    scalars = numpy_to_vtk(np.ascontiguousarray(atlas.texels.reshape(-1, 4)), deep=True)
+    scalars.SetName("ulTexels")
+    image.GetPointData().SetScalars(scalars)
+    texture = vtk.vtkTexture()
+    texture.SetInputData(image)
+    texture.SetColorModeToDirectScalars()
+    texture.InterpolateOff()
+    texture.RepeatOff()
+    texture.MipmapOff()
+    return texture
+
+
+_GLSL_WRAP = {
+    "repeat": "  float {v} = {i} - {n} * floor({i} / {n});\n"
+    "  if ({v} >= {n}) {{ {v} -= {n}; }} if ({v} < 0.0) {{ {v} += {n}; }}\n",
+    "mirror": "  float {v} = {i} - 2.0 * {n} * floor({i} / (2.0 * {n}));\n"
+    "  if ({v} >= 2.0 * {n}) {{ {v} -= 2.0 * {n}; }} if ({v} < 0.0) {{ {v} += 2.0 * {n}; }}\n"
+    "  if ({v} >= {n}) {{ {v} = 2.0 * {n} - 1.0 - {v}; }}\n",
+    "clamp": "  float {v} = clamp({i}, 0.0, {n} - 1.0);\n",
+    "black": "  if ({i} < 0.0 || {i} >= {n}) {{ return vec4(0.0); }}\n  float {v} = {i};\n",
+}
+"""GLSL of `texturing._wrap_index` per mode: texel index {i} of an axis of {n} texels ->
+{v} (float arithmetic is exact on these integers; the two fix-ups absorb a division that
+rounds across an integer)."""
+
+
+def _glsl_sampler(k: int, term: TermTexture, atlas: TextureAtlas) -> str:
+    """``vec4 ulSample<k>(vec2 st)``: `texturing.sample` in GLSL (same transform, tile
+    choice, wrap, bilinear weights, scale and bias) on sampler ``ulTex<k>``."""
+    lookup = term.lookup
+    theta = math.radians(lookup.rotation_deg)
+    cr, sr = math.cos(theta), math.sin(theta)
+    fallback = _glsl_vec(lookup.fallback)
+    scale, bias = _glsl_vec(lookup.scale), _glsl_vec(lookup.bias)
+    flip = "1.0 - t" if lookup.flip_t else "t"
+    texel = (
+        f"vec4 ulTexel{k}(float i, float j, float row0, float w, float h)\n{{\n"
+        + _GLSL_WRAP[atlas.wrap_s].format(v="ii", i="i", n="w")
+        + _GLSL_WRAP[atlas.wrap_t].format(v="jj", i="j", n="h")
+        + f"  return texelFetch(ulTex{k}, ivec2(int(ii), int(row0 + jj)), 0);\n}}\n"
+    )
+    bilerp = (
+        f"vec4 ulBilerp{k}(float s, float t, float row0, float w, float h)\n{{\n"
+        f"  float x = s * w - 0.5;\n  float y = ({flip}) * h - 0.5;\n"
+        "  float x0 = floor(x);\n  float y0 = floor(y);\n"
+        "  float fx = x - x0;\n  float fy = y - y0;\n"
+        f"  return (1.0 - fx) * (1.0 - fy) * ulTexel{k}(x0, y0, row0, w, h)\n"
+        f"    + fx * (1.0 - fy) * ulTexel{k}(x0 + 1.0, y0, row0, w, h)\n"
+        f"    + (1.0 - fx) * fy * ulTexel{k}(x0, y0 + 1.0, row0, w, h)\n"
+        f"    + fx * fy * ulTexel{k}(x0 + 1.0, y0 + 1.0, row0, w, h);\n}}\n"
+    )
+    head = (
+        f"vec4 ulSample{k}(vec2 st)\n{{\n"
+        f"  float u = st.x * {_glsl_float(lookup.scale_st[0])};\n"
+        f"  float v = st.y * {_glsl_float(lookup.scale_st[1])};\n"
+        f"  vec2 c = vec2({_glsl_float(cr)} * u - {_glsl_float(sr)} * v + "
+        f"{_glsl_float(lookup.translation_st[0])}, {_glsl_float(sr)} * u + "
+        f"{_glsl_float(cr)} * v + {_glsl_float(lookup.translation_st[1])});\n"
+        f"  if (any(isnan(c)) || any(isinf(c))) {{ return {fallback}; }}\n"
+    )
+    if not atlas.udim:
+        tile = atlas.tiles[0]
+        body = (
+            f"  return ulBilerp{k}(c.x, c.y, 0.0, {_glsl_float(tile.width)}, "
+            f"{_glsl_float(tile.height)}) * {scale} + {bias};\n}}\n"
+        )
+    else:
+        body = (
+            "  float fu = floor(c.x);\n  float fv = floor(c.y);\n"
+            f"  if (!(fu >= 0.0 && fu < {_glsl_float(UDIM_COLUMNS)} && fv >= 0.0)) "
+            f"{{ return {fallback}; }}\n"
+            f"  float n = {_glsl_float(UDIM_FIRST)} + fu + {_glsl_float(UDIM_COLUMNS)} * fv;\n"
+            "  vec2 l = c - vec2(fu, fv);\n"
+        )
+        for tile in atlas.tiles:
+            body += (
+                f"  if (n == {_glsl_float(tile.number)}) {{ return ulBilerp{k}(l.x, l.y, "
+                f"{_glsl_float(tile.row0)}, {_glsl_float(tile.width)}, "
+                f"{_glsl_float(tile.height)}) * {scale} + {bias}; }}\n"
+            )
+        body += f"  return {fallback};\n}}\n"
+    return texel + bilerp + head + body
+
+
+def _glsl_term(k: int, term: TermTexture) -> str:
+    """The GLSL expression of `texturing.texture_output` for sample ``ulS<k>``."""
+    out = term.lookup.output
+    value = (
+        f"vec3(ulS{k}.{'rgba'[OUTPUT_CHANNELS[out]]})"
+        if out in OUTPUT_CHANNELS
+        else (f"ulS{k}.rgb")
+    )
+    return f"({_glsl_vec(term.offset)} + {_glsl_vec(term.gain)} * {value})"
+
+
+def _texturing(
+    material: ShadingMaterial,
+    mesh: RenderMesh,
+    sel: IntArray,
+    cache: TextureCache,
+    rs: RenderScene,
+    lobe: SpecularLobe,
+    energy_normalized: bool,
+    with_base: bool,
+    notes: list[str],
+) -> _Texturing:
+    """The per-fragment terms of `material` on triangles `sel` (within `mesh`).
+
+    A term whose primvar the mesh lacks stays at the texture's mean (noted); an unreadable
+    texture gives its fallback (noted). `k_a` follows a textured `k_d` when the material's
+    `k_a` is its `k_d` (MODEL.md §4); the energy factor follows a textured roughness."""
+    exponent = material.p_blinn if lobe == "blinn" else material.p
+    exponent = 0.0 if not exponent > 0.0 else min(exponent, float(np.finfo(np.float32).max))
+    lines = [
+        f"  vec3 ulKd = {_glsl_vec(material.kd)};",
+        f"  vec3 ulKs = {_glsl_vec(material.ks)};",
+        f"  vec3 ulKa = {_glsl_vec(material.ka)};",
+        f"  float ulP = {_glsl_float(exponent)};",
+    ]
+    functions: list[str] = []
+    uvs: dict[str, str] = {}
+    uv_arrays: list[tuple[str, FloatArray]] = []
+    textures: list[tuple[str, TextureAtlas]] = []
+    ka_follows = tuple(material.ka) == tuple(material.kd)
+    for k, term in enumerate(material.textures):
+        name = lookup_primvar(term.lookup)
+        coords = mesh.texcoords.get(name)
+        if coords is None:
+            why = mesh.texcoord_problems.get(name, "not authored")
+            notes.append(
+                f"{mesh.path}: texture coordinates {name!r} {why}: {material.name} "
+                f"{term.term} drawn with its texture's mean"
+            )
+            continue
+        atlas = cache.get(term.lookup)
+        if isinstance(atlas, str):
+            notes.append(f"{term.lookup.node}: {atlas}: its fallback is drawn")
+            value = texture_output(term, sample(term.lookup, None, np.zeros((1, 2))))[0]
+            expr = _glsl_vec(value)
+        else:
+            if name not in uvs:
+                uvs[name] = f"ulUV{len(uvs)}"
+                uv_arrays.append((uvs[name], coords.corners[sel]))
+            functions.append(_glsl_sampler(k, term, atlas))
+            textures.append((f"ulTex{k}", atlas))
+            lines.append(f"  vec4 ulS{k} = ulSample{k}({uvs[name]}.xy);")
+            expr = _glsl_term(k, term)
+        if term.term == "kd":
+            lines.append(f"  ulKd = {expr};")
+            if ka_follows:
+                lines.append("  ulKa = ulKd;")
+        elif term.term == "ks":
+            lines.append(f"  ulKs = {expr};")
+        elif term.term == "roughness":
+            lines += [
+                f"  float ulR{k} = clamp({expr}.x, {_glsl_float(ROUGHNESS_FLOOR)}, 1.0);",
+                f"  float ulA{k} = ulR{k} * ulR{k};",
+                f"  ulP = min(max(2.0 / (ulA{k} * ulA{k}) - 2.0, 0.0), "
+                f"{_glsl_float(MAX_BLINN_EXPONENT)});",
+            ]
+            if lobe != "blinn":
+                lines.append("  ulP = ulP / 4.0;")
+    if energy_normalized:
+        lines.append(
+            "  ulKs *= (ulP + 8.0) / 8.0;" if lobe == "blinn" else "  ulKs *= (ulP + 2.0) / 2.0;"
+        )
+    if with_base:
+        emission = _glsl_vec(material.emission)
+        lines.append(f"  vec3 ulBase = {emission} + {_glsl_vec(rs.ambient)} * ulKa;")
+    else:
+        lines.append("  vec3 ulBase = vec3(0.0);")
+    return _Texturing(
+        functions="".join(functions),
+        prologue="\n".join(lines) + "\n",
+        uvs=uv_arrays,
+        textures=textures,
+    )
 
 
 def _stock_actor(
@@ -835,6 +1126,7 @@ class PreviewRenderer:
         energy_normalized: bool = True,
         float_output: bool = False,
         phong_route: PhongRoute = "auto",
+        textures: bool = True,
     ) -> tuple[FloatArray, BoolArray, dict[str, Any]]:
         """See `render_preview`."""
         if mode not in MODES:
@@ -866,6 +1158,10 @@ class PreviewRenderer:
         }
         if any(m.opacity < 1.0 for m in materials):
             info["losses"].append("opacity below 1 is drawn opaque")
+        cache = _cache(rs, textures)
+        texture_notes: list[str] = []
+        used = {int(i) for i in np.unique(tris.material)}
+        textured = cache is not None and any(materials[i].textures for i in used)
         if tris.count == 0:
             info["route"] = "empty"
             timings["total"] = time.perf_counter() - t0
@@ -875,22 +1171,30 @@ class PreviewRenderer:
         vtk_lights: list[Any] = []
         passes: list[list[Any]] = []
         if mode == "flat":
-            colours = _flat(rs, gathered, specular, energy_normalized)
+            colours = _flat(rs, gathered, specular, energy_normalized, cache, texture_notes)
             corners = np.repeat(colours[:, None, :], 3, axis=1)
             actors.append(_unlit_actor(tris.positions, corners, flat=True))
         elif mode == "gouraud":
             actors.append(
                 _unlit_actor(
-                    tris.positions, _gouraud(rs, gathered, specular, energy_normalized), False
+                    tris.positions,
+                    _gouraud(rs, gathered, specular, energy_normalized, cache, texture_notes),
+                    False,
                 )
             )
         else:
             losses = vtk_light_losses(rs, specular=specular, energy_normalized=energy_normalized)
             info["vtk_light_losses"] = losses
             few = len(lights) <= VTK_STOCK_MAX_LIGHTS
-            if phong_route == "vtk" or (phong_route == "auto" and not losses and few):
+            stock_ok = not losses and few and not textured
+            if phong_route == "vtk" or (phong_route == "auto" and stock_ok):
                 info["route"] = "phong-vtk"
                 info["losses"].extend(losses)
+                if textured:
+                    info["losses"].append(
+                        "textures drawn as their means (stock vtkLight/vtkProperty cannot look "
+                        "them up)"
+                    )
                 vtk_lights = _stock_lights(lights)
                 for mat, _, sel in _groups(tris, by_mesh=False):
                     actors.append(
@@ -910,18 +1214,31 @@ class PreviewRenderer:
                 code = _fragment_lighting(batch, view, specular)
                 linked = _has_links([lt.source for lt in lights])
                 groups = []
-                for mat, mesh, sel in _groups(tris, by_mesh=linked):
+                for mat, mesh, sel in _groups(tris, by_mesh=linked or textured):
                     path = tris.paths[mesh] if mesh >= 0 else None
                     on = np.array([light_illuminates(lt.source, path) for lt in lights], float)
-                    groups.append((mat, sel, on))
+                    groups.append((mat, mesh, sel, on))
                 for first in range(0, len(lights), batch) if batch else [0]:
                     part = slice(first, first + batch)
                     rows = np.zeros((batch, _STRIDE))  # padding rows are off (column 19 = 0)
                     rows[: len(table[part])] = table[part]
                     pass_actors = []
-                    for mat, sel, on in groups:
+                    for mat, mesh, sel, on in groups:
                         actor_rows = rows.copy()
                         actor_rows[: len(on[part]), 19] *= on[part]
+                        texturing = None
+                        if cache is not None and materials[mat].textures and mesh >= 0:
+                            texturing = _texturing(
+                                materials[mat],
+                                tris.meshes[mesh],
+                                tris.local[sel],
+                                cache,
+                                rs,
+                                specular,
+                                energy_normalized,
+                                first == 0,
+                                texture_notes,
+                            )
                         pass_actors.append(
                             _shader_actor(
                                 tris.positions[sel],
@@ -934,10 +1251,13 @@ class PreviewRenderer:
                                 code,
                                 actor_rows,
                                 with_base=first == 0,
+                                texturing=texturing,
                             )
                         )
                     passes.append(pass_actors)
                 info["passes"] = len(passes)
+        info["texture_notes"] = sorted(set(texture_notes))
+        info["losses"].extend(info["texture_notes"])
         t1 = time.perf_counter()
         timings["prepare"] = t1 - t0
 
@@ -1038,6 +1358,7 @@ def render_preview(
     energy_normalized: bool = True,
     float_output: bool = False,
     phong_route: PhongRoute = "auto",
+    textures: bool = True,
 ) -> tuple[FloatArray, BoolArray, dict[str, Any]]:
     """Draw `rs` off-screen with VTK at ``rs.width`` x ``rs.height`` in a fresh window.
 
@@ -1057,7 +1378,12 @@ def render_preview(
         ``auto`` draws with stock VTK lights only when `vtk_light_losses` is empty and there
         are at most `VTK_STOCK_MAX_LIGHTS` lights, else with the MODEL.md §5 fragment
         shader; ``vtk`` forces stock lights (what they cannot say is listed in
-        ``info["losses"]``); ``shader`` forces the shader.
+        ``info["losses"]``); ``shader`` forces the shader. A scene with a textured material
+        always takes the shader under ``auto``.
+    textures : bool
+        Look textured terms up per fragment (phong), per vertex (gouraud) or per polygon
+        (flat) with `usdlight.shading.texturing`; False draws every term at its texture's
+        mean (what `normalize` reports).
 
     Returns
     -------
@@ -1082,4 +1408,5 @@ def render_preview(
             energy_normalized=energy_normalized,
             float_output=float_output,
             phong_route=phong_route,
+            textures=textures,
         )

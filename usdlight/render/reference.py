@@ -4,6 +4,13 @@
 pixel sees, numpy intersects the pixel's ray with it) + `shading.model.shade` at the hit
 points. Linear radiance in the stage's rendering colour space, background 0, no clamping.
 Every fast path (VTK flat / Gouraud / Phong) is measured against this image.
+
+Textured terms (`ShadingMaterial.textures`) are looked up at every pixel through
+`shading.texturing`: the pixel's texture coordinates interpolate its triangle's corners with
+the G-buffer's barycentrics, and a textured roughness gives `p` / `p_blinn` per pixel. On a
+textured scene the same G-buffer is shaded a second time with every term at its texture's
+mean (what `normalize` reports), and `report["texture_mean_cost"]` says how far that image is
+from the textured one (`mean_cost`).
 """
 
 from __future__ import annotations
@@ -14,16 +21,57 @@ from typing import Any
 import numpy as np
 
 from usdlight.render.camera import camera_frame
-from usdlight.render.gbuffer import gbuffer
-from usdlight.scene.arrays import BoolArray, FloatArray
-from usdlight.shading.model import Specular, bad_normal_mask, shade_material
+from usdlight.render.gbuffer import GBuffer, gbuffer
+from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
+from usdlight.shading.model import Specular, bad_normal_mask, shade
 from usdlight.shading.scene import RenderScene
+from usdlight.shading.texturing import TextureCache, material_arrays
 
-__all__ = ["render_reference"]
+__all__ = ["LSB", "mean_cost", "render_reference"]
+
+LSB = 1.0 / 255.0
+"""One 8-bit level of a linear value in [0, 1]: the unit of every agreement figure."""
+
+
+def mean_cost(textured: FloatArray, mean: FloatArray, covered: BoolArray) -> dict[str, float]:
+    """How far the mean-colour image is from the textured one, on `covered` pixels.
+
+    Both linear (H, W, 3). Values are clipped to [0, 1] and rounded to 8 bits, as the
+    previews' agreement is measured. Returns the share of pixels whose every channel is
+    within 1 LSB, the worst difference in LSB, the RMSE (linear, unclipped, over every
+    channel of the covered pixels) and the pixel count."""
+    cov = np.asarray(covered, dtype=np.bool_)
+    n = int(np.count_nonzero(cov))
+    if n == 0:
+        return {"within_1_lsb": 1.0, "worst_lsb": 0.0, "rmse": 0.0, "pixels": 0.0}
+    a = np.asarray(textured, dtype=np.float64)[cov]
+    b = np.asarray(mean, dtype=np.float64)[cov]
+    a8 = np.rint(np.clip(a, 0.0, 1.0) / LSB)
+    b8 = np.rint(np.clip(b, 0.0, 1.0) / LSB)
+    diff = np.abs(a8 - b8).max(axis=1)
+    return {
+        "within_1_lsb": float(np.mean(diff <= 1.0)),
+        "worst_lsb": float(diff.max()),
+        "rmse": float(np.sqrt(np.mean((a - b) ** 2))),
+        "pixels": float(n),
+    }
+
+
+def pixel_triangles(rs: RenderScene, g: GBuffer) -> IntArray:
+    """(H, W) each covered pixel's triangle within its mesh (-1 elsewhere)."""
+    starts = np.zeros(len(rs.meshes) + 1, dtype=np.int64)
+    starts[1:] = np.cumsum([m.n_triangles for m in rs.meshes])
+    local: IntArray = np.where(g.triangle >= 0, g.triangle - starts[np.maximum(g.mesh, 0)], -1)
+    return local
 
 
 def render_reference(
-    rs: RenderScene, *, specular: Specular = "phong", energy_normalized: bool = True
+    rs: RenderScene,
+    *,
+    specular: Specular = "phong",
+    energy_normalized: bool = True,
+    textures: bool = True,
+    measure_mean: bool = True,
 ) -> tuple[FloatArray, BoolArray, dict[str, Any]]:
     """Render `rs` with the reference evaluation.
 
@@ -33,6 +81,10 @@ def render_reference(
     specular : "phong" `(R·e)^p` or "blinn" `(n·h)^p_blinn`.
     energy_normalized : MODEL.md §4's `(p+2)/2` / `(p_blinn+8)/8` on `k_s` (default), or the
         lecture-exact evaluation.
+    textures : look textured terms up per pixel (default); False draws every term at its
+        texture's mean.
+    measure_mean : on a textured scene (with `textures`), also shade the mean-colour image
+        and put `mean_cost`'s figures in `report["texture_mean_cost"]`.
 
     Returns
     -------
@@ -43,7 +95,9 @@ def render_reference(
     report : dict
         JSON-ready facts: counts of covered, back-facing and normal-less pixels (and the
         meshes those belong to), pixels dropped on grazing rays, excluded meshes, the
-        materials whose opacity is ignored, and the seconds spent.
+        materials whose opacity is ignored, texture notes (`texture_notes`: meshes without
+        the texture coordinates a texture needs, unreadable textures), the mean-colour
+        figures (`texture_mean_cost`, textured scenes) and the seconds spent.
     """
     t0 = time.perf_counter()
     g = gbuffer(rs)
@@ -65,13 +119,24 @@ def render_reference(
     if any(light.light_link is not None for light in rs.lights) and rs.meshes:
         names = np.array([m.path for m in rs.meshes], dtype=object)
         paths = names[mesh_idx]
+    textured = textures and rs.textured
+    cache = TextureCache(rs.rendering_space) if textured else None
+    arrays, notes = material_arrays(
+        rs.materials,
+        mat_idx,
+        rs.meshes,
+        mesh_idx,
+        pixel_triangles(rs, g)[cov],
+        g.barycentric[cov],
+        cache,
+    )
+    view = eye
     if positions.shape[0]:
-        image[cov] = shade_material(
+        image[cov] = shade(
             positions,
             normals,
-            eye,
-            rs.materials,
-            mat_idx,
+            view,
+            arrays,
             rs.lights,
             rs.ambient,
             specular=specular,
@@ -79,6 +144,26 @@ def render_reference(
             eye_is_direction=cam.orthographic,
             mesh_paths=paths,
         )
+    cost = None
+    t_mean = time.perf_counter()
+    if textured and measure_mean:
+        mean_image = np.zeros_like(image)
+        if positions.shape[0]:
+            means, _ = material_arrays(rs.materials, mat_idx, rs.meshes, mesh_idx, [], None, None)
+            mean_image[cov] = shade(
+                positions,
+                normals,
+                view,
+                means,
+                rs.lights,
+                rs.ambient,
+                specular=specular,
+                energy_normalized=energy_normalized,
+                eye_is_direction=cam.orthographic,
+                mesh_paths=paths,
+            )
+        cost = mean_cost(image, mean_image, cov)
+        del mean_image
     t2 = time.perf_counter()
     bad = bad_normal_mask(normals)
     bad_meshes = sorted({rs.meshes[int(k)].path for k in np.unique(mesh_idx[bad])})
@@ -103,6 +188,10 @@ def render_reference(
         "grazing_pixels_dropped": g.dropped,
         "excluded": list(rs.excluded),
         "opacity_ignored": translucent,
-        "seconds": {"gbuffer": t1 - t0, "shade": t2 - t1, "total": t2 - t0},
+        "texture_notes": notes,
+        "seconds": {"gbuffer": t1 - t0, "shade": t_mean - t1, "total": t2 - t0},
     }
+    if cost is not None:
+        report["texture_mean_cost"] = cost
+        report["seconds"]["mean_image"] = t2 - t_mean
     return image, cov, report
