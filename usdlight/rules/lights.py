@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterator
 
 from usdlight.findings import Finding, Severity
@@ -10,6 +11,8 @@ from usdlight.scene.lights import WIDE_DISTANT_DEG, LightNormalization
 
 _QUIET_DROPS = ("invisible", "zero intensity", "zero colour")
 """Dropped lights the author switched off on purpose: reported as info, not a warning."""
+_TEXTURE_UNREADABLE = re.compile(r"^texture @.*@ could not be read")
+"""How the light normalizer words a texture it cannot read (unresolved or not an image)."""
 
 
 @rule(code="LUX101", name="light-legacy-attribute", target=LightNormalization, severity="warning")
@@ -60,6 +63,12 @@ def light_not_modeled(n: LightNormalization, ctx: RuleContext) -> Iterator[Findi
     that cannot be read). Lights that are invisible or have zero intensity are reported as
     info: the author switched them off.
 
+    A light texture (a dome's or a rect's `texture:file`) that does not resolve or cannot
+    be read is its own finding, an **error**, the same policy as MAT203 for material
+    textures: a file the asset names and does not ship is a broken publish, not an
+    approximation. Every renderer shows something other than what was authored (usdlight
+    and most renderers light with white instead of the environment).
+
     ## Why it matters
     Previews and the reference render show the scene without them; a TD comparing with the
     production render needs to know which lights are missing and why.
@@ -87,12 +96,23 @@ def light_not_modeled(n: LightNormalization, ctx: RuleContext) -> Iterator[Findi
             fix="Use a modelled light type, or accept that previews leave it out.",
         )
     elif n.not_modeled:
-        yield ctx.finding(
-            n.location(),
-            f"{len(n.not_modeled)} feature(s) ignored: {'; '.join(n.not_modeled)}",
-            data={"count": len(n.not_modeled), "features": list(n.not_modeled)},
-            fix="Accept that previews leave them out, or bake them into the light.",
-        )
+        missing = [f for f in n.not_modeled if _TEXTURE_UNREADABLE.match(f)]
+        others = [f for f in n.not_modeled if f not in missing]
+        for feature in missing:
+            yield ctx.finding(
+                n.location(),
+                feature,
+                data={"count": 1, "features": [feature]},
+                severity=Severity.ERROR,
+                fix="Ship the texture with the asset or correct the path.",
+            )
+        if others:
+            yield ctx.finding(
+                n.location(),
+                f"{len(others)} feature(s) ignored: {'; '.join(others)}",
+                data={"count": len(others), "features": others},
+                fix="Accept that previews leave them out, or bake them into the light.",
+            )
 
 
 @rule(

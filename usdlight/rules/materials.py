@@ -347,6 +347,9 @@ def material_binding_unresolved(s: MeshShading, ctx: RuleContext) -> Iterator[Fi
     Reports the binding that wins for a mesh or one of its GeomSubsets (direct, collection,
     inherited from an ancestor) when its target does not resolve to a Material prim.
 
+    A binding into a referenced file that neither this USD nor usdlight can read (an
+    unreadable `.mtlx` document) is not reported here: STG004 reports the file once.
+
     ## Why it matters
     USD silently treats the prim as unbound: the mesh renders with the default material
     while the binding looks right to anyone reading the layer.
@@ -361,8 +364,8 @@ def material_binding_unresolved(s: MeshShading, ctx: RuleContext) -> Iterator[Fi
     """
     parts = [(s.path, s.binding)] + [(sub.path, sub.binding) for sub in s.subsets]
     for prim, binding in parts:
-        if binding is None or binding.material is not None:
-            continue
+        if binding is None or binding.material is not None or prim in s.explained:
+            continue  # resolved, or into an arc this USD cannot read (STG004 says so)
         target = binding.target or "nothing"
         yield ctx.finding(
             Location(
@@ -485,4 +488,53 @@ def material_subset_not_bindable(s: MeshShading, ctx: RuleContext) -> Iterator[F
             + ", not 'materialBind': renderers ignore the binding",
             data={"family": sub.family, "material": sub.material},
             fix='Author uniform token familyName = "materialBind".',
+        )
+
+
+@rule(
+    code="MAT212",
+    name="material-udim-tile-missing",
+    target=MaterialNormalization,
+    severity="error",
+)
+def material_udim_tile_missing(m: MaterialNormalization, ctx: RuleContext) -> Iterator[Finding]:
+    """A UDIM texture lacks a tile that the bound meshes' texture coordinates reach.
+
+    ## What it does
+    For every `<UDIM>` texture the surface reads (UsdUVTexture, MaterialX images) whose
+    other tiles exist, lists the tiles (1001 + u + 10 v) that the texture coordinates of
+    the bound meshes fall in and that have no file. A coordinate on a tile's edge counts for
+    the tile below and left of it, so a [0, 1] square uses 1001 alone; a UsdTransform2d is
+    not applied to the coordinates for this check. A pattern with no tile at all is MAT203.
+
+    ## Why it matters
+    The faces on that tile render with the texture's fallback (usually black) in every
+    renderer, while the rest of the asset looks right: the hole shows only from some
+    angles. Unresolved textures are errors for materials (MAT203) and lights (LUX102) alike.
+
+    ## Example
+    ```usda
+    asset inputs:file = @textures/body.<UDIM>.png@   # body.1001.png exists, body.1002.png not
+    ```
+    with `primvars:st` reaching u = 1.5.
+
+    ## Fix
+    Export or ship the missing tiles, or move the UVs back onto the tiles that exist.
+    """
+    for t in m.textures:
+        if not t.missing_tiles or not t.tiles:
+            continue
+        missing = ", ".join(str(x) for x in t.missing_tiles)
+        feeds = ", ".join(t.feeds) or "the surface"
+        yield ctx.finding(
+            _where(m, t.node, "inputs:file"),
+            f"UDIM texture @{t.authored}@ ({feeds}): tile(s) {missing} reached by the texture "
+            "coordinates have no file; those faces render with the fallback",
+            data={
+                "file": t.authored,
+                "missing": list(t.missing_tiles),
+                "tiles": list(t.tiles),
+                "feeds": list(t.feeds),
+            },
+            fix="Ship the missing tiles or move the UVs onto the tiles that exist.",
         )

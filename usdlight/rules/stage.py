@@ -16,6 +16,7 @@ from usdlight.rules.base import RuleContext, rule
 from usdlight.scene.arrays import FloatArray
 from usdlight.scene.geometry import face_ids, face_normals
 from usdlight.scene.model import Diagnostic, MeshRecord, Scene, StageFailure, StageRecord
+from usdlight.scene.mtlx import MTLX_UNREADABLE
 
 _ASSET = re.compile(r"Could not open asset @([^@]+)@")
 _UNSUPPORTED_FORMAT = "Cannot determine file format"
@@ -164,8 +165,12 @@ def file_format_unsupported(stage: StageRecord, ctx: RuleContext) -> Iterator[Fi
     """A reference or payload names a file whose format this USD build cannot read.
 
     ## What it does
-    Reports composition arcs to files with no file-format plugin in the running USD, most
-    often `.mtlx` documents, which need the usdMtlx plugin that PyPI's usd-core lacks.
+    Reports composition arcs to files with no file-format plugin in the running USD that
+    usdlight cannot read by other means either. `.mtlx` documents (which need the usdMtlx
+    plugin PyPI's usd-core lacks) are read with the MaterialX library instead, so they are
+    reported only when MaterialX cannot read them (not XML, or a newer MaterialX version
+    than the installed library); the message says why. Bindings to materials inside such
+    an arc are not reported again as MAT208.
 
     ## Why it matters
     The asset may be fine, but this USD (and so this check) composes those parts as empty:
@@ -193,12 +198,18 @@ def file_format_unsupported(stage: StageRecord, ctx: RuleContext) -> Iterator[Fi
         assets = sorted({m.group(1) for d in diags for m in [_ASSET.search(d.message)] if m})
         named = ", ".join(f"@{a}@" for a in assets) or diags[0].message
         suffixes = sorted({PurePath(a).suffix or a for a in assets})
+        reasons = sorted(
+            {d.message.partition(MTLX_UNREADABLE)[2] for d in diags if MTLX_UNREADABLE in d.message}
+        )
+        why = f" and MaterialX cannot read it either ({'; '.join(reasons)})" if reasons else ""
         yield ctx.finding(
             stage.location(prim),
             f"{named}: this USD build has no file format plugin for "
-            f"{', '.join(suffixes) or 'the referenced file'}; the arc composes as empty",
+            f"{', '.join(suffixes) or 'the referenced file'}{why}; the arc composes as empty",
             data={"count": len(diags), "errors": [d.message for d in diags]},
-            fix="Convert the referenced file to USD, or use a USD build with its plugin.",
+            fix="Repair the document: MaterialX XML of a version the installed library reads."
+            if reasons
+            else "Convert the referenced file to USD, or use a USD build with its plugin.",
         )
 
 

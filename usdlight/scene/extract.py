@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import math
+import os
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -16,11 +17,13 @@ from typing import Any
 import numpy as np
 from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade
 
+from usdlight.scene import mtlx
 from usdlight.scene.model import (
     AssetValue,
     BindingRecord,
     CameraRecord,
     Connection,
+    Diagnostic,
     MeshRecord,
     PrimvarData,
     PrimvarMean,
@@ -51,11 +54,20 @@ _GF_MATRICES = (Gf.Matrix2d, Gf.Matrix3d, Gf.Matrix4d, Gf.Matrix2f, Gf.Matrix3f,
 _GF_QUATS = (Gf.Quatf, Gf.Quatd, Gf.Quath)
 
 
-def py_value(value: Any) -> Value:
-    """A USD attribute value as plain Python / numpy (see `scene.model.Value`)."""
+def py_value(value: Any, anchor: Sdf.Layer | None = None) -> Value:
+    """A USD attribute value as plain Python / numpy (see `scene.model.Value`).
+
+    `anchor` is the layer that authors an asset value: a `<UDIM>` pattern's tiles are found
+    relative to it (USD leaves such a path unresolved)."""
     if value is None or isinstance(value, bool | int | float | str):
         return value
     if isinstance(value, Sdf.AssetPath):
+        if anchor is not None and UsdShade.UdimUtils.IsUdimIdentifier(value.path):
+            found = UsdShade.UdimUtils.ResolveUdimTilePaths(value.path, anchor)
+            tiles = tuple(sorted((int(tile), str(path)) for path, tile in found))
+            pattern = UsdShade.UdimUtils.ResolveUdimPath(value.path, anchor) or None
+            return AssetValue(authored=value.path, resolved=pattern if tiles else None,
+                              tiles=tiles)  # fmt: skip
         return AssetValue(authored=value.path, resolved=value.resolvedPath or None)
     if isinstance(value, Sdf.Path):
         return str(value)
@@ -387,7 +399,9 @@ def _node(prim: Usd.Prim, t: Usd.TimeCode) -> ShaderNode:
     inputs: dict[str, ShaderInput] = {}
     for inp in api.GetInputs():
         attr = inp.GetAttr()
-        value = py_value(attr.Get(t)) if attr.HasAuthoredValue() else None
+        authored = attr.HasAuthoredValue()
+        stack = attr.GetPropertyStack(t) if authored else []
+        value = py_value(attr.Get(t), stack[0].layer if stack else None) if authored else None
         inputs[inp.GetBaseName()] = ShaderInput(
             name=str(inp.GetBaseName()),
             type_name=str(inp.GetTypeName()),
@@ -527,6 +541,102 @@ def mesh_at(prim: Usd.Prim, time: float | None = None) -> MeshRecord:
     return mesh_from_prim(prim, _Context(stage, time, stage_folder(stage)))
 
 
+_MTLX_SUFFIX = ".mtlx"
+
+
+def _mtlx_arcs(stage: Usd.Stage) -> list[tuple[str, str, str]]:
+    """Every reference, payload and sublayer naming a `.mtlx` document: (document's absolute
+    path, path inside the document, stage prim it lands on)."""
+    arcs: list[tuple[str, str, str]] = []
+    for layer in stage.GetLayerStack(includeSessionLayers=False):
+        for sub in layer.subLayerPaths:
+            if sub.lower().endswith(_MTLX_SUFFIX):
+                arcs.append((layer.ComputeAbsolutePath(sub), mtlx.MTLX_ROOT, mtlx.MTLX_ROOT))
+    for prim in stage.Traverse(Usd.TraverseInstanceProxies(Usd.PrimAllPrimsPredicate)):
+        for spec in prim.GetPrimStack():
+            items = list(spec.referenceList.GetAddedOrExplicitItems())
+            items += list(spec.payloadList.GetAddedOrExplicitItems())
+            for item in items:
+                if item.assetPath.lower().endswith(_MTLX_SUFFIX):
+                    inside = str(item.primPath) if not item.primPath.isEmpty else mtlx.MTLX_ROOT
+                    where = spec.layer.ComputeAbsolutePath(item.assetPath)
+                    arcs.append((where, inside, str(prim.GetPath())))
+    return sorted(set(arcs))
+
+
+def _mtlx_documents(
+    stage: Usd.Stage,
+    ctx: _Context,
+    record: StageRecord,
+    meshes: list[MeshRecord],
+    materials: list[RawMaterial],
+) -> tuple[StageRecord, list[MeshRecord], list[RawMaterial]]:
+    """Materials of the `.mtlx` documents the stage references (usd-core composes them as
+    empty), read with MaterialX and re-rooted on the referencing prims; bindings to them
+    resolved; the composition diagnostic of a document read is dropped, that of a document
+    MaterialX cannot read either says why (STG004)."""
+    arcs = _mtlx_arcs(stage)
+    if not arcs:
+        return record, meshes, materials
+    read: dict[str, tuple[RawMaterial, ...] | str] = {}
+    found: dict[str, RawMaterial] = {}
+    for doc, inside, target in arcs:
+        if doc not in read:
+            label = os.path.relpath(doc, ctx.stage_dir) if ctx.stage_dir is not None else None
+            try:
+                read[doc] = mtlx.read_document(doc, label)
+            except mtlx.MtlxError as exc:
+                read[doc] = str(exc)
+        result = read[doc]
+        if not isinstance(result, str):
+            for m in mtlx.remap(result, inside, target):
+                found[m.path] = m
+    diagnostics = []
+    for d in record.diagnostics:
+        docs = [a for a in arcs if _names_document(d, a[0], ctx.stage_dir)]
+        errors = sorted({r for a in docs for r in [read.get(a[0])] if isinstance(r, str)})
+        if docs and not errors:
+            continue  # read with MaterialX: nothing missing
+        if errors:
+            d = dataclasses.replace(d, message=d.message + mtlx.MTLX_UNREADABLE + errors[0])
+        diagnostics.append(d)
+    record = dataclasses.replace(record, diagnostics=tuple(diagnostics))
+    materials = [m for m in materials if m.path not in found] + sorted(
+        found.values(), key=lambda m: m.path
+    )
+
+    def bound(b: BindingRecord | None) -> BindingRecord | None:
+        if b is not None and b.material is None and b.target in found:
+            return dataclasses.replace(b, material=b.target)
+        return b
+
+    fixed = []
+    for mesh in meshes:
+        binding = bound(mesh.binding)
+        subsets = tuple(_rebound(s, bound(s.binding)) for s in mesh.subsets)
+        if binding is not mesh.binding or subsets != mesh.subsets:
+            mat = binding.material if binding is not None else mesh.material
+            mesh = dataclasses.replace(mesh, binding=binding, material=mat, subsets=subsets)
+        fixed.append(mesh)
+    return record, fixed, materials
+
+
+def _rebound(subset: SubsetRecord, binding: BindingRecord | None) -> SubsetRecord:
+    if binding is subset.binding or binding is None:
+        return subset
+    return dataclasses.replace(subset, binding=binding, material=binding.material)
+
+
+def _names_document(diag: Diagnostic, doc: str, stage_dir: Path | None) -> bool:
+    """Whether a composition diagnostic is the "cannot determine file format" of `doc`."""
+    if diag.kind != "composition" or "Cannot determine file format" not in diag.message:
+        return False
+    names = {Path(doc).name}
+    if stage_dir is not None:
+        names.add(os.path.relpath(doc, stage_dir))
+    return any(f"@{n}@" in diag.message or f"@./{n}@" in diag.message for n in names)
+
+
 def scene_from_stage(opened: OpenedStage, time: float | None = None) -> Scene:
     """Extract every mesh, light, material and camera of an opened stage at `time`.
 
@@ -555,6 +665,7 @@ def scene_from_stage(opened: OpenedStage, time: float | None = None) -> Scene:
         meta=meta,
         diagnostics=opened.diagnostics + tuple(diags),
     )
+    record, meshes, materials = _mtlx_documents(stage, ctx, record, meshes, materials)
     return Scene(
         stage=record,
         time=time,

@@ -33,7 +33,8 @@ from usdlight.scene.model import (
     ShaderInput,
     ShaderNode,
 )
-from usdlight.scene.texture_map import TermTexture
+from usdlight.scene.mtlx import UDIM_TOKEN
+from usdlight.scene.texture_map import RGBA, TermTexture, TextureLookup
 
 RGB = tuple[float, float, float]
 Vec = tuple[float, ...]
@@ -59,8 +60,11 @@ MTLX_OPENPBR = "ND_open_pbr_surface_surfaceshader"
 MAYA_LAMBERT = "MayaND_lambert_surfaceshader"
 MAYA_PHONG = "MayaND_phong_surfaceshader"
 MAYA_BLINN = "MayaND_blinn_surfaceshader"
+MTLX_GLTF_PBR = "ND_gltf_pbr_surfaceshader"
 MAYA_SURFACES = (MAYA_LAMBERT, MAYA_PHONG, MAYA_BLINN)
-SUPPORTED_SURFACES = (PREVIEW_SURFACE, MTLX_PREVIEW, MTLX_STANDARD, MTLX_OPENPBR, *MAYA_SURFACES)
+SUPPORTED_SURFACES = (
+    PREVIEW_SURFACE, MTLX_PREVIEW, MTLX_STANDARD, MTLX_OPENPBR, MTLX_GLTF_PBR, *MAYA_SURFACES,
+)  # fmt: skip
 PASS_THROUGH: Mapping[str, tuple[str, str]] = {
     "MayaND_fileTexture_color4": ("inColor", "defaultColor"),
     "MayaND_fileTexture_color3": ("inColor", "defaultColor"),
@@ -68,6 +72,8 @@ PASS_THROUGH: Mapping[str, tuple[str, str]] = {
 }
 """Nodes whose output is one of their inputs for a mean (id -> (input, fallback input)):
 maya-usd's fileTexture wraps a MaterialX image with colour-management flags only."""
+EMPTY_ARC_MESSAGE = "Cannot determine file format"
+"""How Sdf words an arc to a file this USD has no format plugin for (composed as empty)."""
 _CONTEXT_ORDER = ("mtlx", "")
 """Render contexts tried first, in Storm's order; other contexts follow by name."""
 
@@ -131,6 +137,30 @@ OPENPBR_DEFAULTS: Mapping[str, Any] = {
     "thin_film_weight": 0.0,
 }
 """MaterialX 1.39 `ND_open_pbr_surface_surfaceshader` defaults of the inputs usdlight reads."""
+
+GLTF_PBR_DEFAULTS: Mapping[str, Any] = {
+    "base_color": (1.0, 1.0, 1.0),
+    "metallic": 1.0,
+    "roughness": 1.0,
+    "occlusion": 1.0,
+    "ior": 1.5,
+    "specular": 1.0,
+    "specular_color": (1.0, 1.0, 1.0),
+    "alpha": 1.0,
+    "alpha_mode": 0.0,
+    "alpha_cutoff": 0.5,
+    "emissive": (0.0, 0.0, 0.0),
+    "emissive_strength": 1.0,
+    "clearcoat": 0.0,
+    "transmission": 0.0,
+    "iridescence": 0.0,
+    "sheen_color": (0.0, 0.0, 0.0),
+    "thickness": 0.0,
+}
+"""MaterialX 1.39 `ND_gltf_pbr_surfaceshader` defaults of the inputs usdlight reads (glTF
+2.0's own defaults: a white, fully metallic, fully rough surface)."""
+GLTF_ALPHA_MODES = {0: "opaque", 1: "mask", 2: "blend"}
+"""glTF `alphaMode` as MaterialX's gltf_pbr encodes it (`alpha_mode` integer)."""
 
 MAYA_DEFAULTS: Mapping[str, Any] = {
     "color": (0.5, 0.5, 0.5),
@@ -201,6 +231,25 @@ RANGES: Mapping[str, Mapping[str, tuple[float, float]]] = {
         "emission_color": _NON_NEGATIVE,
         "geometry_opacity": _UNIT,
     },
+    "gltf_pbr": {
+        "base_color": _UNIT,
+        "metallic": _UNIT,
+        "roughness": _UNIT,
+        "occlusion": _UNIT,
+        "ior": (0.0, _INF),
+        "specular": _UNIT,
+        "specular_color": _NON_NEGATIVE,
+        "alpha": _UNIT,
+        "alpha_mode": (0.0, 2.0),
+        "alpha_cutoff": _UNIT,
+        "emissive": _UNIT,
+        "emissive_strength": _NON_NEGATIVE,
+        "clearcoat": _UNIT,
+        "transmission": _UNIT,
+        "iridescence": _UNIT,
+        "sheen_color": _UNIT,
+        "thickness": _NON_NEGATIVE,
+    },
 }
 """Valid ranges of the inputs each surface family reads. `ior` must be > 0 (the lower bound
 is exclusive for IOR inputs: F0 = ((n − 1)/(n + 1))² is undefined at n = −1 and meaningless
@@ -231,6 +280,8 @@ TextureReader = Callable[[str, str], "TextureSample | str"]
 ColorConverter = Callable[[RGB, str], RGB]
 """(rgb, its colour space name) -> rgb in the rendering space."""
 PrimvarLookup = Callable[[str], "PrimvarMean | None"]
+TexcoordLookup = Callable[[str], "Sequence[np.ndarray[Any, Any]]"]
+"""(primvar name) -> the (n, 2) values of that primvar on every bound mesh that has it."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -241,6 +292,7 @@ class MaterialEnv:
     to_rendering: ColorConverter
     rendering_space: str = "lin_rec709_scene"
     primvar: PrimvarLookup = lambda _name: None
+    texcoords: TexcoordLookup = lambda _name: ()
 
 
 # --- results -------------------------------------------------------------------------------
@@ -267,6 +319,10 @@ class TextureUse:
     mean: Vec | None = None
     """The value the node outputs on average (after scale/bias), or its fallback."""
     size: tuple[int, int] | None = None
+    tiles: tuple[int, ...] = ()
+    """The UDIM tiles read (a `<UDIM>` file); empty for a single file."""
+    missing_tiles: tuple[int, ...] = ()
+    """UDIM tiles the bound meshes' texture coordinates reach that have no file (MAT212)."""
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -575,6 +631,11 @@ class _Evaluator:
     feeding: str = ""
     varying: bool = False
     """Whether the value being evaluated comes from a texture or primvar (not a constant)."""
+    overrides: Mapping[str, Vec] = field(default_factory=dict)
+    """Texture node path -> the RGBA output to use instead of reading it (how a term's
+    dependence on one texture is measured: see `_term_textures`)."""
+    lookups: dict[str, TextureLookup] = field(default_factory=dict)
+    """Every texture node read, as a per-pixel lookup (texture coordinates, transform, wrap)."""
 
     def note(self, text: str) -> None:
         if text not in self.notes:
@@ -640,14 +701,20 @@ class _Evaluator:
             name = self.input_value(node, "varname", depth)
             fallback = _as_vec(self.input_value(node, "fallback", depth))
             return self.primvar(str(name) if name else "", fallback, _output_width(sid) or 1)
-        if sid == "UsdTransform2d":
+        if sid in ("UsdTransform2d", "ND_UsdTransform2d_vector2"):
             return self.input_value(node, "in", depth)
+        if sid.startswith("ND_UsdUVTexture"):  # MaterialX's UsdUVTexture, _23 included
+            return self.uv_texture(node, output, depth, mtlx=True)
+        if sid.startswith("ND_UsdPrimvarReader_"):
+            name = self.input_value(node, "varname", depth)
+            fallback = _as_vec(self.input_value(node, "fallback", depth))
+            return self.primvar(str(name) if name else "", fallback, _output_width(sid) or 1)
         if sid in PASS_THROUGH:
             through, default = PASS_THROUGH[sid]
             value = self.input_value(node, through, depth)
             return value if value is not None else self.input_value(node, default, depth)
         if sid.startswith("ND_"):
-            return self.mtlx_node(node, sid, depth)
+            return self.mtlx_node(node, sid, depth, output)
         self.note(
             f"{self.feeding or 'an input'} is connected to {sid or 'an untyped shader'} "
             f"({node.path}), which usdlight does not evaluate: its fallback is used"
@@ -667,9 +734,20 @@ class _Evaluator:
         return fit(fallback, width) if fallback is not None else (0.0,) * width
 
     def texture(
-        self, node: ShaderNode, asset: Any, space: str, fallback: Vec, scale: Vec, bias: Vec
+        self,
+        node: ShaderNode,
+        asset: Any,
+        space: str,
+        fallback: Vec,
+        scale: Vec,
+        bias: Vec,
+        lookup: TextureLookup | None = None,
     ) -> Vec:
         """A texture's mean RGBA (scale and bias applied to texels) or its fallback."""
+        override = self.overrides.get(node.path)
+        if override is not None:
+            self.varying = True
+            return override
         feeds = (self.feeding,) if self.feeding else ()
         previous = self.textures.get(node.path)
         if previous is not None:
@@ -692,9 +770,19 @@ class _Evaluator:
         if not authored:
             self.note(f"{self.feeding}: texture {node.path} has no file: fallback used")
         elif resolved is None:
-            use = replace(use, status="unresolved", error="does not resolve")
+            udim = UDIM_TOKEN in authored
+            error = "no tile of the <UDIM> pattern exists" if udim else "does not resolve"
+            use = replace(use, status="unresolved", error=error)
         else:
-            sample = self.env.read_texture(resolved, space)
+            tiles = asset.tiles if isinstance(asset, AssetValue) else ()
+            sample = self._sample(resolved, tiles, space)
+            if tiles:
+                primvar = lookup.primvar if lookup is not None else "st"
+                use = replace(
+                    use,
+                    tiles=tuple(t for t, _ in tiles),
+                    missing_tiles=_missing_tiles(tiles, self.env.texcoords(primvar or "st")),
+                )
             if isinstance(sample, str):
                 use = replace(use, status="unreadable", error=sample)
             else:
@@ -709,37 +797,80 @@ class _Evaluator:
                     size=(sample.width, sample.height),
                 )
                 self.varying = True
+                if lookup is not None:
+                    self.lookups[node.path] = replace(
+                        lookup, file=resolved, tiles=dict(tiles), fallback=_rgba(fallback)
+                    )
                 if self.feeding not in _IGNORED_INPUTS:
                     self.note(
                         f"{self.feeding}: texture @{authored}@ ({sample.width}x{sample.height}) "
                         "read as its mean"
                     )
+                if tiles and self.feeding not in _IGNORED_INPUTS:
+                    self.note(
+                        f"{self.feeding}: UDIM texture @{authored}@: the mean of its "
+                        f"{len(tiles)} tiles, each tile weighted equally (tile-count weighting)"
+                    )
         self.textures[node.path] = use
         return use.mean if use.mean is not None else fallback
 
-    def uv_texture(self, node: ShaderNode, output: str, depth: int) -> Vec | None:
+    def _sample(
+        self, resolved: str, tiles: tuple[tuple[int, str], ...], space: str
+    ) -> TextureSample | str:
+        """One file's sample, or the tile-count-weighted mean of a UDIM texture's tiles."""
+        if not tiles:
+            return self.env.read_texture(resolved, space)
+        samples: list[TextureSample] = []
+        for tile, path in tiles:
+            one = self.env.read_texture(path, space)
+            if isinstance(one, str):
+                return f"UDIM tile {tile}: {one}"
+            samples.append(one)
+        n = float(len(samples))
+        rgb: RGB = tuple(sum(x.mean_rgb[i] for x in samples) / n for i in range(3))  # type: ignore[assignment]
+        alphas = [x.mean_alpha for x in samples]
+        alpha = (
+            None
+            if all(a is None for a in alphas)
+            else sum(1.0 if a is None else a for a in alphas) / n
+        )
+        first = samples[0]
+        return TextureSample(rgb, alpha, first.width, first.height, first.format,
+                             first.color_space)  # fmt: skip
+
+    def uv_texture(
+        self, node: ShaderNode, output: str, depth: int, mtlx: bool = False
+    ) -> Vec | None:
         asset = self.input_value(node, "file", depth)
-        space = self.input_value(node, "sourceColorSpace", depth) or "auto"
+        if mtlx:  # MaterialX has no sourceColorSpace: the file input's colour space
+            file_input = node.inputs.get("file")
+            space: Any = (file_input.color_space if file_input else None) or "raw"
+        else:
+            space = self.input_value(node, "sourceColorSpace", depth) or "auto"
         fallback = self.number(node, "fallback", (0.0, 0.0, 0.0, 1.0), depth)
         scale = self.number(node, "scale", (1.0, 1.0, 1.0, 1.0), depth)
         bias = self.number(node, "bias", (0.0, 0.0, 0.0, 0.0), depth)
-        rgba = self.texture(node, asset, str(space), fallback, scale, bias)
+        lookup = self.lookup(node, "st", str(space), scale, bias, depth)
+        wrap_s = self.input_value(node, "wrapS", depth)
+        wrap_t = self.input_value(node, "wrapT", depth)
+        lookup = replace(
+            lookup,
+            wrap_s=_WRAPS.get(str(wrap_s), str(wrap_s)) if wrap_s else lookup.wrap_s,
+            wrap_t=_WRAPS.get(str(wrap_t), str(wrap_t)) if wrap_t else lookup.wrap_t,
+        )
+        rgba = self.texture(node, asset, str(space), fallback, scale, bias, lookup)
         if output == "rgb":
             return rgba[:3]
         if output in _SWIZZLE and output in "rgba":
             return (rgba[_SWIZZLE[output]],)
         return rgba
 
-    def mtlx_node(self, node: ShaderNode, sid: str, depth: int) -> Vec | None:
+    def mtlx_node(self, node: ShaderNode, sid: str, depth: int, output: str = "out") -> Vec | None:
         width = _output_width(sid) or 3
         kind = sid.split("_")[1] if "_" in sid else ""
-        if kind == "image" or kind == "tiledimage":
-            asset = self.input_value(node, "file", depth)
-            file_input = node.inputs.get("file")
-            space = (file_input.color_space if file_input else None) or "raw"
-            default = self.number(node, "default", (0.0,) * width, depth)
-            rgba = self.texture(node, asset, space, fit(default, 4), (1.0,) * 4, (0.0,) * 4)
-            return fit(rgba, width) if width != 4 else rgba
+        gltf = sid.startswith(("ND_gltf_image_", "ND_gltf_normalmap_", "ND_gltf_colorimage"))
+        if kind in ("image", "tiledimage") or gltf:
+            return self.mtlx_image(node, sid, width, depth, gltf, output)
         if kind == "geompropvalue":
             name = self.input_value(node, "geomprop", depth)
             fallback = _as_vec(self.input_value(node, "default", depth))
@@ -767,6 +898,90 @@ class _Evaluator:
             "usdlight does not evaluate: its fallback is used"
         )
         return None
+
+    def mtlx_image(
+        self, node: ShaderNode, sid: str, width: int, depth: int, gltf: bool, output: str
+    ) -> Vec | None:
+        """MaterialX image, tiledimage and glTF images (`gltf_image`: texel · factor;
+        `gltf_colorimage`: texel · color · geomcolor, alpha on `outa`)."""
+        asset = self.input_value(node, "file", depth)
+        file_input = node.inputs.get("file")
+        space = (file_input.color_space if file_input else None) or "raw"
+        colorimage = sid == "ND_gltf_colorimage"
+        if colorimage:
+            width = 4
+            color = self.number(node, "color", (1.0,) * 4, depth)
+            geom = self.number(node, "geomcolor", (1.0,) * 4, depth)
+            scale: Vec = tuple(a * b for a, b in zip(color, geom, strict=True))
+        elif gltf and "factor" in node.inputs:
+            scale = fit(self.number(node, "factor", (1.0,) * width, depth), 4)
+        else:
+            scale = (1.0,) * 4
+        default = fit(self.number(node, "default", (0.0,) * width, depth), 4)
+        if gltf:  # MaterialX's gltf_image graphs multiply the image node's result, default too
+            default = tuple(d * k for d, k in zip(default, scale, strict=True))
+        lookup = self.lookup(node, "texcoord", space, scale, (0.0,) * 4, depth)
+        u_mode = self.input_value(node, "uaddressmode", depth)
+        v_mode = self.input_value(node, "vaddressmode", depth)
+        lookup = replace(
+            lookup,
+            wrap_s=_WRAPS.get(str(u_mode), "repeat") if u_mode else "repeat",
+            wrap_t=_WRAPS.get(str(v_mode), "repeat") if v_mode else "repeat",
+            output="rgb" if width >= 3 else "r",
+        )
+        rgba = self.texture(node, asset, space, default, scale, (0.0,) * 4, lookup)
+        if colorimage:
+            return (rgba[3],) if output == "outa" else rgba[:3]
+        return fit(rgba, width) if width != 4 else rgba
+
+    def lookup(
+        self, node: ShaderNode, coord: str, space: str, scale: Vec, bias: Vec, depth: int
+    ) -> TextureLookup:
+        """The texture coordinates a texture node reads: the primvar reader (UsdPrimvarReader,
+        MaterialX geompropvalue / texcoord) and a UsdTransform2d between them."""
+        primvar: str | None = None
+        scale_st, rotation, translation = (1.0, 1.0), 0.0, (0.0, 0.0)
+        inp = node.inputs.get(coord)
+        conn = inp.connections[0] if inp is not None and inp.connections else None
+        for _ in range(_MAX_DEPTH):
+            if conn is None:
+                break
+            src = self.raw.nodes.get(conn.source)
+            if src is None:
+                break
+            if conn.kind == "input" or src.kind != "Shader":
+                nxt = src.inputs.get(conn.name) if conn.kind == "input" else None
+                outs = nxt.connections if nxt is not None else src.outputs.get(conn.name, ())
+                conn = outs[0] if outs else None
+                continue
+            sid = src.shader_id or ""
+            if sid in ("UsdTransform2d", "ND_UsdTransform2d_vector2"):
+                scale_st = _pair(self.number(src, "scale", (1.0, 1.0), depth))
+                rotation = self.number(src, "rotation", (0.0,), depth)[0]
+                translation = _pair(self.number(src, "translation", (0.0, 0.0), depth))
+                nxt = src.inputs.get("in")
+                conn = nxt.connections[0] if nxt is not None and nxt.connections else None
+                continue
+            if "PrimvarReader" in sid:
+                name = self.input_value(src, "varname", depth)
+                primvar = str(name) if isinstance(name, str) and name else None
+            elif "geompropvalue" in sid:
+                name = self.input_value(src, "geomprop", depth)
+                primvar = str(name) if isinstance(name, str) and name else None
+            elif sid.startswith("ND_texcoord_"):
+                primvar = "st"
+            break
+        return TextureLookup(
+            node=node.path,
+            file="",
+            primvar=primvar,
+            scale_st=scale_st,
+            rotation_deg=rotation,
+            translation_st=translation,
+            source_color_space=space,
+            scale=_rgba(scale),
+            bias=_rgba(bias),
+        )
 
     def mtlx_math(self, node: ShaderNode, kind: str, width: int, depth: int) -> Vec | None:
         names = ("bg", "fg", "mix") if kind == "mix" else ("in1", "in2")
@@ -849,6 +1064,50 @@ class _Evaluator:
         return bool(inp and inp.connections)
 
 
+_WRAPS: Mapping[str, str] = {
+    "periodic": "repeat",
+    "repeat": "repeat",
+    "mirror": "mirror",
+    "clamp": "clamp",
+    "constant": "black",
+    "black": "black",
+    "useMetadata": "useMetadata",
+}
+"""UsdUVTexture wrap tokens and MaterialX address modes -> TextureLookup's wrap tokens."""
+UDIM_COLUMNS = 10
+"""A UDIM row holds 10 tiles (1001-1010): u in [0, 10)."""
+
+
+def _pair(vec: Vec) -> tuple[float, float]:
+    v = fit(vec, 2)
+    return (v[0], v[1])
+
+
+def _rgba(vec: Vec) -> RGBA:
+    v = fit(vec, 4)
+    return (v[0], v[1], v[2], v[3])
+
+
+def _missing_tiles(
+    tiles: Sequence[tuple[int, str]], texcoords: Sequence[np.ndarray[Any, Any]]
+) -> tuple[int, ...]:
+    """UDIM tiles the texture coordinates reach that have no file.
+
+    A coordinate on a tile edge belongs to the tile below / left of it (`ceil(u) − 1`), so
+    the usual [0, 1] square is tile 1001 alone; coordinates outside u in [0, 10), v >= 0
+    address no tile and are ignored."""
+    used: set[int] = set()
+    for values in texcoords:
+        uv = np.asarray(values, dtype=np.float64).reshape(-1, 2)
+        uv = uv[np.isfinite(uv).all(axis=1)]
+        cells = np.maximum(np.ceil(uv) - 1.0, 0.0)
+        ok = (uv[:, 0] >= 0.0) & (uv[:, 0] < UDIM_COLUMNS) & (uv[:, 1] >= 0.0)
+        ids = 1001 + cells[ok, 0].astype(np.int64) + UDIM_COLUMNS * cells[ok, 1].astype(np.int64)
+        used.update(int(t) for t in np.unique(ids))
+    have = {t for t, _ in tiles}
+    return tuple(sorted(used - have))
+
+
 def _outside(name: str, vec: Vec, lo: float, hi: float) -> bool:
     if name in _EXCLUSIVE_LOW:
         return any(v <= lo or v > hi for v in vec)
@@ -928,6 +1187,41 @@ def _standard_to_preview(ev: _Evaluator, s: Mapping[str, Any]) -> PreviewInputs:
         clearcoat=clearcoat,
         opacity=_mean(s["opacity"]),
         ior=s["specular_IOR"],
+    )
+
+
+def _gltf_to_preview(ev: _Evaluator, node: ShaderNode, g: Mapping[str, Any]) -> PreviewInputs:
+    """MaterialX's glTF PBR (the metal-roughness model UsdPreviewSurface's metallic workflow
+    is): base_color, metallic, roughness, occlusion and ior map one to one; emissive ·
+    emissive_strength is the emission; alpha counts in `blend` and `mask` mode (mask: the
+    cutoff is the opacity threshold)."""
+    for name in ("transmission", "iridescence", "thickness"):
+        if g[name] > 0.0:
+            ev.note(f"{name} ignored: local illumination has no such lobe")
+    if any(c > 0.0 for c in g["sheen_color"]):
+        ev.note("sheen ignored: local illumination has no such lobe")
+    if g["specular"] != 1.0 or g["specular_color"] != (1.0, 1.0, 1.0):
+        ev.note("specular and specular_color (KHR_materials_specular) are not mapped")
+    if g["clearcoat"] > 0.0:
+        ev.note(f"clearcoat {g['clearcoat']:g} ignored: the model has one specular lobe")
+    mode = GLTF_ALPHA_MODES.get(round(g["alpha_mode"]), "opaque")
+    if mode == "opaque" and g["alpha"] < 1.0:
+        ev.note(f"alpha {g['alpha']:g} ignored: alpha_mode is opaque")
+    if ev.connected(node, "normal"):
+        ev.feeding = "normal"
+        ev.input_value(node, "normal")  # records the texture (MAT203, MAT207)
+        ev.feeding = ""
+        ev.note("normal map ignored: the model shades with the mesh normals")
+    return PreviewInputs(
+        diffuse_color=g["base_color"],
+        emissive_color=tuple(c * g["emissive_strength"] for c in g["emissive"]),
+        metallic=g["metallic"],
+        roughness=g["roughness"],
+        clearcoat=g["clearcoat"],
+        opacity=g["alpha"] if mode != "opaque" else 1.0,
+        opacity_threshold=g["alpha_cutoff"] if mode == "mask" else 0.0,
+        ior=g["ior"],
+        occlusion=g["occlusion"],
     )
 
 
@@ -1034,6 +1328,117 @@ def _follow_to_shader(raw: RawMaterial, conn: Connection, ev: _Evaluator) -> Sha
     return None
 
 
+def _surface_terms(
+    ev: _Evaluator, shader: ShaderNode, sid: str
+) -> tuple[PreviewInputs, PhongTerms]:
+    """A supported surface shader's UsdPreviewSurface inputs and Phong terms."""
+    if sid in MAYA_SURFACES:
+        terms = _maya_terms(ev, shader, sid)
+        return PreviewInputs(use_specular_workflow=True, opacity=terms.opacity), terms
+    if sid in (PREVIEW_SURFACE, MTLX_PREVIEW):
+        inputs = _preview_inputs(ev, shader)
+    elif sid == MTLX_STANDARD:
+        values = _mtlx_inputs(ev, shader, "standard_surface", STANDARD_SURFACE_DEFAULTS)
+        inputs = _standard_to_preview(ev, values)
+    elif sid == MTLX_GLTF_PBR:
+        inputs = _gltf_to_preview(
+            ev, shader, _mtlx_inputs(ev, shader, "gltf_pbr", GLTF_PBR_DEFAULTS)
+        )
+    else:
+        values = _mtlx_inputs(ev, shader, "open_pbr_surface", OPENPBR_DEFAULTS)
+        inputs = _standard_to_preview(ev, _openpbr_to_standard(ev, values))
+    return inputs, preview_to_phong(inputs)
+
+
+AFFINE_TOLERANCE = 1e-9
+"""How far a term may be from affine in a texture's output and still be called affine.
+The terms are O(1) sums and products of float64s, so an affine chain agrees to ~1e-15; a
+non-affine one (metallic inside F0, a product of two textures) misses by >= 1e-3 at the
+midpoint for any texture that actually changes the term."""
+_PER_PIXEL_TERMS = ("kd", "ks", "roughness")
+
+
+def _terms_at(
+    raw: RawMaterial, env: MaterialEnv, shader: ShaderNode, sid: str, overrides: Mapping[str, Vec]
+) -> dict[str, np.ndarray[Any, Any]]:
+    """kd, ks and roughness with some textures' outputs replaced (a throw-away evaluation)."""
+    ev = _Evaluator(raw, env, overrides=overrides)
+    inputs, terms = _surface_terms(ev, shader, sid)
+    out = {"kd": np.array(terms.kd, dtype=np.float64), "ks": np.array(terms.ks, dtype=np.float64)}
+    if sid not in MAYA_SURFACES:
+        out["roughness"] = np.full(3, inputs.roughness, dtype=np.float64)
+    return out
+
+
+def _term_textures(
+    raw: RawMaterial, env: MaterialEnv, shader: ShaderNode, sid: str, ev: _Evaluator
+) -> tuple[TermTexture, ...]:
+    """kd, ks and roughness as affine functions of the one texture that feeds each.
+
+    The translator is evaluated again with a texture's output replaced by 0, by each unit
+    channel and by 0.5 everywhere: the differences are the gains per channel, the value at 0
+    the offset, and the midpoint proves the map affine (to AFFINE_TOLERANCE). A term that
+    depends on two textures, on mixed channels, or non-affinely (e.g. kd on a textured
+    metallic, through F0) is left out and said in `approximations`."""
+    if not ev.lookups:
+        return ()
+    deps: dict[str, list[tuple[str, list[int], list[np.ndarray[Any, Any]], bool]]] = {}
+    for path in sorted(ev.lookups):
+        zero = _terms_at(raw, env, shader, sid, {path: (0.0,) * 4})
+        units = []
+        for c in range(4):
+            unit = tuple(1.0 if i == c else 0.0 for i in range(4))
+            units.append(_terms_at(raw, env, shader, sid, {path: unit}))
+        half = _terms_at(raw, env, shader, sid, {path: (0.5,) * 4})
+        for term in zero:
+            gains = [units[c][term] - zero[term] for c in range(4)]
+            channels = [c for c in range(4) if np.max(np.abs(gains[c])) > AFFINE_TOLERANCE]
+            if not channels:
+                continue
+            predicted = zero[term] + 0.5 * sum(gains)
+            affine = bool(np.max(np.abs(half[term] - predicted)) <= AFFINE_TOLERANCE)
+            deps.setdefault(term, []).append((path, channels, gains, affine))
+    out: list[TermTexture] = []
+    for term in _PER_PIXEL_TERMS:
+        found = deps.get(term, [])
+        if not found:
+            continue
+        if len(found) > 1:
+            names = ", ".join(p for p, *_ in found)
+            ev.note(f"{term} depends on {len(found)} textures ({names}): previews shade it "
+                    "with its mean")  # fmt: skip
+            continue
+        path, channels, gains, affine = found[0]
+        zero_value = _terms_at(raw, env, shader, sid, {path: (0.0,) * 4})[term]
+        diagonal = (
+            channels
+            and set(channels) <= {0, 1, 2}
+            and all(np.max(np.abs(np.delete(gains[c], c))) <= AFFINE_TOLERANCE for c in channels)
+        )
+        if not affine:
+            ev.note(f"{term} depends non-affinely on texture {path}: previews shade it with "
+                    "its mean")  # fmt: skip
+            continue
+        if len(channels) == 1:
+            output, gain = "rgba"[channels[0]], gains[channels[0]]
+        elif diagonal and term != "roughness":
+            output = "rgb"
+            gain = np.array([gains[c][c] if c in channels else 0.0 for c in range(3)])
+        else:
+            ev.note(f"{term} mixes channels of texture {path}: previews shade it with its mean")
+            continue
+        lookup = replace(ev.lookups[path], output=output)
+        out.append(
+            TermTexture(
+                term=term,
+                lookup=lookup,
+                offset=(float(zero_value[0]), float(zero_value[1]), float(zero_value[2])),
+                gain=(float(gain[0]), float(gain[1]), float(gain[2])),
+            )
+        )
+    return tuple(out)
+
+
 def normalize_material(raw: RawMaterial, env: MaterialEnv) -> MaterialNormalization:
     """One Material -> its Phong terms (MODEL.md §4) with every approximation named."""
     ev = _Evaluator(raw, env)
@@ -1062,19 +1467,8 @@ def normalize_material(raw: RawMaterial, env: MaterialEnv) -> MaterialNormalizat
         )
     sid = shader.shader_id or ""
     source = PREVIEW_SURFACE if sid == PREVIEW_SURFACE else "MaterialX"
-    if sid in MAYA_SURFACES:
-        terms = _maya_terms(ev, shader, sid)
-        inputs = PreviewInputs(use_specular_workflow=True, opacity=terms.opacity)
-    else:
-        if sid in (PREVIEW_SURFACE, MTLX_PREVIEW):
-            inputs = _preview_inputs(ev, shader)
-        elif sid == MTLX_STANDARD:
-            values = _mtlx_inputs(ev, shader, "standard_surface", STANDARD_SURFACE_DEFAULTS)
-            inputs = _standard_to_preview(ev, values)
-        else:
-            values = _mtlx_inputs(ev, shader, "open_pbr_surface", OPENPBR_DEFAULTS)
-            inputs = _standard_to_preview(ev, _openpbr_to_standard(ev, values))
-        terms = preview_to_phong(inputs)
+    inputs, terms = _surface_terms(ev, shader, sid)
+    term_textures = _term_textures(raw, env, shader, sid, ev)
     for u in unsupported:
         ev.note(f"{u.context or 'universal'} surface {u.shader_id} ignored for {sid}")
     if inputs.opacity_threshold > 0.0:
@@ -1097,6 +1491,7 @@ def normalize_material(raw: RawMaterial, env: MaterialEnv) -> MaterialNormalizat
         shader_id=sid,
         render_context=context,
         textures=tuple(ev.textures.values()),
+        term_textures=term_textures,
     )
     return MaterialNormalization(
         raw=raw,
@@ -1138,6 +1533,9 @@ class MeshShading:
     """Faces that get neither the mesh's usable material nor a subset's."""
     fallback: NormalizedMaterial | None
     """The displayColor / default entry (path = the mesh's path) for uncovered faces."""
+    explained: Mapping[str, str] = field(default_factory=dict)
+    """Mesh or subset path -> the prim of an arc this USD composes as empty (an unreadable
+    `.mtlx` document, STG004) that its unresolved binding points into: not a MAT208."""
 
     @property
     def path(self) -> str:
@@ -1175,12 +1573,28 @@ def _subset_face_mask(mesh: MeshRecord, subset_indices: Any) -> np.ndarray:
     return mask
 
 
+def _explained(
+    parts: Sequence[tuple[str, BindingRecord | None]], empty_arcs: Sequence[str]
+) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for prim, binding in parts:
+        target = binding.target if binding is not None and binding.material is None else None
+        for arc in empty_arcs if target else ():
+            if target == arc or (target or "").startswith(arc.rstrip("/") + "/"):
+                out[prim] = arc
+    return out
+
+
 def mesh_shading(
     mesh: MeshRecord,
     materials: Mapping[str, MaterialNormalization],
     to_rendering: ColorConverter,
+    empty_arcs: Sequence[str] = (),
 ) -> MeshShading:
-    """Resolve which material each face of `mesh` gets (CONTRACT.md `meshes[].material`)."""
+    """Resolve which material each face of `mesh` gets (CONTRACT.md `meshes[].material`).
+
+    `empty_arcs` are prims whose referenced file this USD cannot read (STG004): a binding
+    into one of them is `explained`, not unresolved."""
 
     def usable(path: str | None) -> str | None:
         norm = materials.get(path) if path else None
@@ -1207,6 +1621,9 @@ def mesh_shading(
         subsets=tuple(subsets),
         uncovered_faces=uncovered,
         fallback=fallback,
+        explained=_explained(
+            [(mesh.path, mesh.binding)] + [(s.path, s.binding) for s in mesh.subsets], empty_arcs
+        ),
     )
 
 
@@ -1270,9 +1687,20 @@ def normalize_scene_materials(
         def lookup(name: str, meshes: list[MeshRecord] = bound_meshes) -> PrimvarMean | None:
             return _merge_means([m.primvar_means[name] for m in meshes if name in m.primvar_means])
 
-        env = MaterialEnv(cached_read, to_rendering, rendering_space, lookup)
+        def texcoords(name: str, meshes: list[MeshRecord] = bound_meshes) -> list[Any]:
+            return [m.texcoords[name].values for m in meshes if name in m.texcoords]
+
+        env = MaterialEnv(cached_read, to_rendering, rendering_space, lookup, texcoords)
         materials[raw.path] = normalize_material(raw, env)
+    empty_arcs = sorted(
+        {
+            d.prim
+            for d in scene.stage.diagnostics
+            if d.kind == "composition" and d.prim and EMPTY_ARC_MESSAGE in d.message
+        }
+    )
     meshes = tuple(
-        mesh_shading(m, materials, to_rendering) for m in sorted(scene.meshes, key=lambda m: m.path)
+        mesh_shading(m, materials, to_rendering, empty_arcs)
+        for m in sorted(scene.meshes, key=lambda m: m.path)
     )
     return SceneMaterials(materials=materials, meshes=meshes)
