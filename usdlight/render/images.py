@@ -34,6 +34,7 @@ __all__ = [
     "DISPLAY",
     "EXPOSURE_EPSILON",
     "EXPOSURE_HIGHLIGHT_PERCENTILE",
+    "EXPOSURE_HIGHLIGHT_WHITE",
     "EXPOSURE_KEY",
     "EXPOSURE_RANGE_EV",
     "LUMINANCE_WEIGHTS",
@@ -74,8 +75,12 @@ geometric mean: clamped to a floor they would drag it towards the floor, an arbi
 number, and overexpose everything lit."""
 EXPOSURE_HIGHLIGHT_PERCENTILE: Final = 99.0
 """The automatic exposure is never brighter than the one that maps this percentile of the
-covered pixels' luminance to display white (1.0): at most 1 % of what is drawn clips, even
-when a few strong lights make the key's exposure burn the lit sides out."""
+covered pixels' luminance to `EXPOSURE_HIGHLIGHT_WHITE`: at most 1 % of what is drawn clips,
+even when a few strong lights make the key's exposure burn the lit sides out."""
+EXPOSURE_HIGHLIGHT_WHITE: Final = 0.8
+"""Where the highlight percentile lands (linear 0.8, sRGB code value 231): a little below
+white, so that a large evenly lit surface at the percentile (a Cornell box's back wall under
+a camera light) stays grey-white instead of clipping whole."""
 EXPOSURE_RANGE_EV: Final = (-50.0, 50.0)
 """The automatic exposure is clamped to this range of stops (2^±50 ≈ 1e±15, far inside
 float32; UsdLux clamps its own `inputs:exposure` to the same range, MODEL.md §3)."""
@@ -103,8 +108,9 @@ def auto_exposure(
     ``L_avg = exp(mean(ln Y))`` over the covered pixels whose luminance ``Y`` is at least
     `EXPOSURE_EPSILON` times the brightest covered one (the geometric mean, taken in
     float64 logs); ``EV = log2(EXPOSURE_KEY / L_avg)``, lowered to
-    ``log2(1 / Y_p)`` when that is smaller, ``Y_p`` the `EXPOSURE_HIGHLIGHT_PERCENTILE`
-    percentile of the same pixels' luminance, then clamped to `EXPOSURE_RANGE_EV`.
+    ``log2(EXPOSURE_HIGHLIGHT_WHITE / Y_p)`` when that is smaller, ``Y_p`` the
+    `EXPOSURE_HIGHLIGHT_PERCENTILE` percentile of the same pixels' luminance (numpy's linear
+    interpolation), then clamped to `EXPOSURE_RANGE_EV`.
     An image with no covered pixel, or black everywhere it is covered (no light, no
     emission, no ambient), gets 0 EV and a note saying why: nothing is divided by zero.
     """
@@ -122,7 +128,7 @@ def auto_exposure(
     log_average = float(np.exp(np.mean(np.log(used))))
     key_ev = math.log2(EXPOSURE_KEY / log_average)
     highlight = float(np.percentile(used, EXPOSURE_HIGHLIGHT_PERCENTILE))
-    ev = min(key_ev, -math.log2(highlight)) if highlight > 0.0 else key_ev
+    ev = min(key_ev, math.log2(EXPOSURE_HIGHLIGHT_WHITE / highlight))
     lo, hi = EXPOSURE_RANGE_EV
     return float(min(max(ev, lo), hi)), None
 

@@ -20,8 +20,8 @@ divide by ``2^usdlight:exposure`` for scene-linear radiance (`usdlight:pixel_val
 
 Empty images. When the image covers fewer than `EMPTY_COVERED_SHARE` of its pixels the result
 says why (`RenderResult.empty_reason`: no geometry, every mesh excluded or invisible,
-everything outside the view or the clipping range, or too small) and no agreement figure is
-printed as a success (`agreement` gives NaN for no common pixel).
+everything behind the camera, outside the view or the clipping range, or too small) and no
+agreement figure is printed as a success (`agreement` gives NaN for no common pixel).
 """
 
 from __future__ import annotations
@@ -134,6 +134,8 @@ def empty_reason(rs: Any, covered: int) -> str | None:
     cam = rs.camera
     depth = xyd[:, 2]
     in_depth = (depth >= cam.near) & (depth <= cam.far)
+    if not cam.orthographic and not bool((depth > 0.0).any()):
+        return f"everything is behind the camera (camera {cam.source})"
     if not bool(in_depth.any()):
         return (f"everything is outside the camera's clipping range [{cam.near:.4g}, "
                 f"{cam.far:.4g}] (depths {float(depth.min()):.4g} to "
@@ -235,10 +237,13 @@ def render_stage(
         )
     lobe: Any = specular
     rendered: dict[str, tuple[Any, Any, float]] = {}
+    ref_info: dict[str, Any] = {}
     covered_share = 0.0
     if "reference" in modes:
         start = _time.perf_counter()
-        image, covered, _ = render_reference(rs, specular=lobe, energy_normalized=energy_normalized)
+        image, covered, ref_info = render_reference(
+            rs, specular=lobe, energy_normalized=energy_normalized
+        )
         rendered["reference"] = (image, covered, _time.perf_counter() - start)
         covered_share = float(np.count_nonzero(covered)) / covered.size
     if exposure == "auto":
@@ -248,13 +253,17 @@ def render_stage(
         else:
             pw, ph = _probe_size(width, height)
             probe = dataclasses.replace(rs, width=pw, height=ph)
-            p_image, p_covered, _ = render_reference(
+            p_image, p_covered, ref_info = render_reference(
                 probe, specular=lobe, energy_normalized=energy_normalized
             )
             ev, note = auto_exposure(p_image, p_covered)
             covered_share = max(covered_share, float(np.count_nonzero(p_covered)) / p_covered.size)
             result.exposure_source = f"auto from a {pw}x{ph} reference"
         if note is not None:
+            back = int(ref_info.get("back_facing_pixels", 0))
+            if back and back == int(ref_info.get("covered_pixels", -1)):
+                note += (": every covered pixel sees the back of a surface, which local "
+                         "illumination leaves unlit (is the camera behind it?)")  # fmt: skip
             result.notes.append(note)
     else:
         ev = float(exposure)
