@@ -110,6 +110,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="CODES",
         help="only these of GEO301,GEO302,GEO303,GEO304,GEO311 (default: all)",
     )
+    fix.add_argument(
+        "--flip-orientation",
+        action="store_true",
+        help="flip `orientation` of meshes wound against their normals as a whole (GEO304 "
+        "likely_cause winding) instead of leaving them alone",
+    )
 
     ren = sub.add_parser("render", help="render previews and the exact reference of a stage")
     ren.add_argument("stage", metavar="STAGE")
@@ -285,7 +291,7 @@ def _cmd_fix(args: argparse.Namespace) -> int:
             raise UsageError(f"fix repairs {', '.join(FIXABLE)}; not {', '.join(unknown)}")
         codes = tuple(c for c in FIXABLE if c in wanted)
     try:
-        result = fix_stage(args.stage, args.output, args.time, codes)
+        result = fix_stage(args.stage, args.output, args.time, codes, args.flip_orientation)
     except StageOpenError as exc:
         raise UsageError(f"{exc.path}: cannot be opened as a USD stage: {exc.reason}") from None
     except FixError as exc:

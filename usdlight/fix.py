@@ -7,7 +7,13 @@ interpolation; indices of indexed normals are blocked, since the repaired values
 one per element. Opening the new layer composes the asset with the repairs; the source files
 stay byte-identical (every layer of the stage is read, none is saved).
 
-The repairs themselves are computed by `usdlight.scene.repair` (pure numpy). Time-sampled
+The repairs themselves are planned by `usdlight.scene.repair` (pure numpy), which checks
+every candidate again so that lint of the new layer never reports more than lint of the
+stage. A mesh wound against its normals (the winding or `orientation` is the likely fault,
+GEO304's `likely_cause`) keeps its normals; with `flip_orientation` the override authors
+`orientation` instead (plus the normals' other repairs, against the flipped winding). Gprims
+and skinned meshes are reported, not repaired (their normals come from the schema or the
+skinning). Time-sampled
 normals are repaired sample by sample, each against the mesh at that time (a deforming mesh's
 points included), and every sample is written, repaired or as authored (expanded when
 indexed): the strongest layer's samples replace the weaker layers' whole. Meshes inside
@@ -26,7 +32,7 @@ from pxr import Sdf, Usd, UsdGeom, Vt
 
 from usdlight.scene.extract import mesh_at, scene_from_stage
 from usdlight.scene.mesh_checks import check_mesh
-from usdlight.scene.repair import NormalsRepair, repair_normals
+from usdlight.scene.repair import NormalsRepair, RepairPlan, plan_repair
 from usdlight.stage import open_stage, trapped_diagnostics
 
 FIXABLE = ("GEO301", "GEO302", "GEO303", "GEO304", "GEO311")
@@ -64,9 +70,12 @@ class SampledRepair:
 @dataclass
 class FixResult:
     output: str
-    repaired: dict[str, NormalsRepair] = field(default_factory=dict)
+    repaired: dict[str, RepairPlan] = field(default_factory=dict)
+    """Mesh path -> what was authored over it (its codes and actions)."""
     skipped: dict[str, str] = field(default_factory=dict)
     """Mesh path -> why a mesh with a fixable finding was left alone."""
+    notes: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    """Mesh path -> what was deliberately left alone on it, and why (a winding fault)."""
     sampled: dict[str, tuple[float, ...]] = field(default_factory=dict)
     """Mesh path -> the time samples written, for repaired time-sampled normals."""
 
@@ -76,6 +85,8 @@ class FixResult:
             lines.append(f"  {path} [{', '.join(rep.codes)}]: {'; '.join(rep.actions)}")
         for path, why in sorted(self.skipped.items()):
             lines.append(f"  skipped {path}: {why}")
+        for path, notes in sorted(self.notes.items()):
+            lines.extend(f"  note {path}: {note}" for note in notes)
         return "\n".join(lines) + "\n"
 
 
@@ -89,9 +100,17 @@ def _layer_files(stage: Usd.Stage) -> set[Path]:
 
 
 def fix_stage(
-    stage_path: str, output: str, time: float | None = None, codes: tuple[str, ...] = FIXABLE
+    stage_path: str,
+    output: str,
+    time: float | None = None,
+    codes: tuple[str, ...] = FIXABLE,
+    flip_orientation: bool = False,
 ) -> FixResult:
     """Write the override layer `output` for `stage_path`; returns what was done.
+
+    With `flip_orientation`, a mesh whose whole surface is wound against its normals gets
+    its `orientation` flipped instead of keeping the GEO304 finding (only when GEO304 is
+    among `codes`).
 
     Raises FileNotFoundError for a missing stage, FixError when the output would overwrite
     one of the stage's layers or cannot be written, `StageOpenError` for an unreadable stage.
@@ -104,11 +123,14 @@ def fix_stage(
         raise FixError(f"--output {output}: the override must be a .usda, .usd or .usdc file")
     scene = scene_from_stage(opened, time)
     result = FixResult(output=output)
-    repairs: dict[str, NormalsRepair | SampledRepair] = {}
+    repairs: dict[str, RepairPlan | SampledRepair] = {}
+    flip = flip_orientation and "GEO304" in codes
     for mesh in scene.meshes:
+        if mesh.path in repairs or mesh.path in result.skipped:
+            continue  # drawn more than once (instances): one repair per prim
         prim = opened.stage.GetPrimAtPath(mesh.path)
-        attr = _normals_attr(prim)
-        made: NormalsRepair | SampledRepair | None
+        attr = _normals_attr(prim) if prim and prim.IsA(UsdGeom.Mesh) else None
+        made: RepairPlan | SampledRepair | None
         if attr and attr.ValueMightBeTimeVarying() and mesh.subdivision_scheme == "none":
             made, why = _sampled_repair(prim, attr, codes)
             if why is not None:
@@ -116,9 +138,10 @@ def fix_stage(
                 continue
         else:
             checks = check_mesh(mesh)
-            made = repair_normals(mesh, checks)
-            if made is not None and not set(made.codes) & set(codes):
-                made = None
+            plan = plan_repair(mesh, checks, flip)
+            if plan.notes and "GEO304" in codes:
+                result.notes[mesh.path] = plan.notes
+            made = plan if plan.changes and set(plan.codes) & set(codes) else None
             if made is None and (
                 mesh.normals is not None
                 and mesh.subdivision_scheme != "none"
@@ -127,18 +150,35 @@ def fix_stage(
                 result.skipped[mesh.path] = "a subdivision surface: renderers ignore its normals"
         if made is None:
             continue
-        if prim.IsInstanceProxy():
-            result.skipped[mesh.path] = "inside an instance: fix the prototype's source"
+        why_not = _cannot_author(prim, mesh)
+        if why_not is not None:
+            result.skipped[mesh.path] = why_not
+            result.notes.pop(mesh.path, None)
             continue
         repairs[mesh.path] = made
     _write(opened.stage, stage_path, target, repairs)
     for path, made in repairs.items():
         if isinstance(made, SampledRepair):
-            result.repaired[path] = made.repair
+            result.repaired[path] = RepairPlan(made.repair, None, made.repair.actions,
+                                               made.repair.codes)  # fmt: skip
             result.sampled[path] = tuple(sorted(made.samples))
         else:
             result.repaired[path] = made
     return result
+
+
+def _cannot_author(prim: Usd.Prim, mesh: object) -> str | None:
+    """Why an override cannot carry this mesh's repair, or None."""
+    source = getattr(mesh, "source_type", "Mesh")
+    if source != "Mesh":
+        return f"a {source} gprim: its normals come from its schema (fix its parameters)"
+    if not prim or not prim.IsA(UsdGeom.Mesh):
+        return "not a Mesh prim on the stage"
+    if prim.IsInstanceProxy() or prim.IsInPrototype():
+        return "inside an instance: fix the prototype's source"
+    if getattr(mesh, "skinning", None) is not None:
+        return "skinned by UsdSkel: fix the bind-pose normals in the source"
+    return None
 
 
 def _normals_attr(prim: Usd.Prim) -> Usd.Attribute:
@@ -166,7 +206,7 @@ def _sampled_repair(
         if n is None:
             return None, f"normals at time {t:g} cannot be read"
         indexed = indexed or n.indices is not None
-        rep = repair_normals(mesh, check_mesh(mesh))
+        rep = plan_repair(mesh, check_mesh(mesh)).normals
         if rep is not None and set(rep.codes) & set(codes):
             samples[float(t)] = rep.values
             interpolations.add(rep.interpolation)
@@ -193,7 +233,7 @@ def _write(
     stage: Usd.Stage,
     stage_path: str,
     target: Path,
-    repairs: dict[str, NormalsRepair | SampledRepair],
+    repairs: dict[str, RepairPlan | SampledRepair],
 ) -> None:
     root = stage.GetRootLayer()
     with trapped_diagnostics():
@@ -208,9 +248,20 @@ def _write(
         if root.defaultPrim:
             layer.defaultPrim = root.defaultPrim
         layer.comment = "usdlight fix: repaired normals over " + source.name
-        for path, rep in sorted(repairs.items()):
+        for path, made in sorted(repairs.items()):
             spec = Sdf.CreatePrimInLayer(layer, Sdf.Path(path))
             spec.specifier = Sdf.SpecifierOver
+            rep: NormalsRepair | SampledRepair | None
+            if isinstance(made, RepairPlan):
+                rep = made.normals
+                if made.orientation is not None:
+                    orientation = Sdf.AttributeSpec(spec, "orientation", Sdf.ValueTypeNames.Token,
+                                                    Sdf.VariabilityUniform)  # fmt: skip
+                    orientation.default = made.orientation
+            else:
+                rep = made
+            if rep is None:
+                continue
             normals = Sdf.AttributeSpec(spec, "primvars:normals", Sdf.ValueTypeNames.Normal3fArray)
             normals.SetInfo("interpolation", rep.interpolation)
             if isinstance(rep, SampledRepair):

@@ -163,6 +163,10 @@ class MeshChecks:
     normals_not_unit: Elements = field(default_factory=Elements)
     max_unit_error: float = 0.0
     flipped_faces: Elements = field(default_factory=Elements)
+    flip_causes: FlipCauses | None = None
+    """Why the flipped faces are flipped (set when there are some)."""
+    folded_slivers: Elements = field(default_factory=Elements)
+    """Slivers folded back over the judged faces around them (GEO315)."""
     smoothing_outliers: Elements = field(default_factory=Elements)
     """Face-vertices whose normal is far from its face's normal and from every standard
     average of the normals of the faces around its point."""
@@ -1212,6 +1216,20 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
         unused_points=Elements.of(unused),
         normals_type_error=type_error,
     )
+
+    def face_normal(faces: IntArray) -> FloatArray:
+        if geometric is not None:
+            return geometric[faces]
+        assert k is not None
+        assert columns is not None  # a fused pass: the same arithmetic on just these faces
+        some, _, _ = _uniform_face_normals(pts, columns[:, faces], k, faces.shape[0])
+        assert some is not None
+        return -some if left else some
+
+    thin = alive & ~sound
+    if bool(np.any(thin)):
+        checks = replace(checks, folded_slivers=Elements.of(
+            _folded_slivers(mesh, counts, safe_fvi, face_normal, alive, sound)))  # fmt: skip
     if normals is None:
         return checks
     facts, flipped, candidate = normals
@@ -1227,19 +1245,12 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
         return checks
     checks = replace(checks, flipped_faces=Elements.of(flipped))
     if checks.flipped_faces:  # a flipped face's corners are GEO304's, not GEO307's too
+        causes, _ = flip_causes(mesh, flipped, sound)
+        checks = replace(checks, flip_causes=causes)
         candidate &= ~np.repeat(flipped, np.maximum(counts, 0))
     if not bool(np.any(candidate)):
         return checks
     assert n is not None
-
-    def face_normal(faces: IntArray) -> FloatArray:
-        if geometric is not None:
-            return geometric[faces]
-        assert k is not None
-        assert columns is not None  # a fused pass: the same arithmetic on just these faces
-        some, _, _ = _uniform_face_normals(pts, columns[:, faces], k, faces.shape[0])
-        assert some is not None
-        return -some if left else some
 
     outliers, worst = _smoothing_outliers(
         mesh, counts, safe_fvi, pts, face_normal, sound, candidate, n.values.reshape(-1, 3)
@@ -1265,3 +1276,262 @@ def flipped_faces(mesh: MeshRecord) -> BoolArray:
         np.negative(geometric, out=geometric)
     _, flipped, _ = _normals_pass(mesh, counts, fvi, k, geometric, sound, True)
     return flipped if flipped is not None else none
+
+
+def flipped_by_cause(mesh: MeshRecord) -> tuple[BoolArray, BoolArray, FlipCauses]:
+    """(every face GEO304 counts as flipped, those whose winding is the likely fault, the
+    causes), as `check_mesh` judges them (see `flip_causes`)."""
+    flipped = flipped_faces(mesh)
+    if not bool(np.any(flipped)):
+        return flipped, flipped.copy(), FlipCauses()
+    counts, fvi = mesh.face_vertex_counts, mesh.face_vertex_indices
+    k = _uniform_size(counts)
+    columns = fvi.reshape(mesh.n_faces, k).T if k is not None else None
+    _, _, sound = _face_normals(np.asarray(mesh.points).reshape(-1, 3), counts, fvi, k, columns)
+    causes, winding = flip_causes(mesh, flipped, sound)
+    return flipped, winding, causes
+
+
+# --- flipped faces: the normals' fault or the winding's ---------------------------------
+
+
+WINDING_SHARE: Final = 0.8
+"""A shell (faces joined by consistently wound edges) whose normals oppose its winding on at
+least this share of its judged faces is consistently reversed: faces are judged one by one,
+so normals broken face by face (hand edits, a bad merge) almost never reach it, while a
+reversed winding or a wrong `orientation` gives 100 % less the faces whose normals are
+broken too. The same share of the whole mesh's judged faces in such shells makes
+`orientation` the likely fault (flipping it fixes at least this share)."""
+
+WINDING_MIN_SHELL_FACES: Final = 2
+"""An open shell separated from the rest of the mesh only by boundaries needs at least this
+many judged faces for its reversal to count as a winding fault: one face whose normal
+opposes its winding shows no consistency (in a triangle soup every face is a shell)."""
+
+CLOSED_VOLUME_REL: Final = 1e-6
+"""A closed shell's signed volume decides which side is outside only when |volume| is at
+least this times area^1.5 (a sphere's ratio is 0.094): below it the shell is flat (a
+doubled sheet) and has no inside; it is then judged as an open shell."""
+
+
+@dataclass(frozen=True, slots=True)
+class FlipCauses:
+    """Why a mesh's flipped faces (GEO304) are flipped, shell by shell."""
+
+    flipped: int = 0
+    """Flipped faces (GEO304's count)."""
+    judged: int = 0
+    """Faces judged (with an area, not slivers)."""
+    winding: int = 0
+    """Flipped faces in shells whose winding, not whose normals, is the likely fault."""
+    shells: int = 0
+    """Shells of the mesh (faces joined across consistently wound manifold edges)."""
+    reversed_shells: int = 0
+    """Shells consistently against their normals because of their winding."""
+    whole_mesh: bool = False
+    """The winding-fault shells hold at least WINDING_SHARE of the judged faces: flipping
+    `orientation` is the repair."""
+
+    @property
+    def likely_cause(self) -> str:
+        """`normals`, `winding` (every flipped face) or `mixed`."""
+        if self.winding == 0:
+            return "normals"
+        return "winding" if self.winding == self.flipped else "mixed"
+
+
+def _face_links(
+    counts: IntArray, fvi: IntArray, n_points: int
+) -> tuple[IntArray, IntArray, BoolArray, BoolArray]:
+    """(face a, face b) of every manifold edge both faces wind consistently; faces with an
+    edge that is not such a pair (open, non-manifold, or same-direction); faces with a
+    same-direction edge (a winding seam). For a mesh with valid topology."""
+    n_faces = counts.shape[0]
+    fid = np.repeat(np.arange(n_faces, dtype=np.int64), counts)
+    a = fvi.astype(np.int64)
+    b = a[_next_corners(counts, np.int64)]
+    key = np.minimum(a, b) * np.int64(max(n_points, 1)) + np.maximum(a, b)
+    order = np.argsort(key, kind="stable")
+    ks = key[order]
+    m = ks.shape[0]
+    start = np.ones(m, dtype=np.bool_)
+    start[1:] = ks[1:] != ks[:-1]
+    run = np.cumsum(start) - 1
+    length = np.bincount(run)[run] if m else np.zeros(0, dtype=np.int64)
+    first = np.flatnonzero(start & (length == 2))
+    h1, h2 = order[first], order[first + 1]
+    real = a[h1] != b[h1]
+    forward = a < b
+    consistent = real & (forward[h1] != forward[h2])
+    paired = np.zeros(m, dtype=np.bool_)
+    paired[h1[consistent]] = True
+    paired[h2[consistent]] = True
+    open_face = np.zeros(n_faces, dtype=np.bool_)
+    open_face[fid[~paired]] = True
+    seam = real & ~consistent
+    seam_face = np.zeros(n_faces, dtype=np.bool_)
+    seam_face[fid[h1[seam]]] = True
+    seam_face[fid[h2[seam]]] = True
+    return fid[h1[consistent]], fid[h2[consistent]], open_face, seam_face
+
+
+def shells_of(n_faces: int, fa: IntArray, fb: IntArray) -> IntArray:
+    """A shell label per face (0..n-1, in order of each shell's first face) for the graph of
+    faces joined by the pairs (fa, fb): hooking and pointer jumping, vectorized."""
+    parent = np.arange(n_faces, dtype=np.int64)
+    while fa.size:
+        pa, pb = parent[fa], parent[fb]
+        lo, hi = np.minimum(pa, pb), np.maximum(pa, pb)
+        differ = lo != hi
+        if not bool(np.any(differ)):
+            break
+        np.minimum.at(parent, hi[differ], lo[differ])
+        while True:
+            jumped = parent[parent]
+            if bool(np.array_equal(jumped, parent)):
+                break
+            parent = jumped
+    _, labels = np.unique(parent, return_inverse=True)
+    return np.asarray(labels, dtype=np.int64).reshape(-1)
+
+
+def _shell_volumes(
+    pts: FloatArray, counts: IntArray, fvi: IntArray, shell: IntArray, n_shells: int
+) -> tuple[FloatArray, FloatArray]:
+    """Signed volume (right-handed winding) and area of every shell, by fans of triangles
+    from each face's first corner, relative to each shell's mean point (precision)."""
+    fid = np.repeat(np.arange(counts.shape[0], dtype=np.int64), counts)
+    p = np.asarray(pts, dtype=np.float64)[fvi]
+    corner_shell = shell[fid]
+    weight = np.bincount(corner_shell, minlength=n_shells).astype(np.float64)
+    centre = np.stack([np.bincount(corner_shell, weights=p[:, j], minlength=n_shells)
+                       for j in range(3)], axis=1) / np.maximum(weight, 1.0)[:, None]  # fmt: skip
+    p -= centre[corner_shell]
+    starts = np.zeros(counts.shape[0], dtype=np.int64)
+    starts[1:] = np.cumsum(counts)[:-1]
+    nxt = _next_corners(counts, np.int64)
+    origin = p[starts[fid]]
+    cross = np.cross(p - origin, p[nxt] - origin)
+    volume = np.einsum("ij,ij->i", origin, cross) / 6.0
+    area = 0.5 * np.sqrt(np.einsum("ij,ij->i", cross, cross))
+    volumes = np.bincount(corner_shell, weights=volume, minlength=n_shells)
+    areas = np.bincount(corner_shell, weights=area, minlength=n_shells)
+    return np.asarray(volumes, dtype=np.float64), np.asarray(areas, dtype=np.float64)
+
+
+def flip_causes(
+    mesh: MeshRecord, flipped: BoolArray, judged: BoolArray
+) -> tuple[FlipCauses, BoolArray]:
+    """The causes of the `flipped` faces (among the `judged` ones) and the mask of those in
+    winding-fault shells. A shell is consistently reversed when at least WINDING_SHARE of its
+    judged faces are flipped; its winding (not its normals) is the likely fault when:
+
+    * it is closed and its signed volume with `orientation` is negative (the winding points
+      inwards; a positive one means the normals point inwards and are the fault), or
+    * it is open (or flat) and meets the rest of the mesh at same-direction edges, or has at
+      least WINDING_MIN_SHELL_FACES judged faces, or the whole mesh is reversed.
+
+    For a mesh with valid topology; only computed when some face is flipped."""
+    counts = np.asarray(mesh.face_vertex_counts, dtype=np.int64)
+    fvi = np.asarray(mesh.face_vertex_indices, dtype=np.int64)
+    n_faces = counts.shape[0]
+    none = np.zeros(n_faces, dtype=np.bool_)
+    n_flipped, n_judged = int(np.count_nonzero(flipped)), int(np.count_nonzero(judged))
+    if n_flipped == 0:
+        return FlipCauses(0, n_judged), none
+    fa, fb, open_face, seam_face = _face_links(counts, fvi, mesh.n_points)
+    shell = shells_of(n_faces, fa, fb)
+    n_shells = int(shell.max()) + 1 if n_faces else 0
+    judged_in = np.bincount(shell, weights=judged, minlength=n_shells)
+    flipped_in = np.bincount(shell, weights=flipped & judged, minlength=n_shells)
+    reversed_ = (judged_in > 0) & (flipped_in >= WINDING_SHARE * judged_in)
+    whole = n_flipped >= WINDING_SHARE * max(n_judged, 1)
+    is_open = np.bincount(shell, weights=open_face, minlength=n_shells) > 0
+    seamed = np.bincount(shell, weights=seam_face, minlength=n_shells) > 0
+    winding = reversed_ & (seamed | (judged_in >= WINDING_MIN_SHELL_FACES) | whole)
+    closed = reversed_ & ~is_open
+    if bool(np.any(closed)):
+        with np.errstate(all="ignore"):
+            volume, area = _shell_volumes(mesh.points, counts, fvi, shell, n_shells)
+        if mesh.orientation == "leftHanded":
+            volume = -volume
+        solid = closed & (np.abs(volume) >= CLOSED_VOLUME_REL * area**1.5) & (area > 0)
+        winding = np.where(solid, volume < 0, winding)
+    mask = flipped & winding[shell]
+    in_winding = int(np.count_nonzero(judged & winding[shell]))
+    causes = FlipCauses(
+        flipped=n_flipped,
+        judged=n_judged,
+        winding=int(np.count_nonzero(mask)),
+        shells=n_shells,
+        reversed_shells=int(np.count_nonzero(winding)),
+        whole_mesh=in_winding >= WINDING_SHARE * max(n_judged, 1) and in_winding > 0,
+    )
+    return causes, mask
+
+
+# --- folded slivers ----------------------------------------------------------------------
+
+
+FOLDED_SLIVER_COS: Final = 0.0
+"""GEO315: a sliver (a face thinner than SLIVER_REL) is folded when its winding's normal
+makes more than 90° with the sum of the normals of the judged faces around its corners: it
+lies back over its neighbours, and its normal (anything a renderer or a repair derives from
+it) points into the surface."""
+
+
+def _folded_slivers(
+    mesh: MeshRecord,
+    counts: IntArray,
+    fvi: IntArray,
+    face_normal: Callable[[IntArray], FloatArray],
+    alive: BoolArray,
+    sound: BoolArray,
+) -> BoolArray:
+    """The slivers (alive, not sound) folded back over the judged faces around them.
+    `face_normal(faces)` gives oriented unit normals. Reads only the corners at the
+    slivers' points."""
+    thin = np.flatnonzero(alive & ~sound)
+    out = np.zeros(counts.shape[0], dtype=np.bool_)
+    if thin.size == 0:
+        return out
+    c = np.maximum(counts, 0)
+    starts = np.zeros(counts.shape[0], dtype=np.int64)
+    if counts.shape[0] > 1:
+        starts[1:] = np.cumsum(c)[:-1]
+    sizes = c[thin]
+    owner = np.repeat(np.arange(thin.shape[0], dtype=np.int64), sizes)
+    offset = np.arange(owner.shape[0], dtype=np.int64) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+    thin_corners = starts[thin][owner] + offset
+    n_points = mesh.n_points
+    at = np.zeros(max(n_points, 1), dtype=np.bool_)
+    at[fvi[thin_corners]] = True
+    near = np.flatnonzero(at[fvi])
+    face = np.searchsorted(starts, near, side="right") - 1
+    keep = sound[face]
+    near, face = near[keep], face[keep]
+    g = face_normal(face).astype(np.float64) if face.size else np.zeros((0, 3))
+    point = fvi[near].astype(np.int64)
+    around = np.stack([np.bincount(point, weights=g[:, j], minlength=n_points)
+                       for j in range(3)], axis=1)  # fmt: skip
+    summed = np.zeros((thin.shape[0], 3), dtype=np.float64)
+    np.add.at(summed, owner, around[fvi[thin_corners]])
+    own = face_normal(thin).astype(np.float64)
+    length = np.sqrt(np.einsum("ij,ij->i", summed, summed))
+    with np.errstate(all="ignore"):
+        cos = np.einsum("ij,ij->i", summed, own) / np.where(length > 0, length, 1.0)
+    out[thin[(length > 0) & (cos < FOLDED_SLIVER_COS)]] = True
+    return out
+
+
+def face_soundness(mesh: MeshRecord) -> tuple[BoolArray, BoolArray]:
+    """(faces with an area, faces judged: with an area and not slivers), as `check_mesh`
+    tells them, for a mesh with valid topology."""
+    counts, fvi = mesh.face_vertex_counts, mesh.face_vertex_indices
+    k = _uniform_size(counts)
+    columns = fvi.reshape(mesh.n_faces, k).T if k is not None else None
+    pts = np.asarray(mesh.points).reshape(-1, 3)
+    if pts.shape[0] == 0:
+        pts = np.zeros((1, 3), dtype=np.float64)
+    _, alive, sound = _face_normals(pts, counts, fvi, k, columns)
+    return alive, sound
