@@ -215,7 +215,10 @@ def clean_minimal_triangle(out: Path) -> None:
 def _simple_world(stage: Usd.Stage) -> None:
     """/World with one cube, so that a stage is otherwise unremarkable."""
     _world(stage)
-    UsdGeom.Cube.Define(stage, "/World/Box").CreateSizeAttr(1.0)
+    box = UsdGeom.Cube.Define(stage, "/World/Box")
+    box.CreateSizeAttr(1.0)
+    # a gprim is a mesh to lint (MAT201 without a colour): give it one
+    box.CreateDisplayColorAttr(Vt.Vec3fArray([Gf.Vec3f(0.5, 0.5, 0.5)]))
 
 
 def stg_bad_empty(out: Path) -> None:
@@ -864,7 +867,236 @@ GEO_GENERATORS = (
 
 # --------------------------------------------------------------------------- geometry sources: gprims, point instancers, native instances, skinned meshes (prod/)
 
-SOURCE_GENERATORS: tuple[Callable[[Path], None], ...] = ()
+
+def _src_stage(out: Path, rel: str) -> Usd.Stage:
+    stage = _new_stage(out / rel)
+    _set_metadata(stage)
+    _world(stage)
+    return stage
+
+
+def _gprim_extent(prim: UsdGeom.Gprim) -> None:
+    """Author the extent UsdGeom computes for the gprim's parameters."""
+    extent = UsdGeom.Boundable.ComputeExtentFromPlugins(prim, Usd.TimeCode.Default())
+    prim.CreateExtentAttr(extent)
+
+
+def _display_color(prim: UsdGeom.Gprim, rgb: tuple[float, float, float]) -> None:
+    prim.CreateDisplayColorAttr(Vt.Vec3fArray([Gf.Vec3f(*rgb)]))
+
+
+def clean_gprims(out: Path) -> None:
+    """Every UsdGeom gprim in a row along x (several axes), each with a bound material or a
+    displayColor and the extent its schema gives: zero findings."""
+    stage = _src_stage(out, "clean/gprims.usda")
+    clay = _preview_material(stage, "/World/Looks/Clay", (0.6, 0.45, 0.3))
+    teal = _preview_material(stage, "/World/Looks/Teal", (0.1, 0.5, 0.5))
+    items: list[tuple[str, str, dict[str, object]]] = [
+        ("Sphere", "Ball", {"radius": 0.8}),
+        ("Cube", "Box", {"size": 1.4}),
+        ("Cylinder", "Drum", {"radius": 0.6, "height": 1.5, "axis": "Y"}),
+        ("Cone", "Spike", {"radius": 0.7, "height": 1.6, "axis": "Y"}),
+        ("Capsule", "Pill", {"radius": 0.4, "height": 0.8, "axis": "X"}),
+        ("Plane", "Tile", {"width": 1.2, "length": 1.6, "axis": "Z"}),
+        ("Cylinder_1", "Vase", {"radiusTop": 0.3, "radiusBottom": 0.7, "height": 1.4,
+                                "axis": "Y"}),
+        ("Capsule_1", "Drop", {"radiusTop": 0.2, "radiusBottom": 0.5, "height": 0.8,
+                               "axis": "Y"}),
+    ]  # fmt: skip
+    for k, (type_name, name, params) in enumerate(items):
+        prim = getattr(UsdGeom, type_name).Define(stage, f"/World/Geo/{name}")
+        for attr, value in params.items():
+            prim.GetPrim().GetAttribute(attr).Set(value)
+        UsdGeom.Xformable(prim).AddTranslateOp().Set(Gf.Vec3d(2.0 * k - 7.0, 0.0, 0.0))
+        _gprim_extent(prim)
+        if k % 3 == 0:
+            _bind(prim.GetPrim(), clay)
+        elif k % 3 == 1:
+            _bind(prim.GetPrim(), teal)
+        else:
+            _display_color(prim, (0.7, 0.7, 0.2))
+    _save(stage)
+
+
+def _pawn_prototype(stage: Usd.Stage, path: str) -> Usd.Prim:
+    """A pawn 1 unit tall standing on y = 0: a Cylinder_1 body and a Sphere head."""
+    root = UsdGeom.Xform.Define(stage, path)
+    body = UsdGeom.Cylinder_1.Define(stage, f"{path}/Body")
+    body.CreateRadiusBottomAttr(0.3)
+    body.CreateRadiusTopAttr(0.12)
+    body.CreateHeightAttr(0.7)
+    body.CreateAxisAttr(UsdGeom.Tokens.y)
+    UsdGeom.Xformable(body).AddTranslateOp().Set(Gf.Vec3d(0.0, 0.35, 0.0))
+    head = UsdGeom.Sphere.Define(stage, f"{path}/Head")
+    head.CreateRadiusAttr(0.18)
+    UsdGeom.Xformable(head).AddTranslateOp().Set(Gf.Vec3d(0.0, 0.82, 0.0))
+    for gprim in (body, head):
+        _gprim_extent(gprim)
+    return root.GetPrim()
+
+
+CHESS_ROWS = (-2.5, 2.5)
+"""The z of the white (first) and black (second) pawn rows; files run x = -3.5 ... 3.5."""
+
+
+def clean_chess_instancers(out: Path) -> None:
+    """Two PointInstancers of 8 pawns each (one pawn hidden by invisibleIds), with
+    orientations and scales, on a board, seen from straight above: zero findings."""
+    stage = _src_stage(out, "clean/chess_instancers.usda")
+    white = _preview_material(stage, "/World/Looks/White", (0.8, 0.8, 0.75))
+    black = _preview_material(stage, "/World/Looks/Black", (0.05, 0.05, 0.06))
+    board = _preview_material(stage, "/World/Looks/Board", (0.4, 0.25, 0.1))
+    table = UsdGeom.Cube.Define(stage, "/World/Board")
+    table.CreateSizeAttr(1.0)
+    UsdGeom.Xformable(table).AddTranslateOp().Set(Gf.Vec3d(0.0, -0.05, 0.0))
+    UsdGeom.Xformable(table).AddScaleOp().Set(Gf.Vec3f(8.0, 0.1, 8.0))
+    _gprim_extent(table)
+    _bind(table.GetPrim(), board)
+    for row, (name, material) in enumerate((("WhitePawns", white), ("BlackPawns", black))):
+        pi = UsdGeom.PointInstancer.Define(stage, f"/World/{name}")
+        proto = _pawn_prototype(stage, f"/World/{name}/Prototypes/Pawn")
+        _bind(proto, material)
+        pi.CreatePrototypesRel().SetTargets([proto.GetPath()])
+        pi.CreateProtoIndicesAttr(Vt.IntArray([0] * 8))
+        z = CHESS_ROWS[row]
+        pi.CreatePositionsAttr(Vt.Vec3fArray([Gf.Vec3f(x - 3.5, 0.0, z) for x in range(8)]))
+        turn = [Gf.Rotation(Gf.Vec3d(0, 1, 0), 45.0 * x).GetQuat() for x in range(8)]
+        pi.CreateOrientationsAttr(Vt.QuathArray([Gf.Quath(q) for q in turn]))
+        pi.CreateScalesAttr(Vt.Vec3fArray([Gf.Vec3f(1.0 + 0.05 * x) for x in range(8)]))
+        if row == 1:
+            pi.CreateInvisibleIdsAttr(Vt.Int64Array([5]))
+    cam = UsdGeom.Camera.Define(stage, "/World/TopCamera")
+    cam.CreateFocalLengthAttr(35.0)
+    cam.CreateHorizontalApertureAttr(36.0)
+    cam.CreateVerticalApertureAttr(36.0)
+    cam.CreateClippingRangeAttr(Gf.Vec2f(1.0, 100.0))
+    xf = UsdGeom.Xformable(cam)
+    xf.AddTranslateOp().Set(Gf.Vec3d(0.0, 12.0, 0.0))
+    xf.AddRotateXOp().Set(-90.0)
+    _save(stage)
+
+
+def clean_native_instances(out: Path) -> None:
+    """Four instanceable references to one stool prototype (a cube mesh), two bound to a red
+    and two to a blue material from outside the prototype: zero findings."""
+    stage = _src_stage(out, "clean/native_instances.usda")
+    red = _preview_material(stage, "/World/Looks/Red", (0.7, 0.1, 0.1))
+    blue = _preview_material(stage, "/World/Looks/Blue", (0.1, 0.1, 0.7))
+    stage.CreateClassPrim("/World/_Stool")
+    _cube_mesh(stage, "/World/_Stool/Seat")
+    for k in range(4):
+        prim = stage.DefinePrim(f"/World/Stool_{k}", "Xform")
+        prim.GetReferences().AddInternalReference("/World/_Stool")
+        prim.SetInstanceable(True)
+        UsdGeom.Xformable(prim).AddTranslateOp().Set(Gf.Vec3d(1.5 * k - 2.25, 0.0, 0.0))
+        _bind(prim, red if k < 2 else blue)
+    _save(stage)
+
+
+SKIN_BEND_DEG = 60.0
+"""The rotation of the skinned strip's upper joint about +x at time 10 (0 at time 0)."""
+
+
+def clean_skinned(out: Path) -> None:
+    """A strip of 4 quads (x in [-0.5, 0.5], y in [0, 4], facing +z, vertex normals) bound to
+    a two-joint skeleton whose upper joint (at y = 2) turns 60 degrees about +x between
+    times 0 and 10; the middle row is weighted half to each joint: zero findings."""
+    from pxr import UsdSkel
+
+    stage = _src_stage(out, "clean/skinned.usda")
+    stage.SetStartTimeCode(0.0)
+    stage.SetEndTimeCode(10.0)
+    root = UsdSkel.Root.Define(stage, "/World/Character")
+    skel = UsdSkel.Skeleton.Define(stage, "/World/Character/Skel")
+    joints = ["Hip", "Hip/Spine"]
+    skel.CreateJointsAttr(joints)
+    bind = [Gf.Matrix4d(1.0), Gf.Matrix4d(1.0).SetTranslate(Gf.Vec3d(0.0, 2.0, 0.0))]
+    skel.CreateBindTransformsAttr(Vt.Matrix4dArray(bind))
+    skel.CreateRestTransformsAttr(Vt.Matrix4dArray(bind))
+    anim = UsdSkel.Animation.Define(stage, "/World/Character/Skel/Bend")
+    anim.CreateJointsAttr(joints)
+    anim.CreateTranslationsAttr(Vt.Vec3fArray([Gf.Vec3f(0.0), Gf.Vec3f(0.0, 2.0, 0.0)]))
+    anim.CreateScalesAttr(Vt.Vec3hArray([Gf.Vec3h(1.0)] * 2))
+    rotations = anim.CreateRotationsAttr()
+    rotations.Set(Vt.QuatfArray([Gf.Quatf(1.0)] * 2), 0.0)
+    bent = Gf.Quatf(Gf.Rotation(Gf.Vec3d(1, 0, 0), SKIN_BEND_DEG).GetQuat())
+    rotations.Set(Vt.QuatfArray([Gf.Quatf(1.0), bent]), 10.0)
+    UsdSkel.BindingAPI.Apply(skel.GetPrim()).CreateAnimationSourceRel().SetTargets(
+        [anim.GetPath()]
+    )
+    points = [(x, float(y), 0.0) for y in range(5) for x in (-0.5, 0.5)]
+    indices = [i for r in range(4) for i in (2 * r, 2 * r + 1, 2 * r + 3, 2 * r + 2)]
+    mesh = _geo_mesh(stage, "/World/Character/Strip", points, [4] * 4, indices,
+                     [(0.0, 0.0, 1.0)] * len(points), "vertex")  # fmt: skip
+    binding = UsdSkel.BindingAPI.Apply(mesh.GetPrim())
+    binding.CreateSkeletonRel().SetTargets([skel.GetPath()])
+    # two influences per point: rows 0-1 the hip, row 2 half and half, rows 3-4 the spine
+    weights = {0: (1.0, 0.0), 1: (1.0, 0.0), 2: (0.5, 0.5), 3: (0.0, 1.0), 4: (0.0, 1.0)}
+    binding.CreateJointIndicesPrimvar(False, 2).Set(Vt.IntArray([0, 1] * len(points)))
+    binding.CreateJointWeightsPrimvar(False, 2).Set(
+        Vt.FloatArray([w for p in points for w in weights[int(p[1])]])
+    )
+    binding.CreateGeomBindTransformAttr(Gf.Matrix4d(1.0))
+    del root
+    _save(stage)
+
+
+def geo_bad_gprim_extent(out: Path) -> None:
+    """GEO314: a Sphere of radius 2 whose authored extent is still the radius-1 box."""
+    stage = _new_stage(out / "geo" / "bad_gprim_extent.usda")
+    _set_metadata(stage)
+    _world(stage)
+    ball = UsdGeom.Sphere.Define(stage, "/World/Ball")
+    ball.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(-1.0), Gf.Vec3f(1.0)]))
+    ball.CreateRadiusAttr(2.0)
+    _display_color(ball, (0.5, 0.5, 0.5))
+    _save(stage)
+
+
+def geo_bad_curves_not_drawn(out: Path) -> None:
+    """GEO313 (info): a BasisCurves hair guide and a Points cloud, which usdlight does not
+    draw, beside a drawn cube."""
+    stage = _new_stage(out / "geo" / "bad_curves_not_drawn.usda")
+    _set_metadata(stage)
+    _world(stage)
+    cube = UsdGeom.Cube.Define(stage, "/World/Cube")
+    _display_color(cube, (0.5, 0.5, 0.5))
+    _gprim_extent(cube)
+    curves = UsdGeom.BasisCurves.Define(stage, "/World/Hair")
+    curves.CreateTypeAttr(UsdGeom.Tokens.linear)
+    curves.CreateCurveVertexCountsAttr(Vt.IntArray([3]))
+    curves.CreatePointsAttr(Vt.Vec3fArray([Gf.Vec3f(0, 1, 0), Gf.Vec3f(0, 2, 0), Gf.Vec3f(0, 3, 0)]))
+    points = UsdGeom.Points.Define(stage, "/World/Dust")
+    points.CreatePointsAttr(Vt.Vec3fArray([Gf.Vec3f(2, 0, 0), Gf.Vec3f(3, 0, 0)]))
+    _save(stage)
+
+
+def geo_bad_instancer_indices(out: Path) -> None:
+    """GEO313 (warning): a PointInstancer with one prototype whose protoIndices name a
+    second one that does not exist."""
+    stage = _new_stage(out / "geo" / "bad_instancer_indices.usda")
+    _set_metadata(stage)
+    _world(stage)
+    pi = UsdGeom.PointInstancer.Define(stage, "/World/Scatter")
+    rock = UsdGeom.Cube.Define(stage, "/World/Scatter/Prototypes/Rock")
+    rock.CreateSizeAttr(0.5)
+    _gprim_extent(rock)
+    _display_color(rock, (0.4, 0.4, 0.4))
+    pi.CreatePrototypesRel().SetTargets([rock.GetPath()])
+    pi.CreateProtoIndicesAttr(Vt.IntArray([0, 1, 0]))
+    pi.CreatePositionsAttr(Vt.Vec3fArray([Gf.Vec3f(float(x), 0.0, 0.0) for x in range(3)]))
+    _save(stage)
+
+
+SOURCE_GENERATORS: tuple[Callable[[Path], None], ...] = (
+    clean_gprims,
+    clean_chess_instancers,
+    clean_native_instances,
+    clean_skinned,
+    geo_bad_gprim_extent,
+    geo_bad_curves_not_drawn,
+    geo_bad_instancer_indices,
+)
 
 
 # --------------------------------------------------------------------------- production materials: UDIM tiles, textured surfaces, referenced .mtlx documents (prod/)

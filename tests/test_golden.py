@@ -85,6 +85,9 @@ EXPECTED: dict[str, tuple[str, str, str | None]] = {
     "geo/bad_unused_points.usda": ("GEO310", "info", "/World/Floor"),
     "geo/bad_normals_wrong_type.usda": ("GEO311", "error", "/World/Floor"),
     # geometry sources (gprims, instancers, skinned meshes)
+    "geo/bad_gprim_extent.usda": ("GEO314", "warning", "/World/Ball"),
+    "geo/bad_curves_not_drawn.usda": ("GEO313", "info", "/World/Hair"),
+    "geo/bad_instancer_indices.usda": ("GEO313", "warning", "/World/Scatter"),
     # production materials (UDIM, textures, .mtlx documents)
     # a fix that converges (winding, slivers)
     # previews (exposure, framing, up axis)

@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+import dataclasses
+import functools
+from collections.abc import Callable, Iterator
 from typing import Any
+
+import numpy as np
 
 from usdlight.findings import Finding, Severity
 from usdlight.rules.base import RuleContext, rule
+from usdlight.scene.gprims import EXTENT_TOLERANCE
 from usdlight.scene.mesh_checks import EdgeSet, Elements, MeshChecks
+from usdlight.scene.model import MeshRecord, Scene
 from usdlight.tolerances import (
     NORMAL_UNIT_TOLERANCE,
     NORMAL_ZERO_LENGTH,
@@ -15,6 +21,32 @@ from usdlight.tolerances import (
 )
 
 _FIX = "Run `usdlight fix STAGE --output FIX.usda` for an override layer with the repair."
+
+MeshRule = Callable[[MeshChecks, RuleContext], Iterator[Finding]]
+
+
+def _instanced(fn: MeshRule) -> MeshRule:
+    """A mesh rule whose findings on an instanced mesh (a PointInstancer's prototype, or the
+    instance proxies of one prototype grouped into one record) say how many instances share
+    the defect: `data.instances` and `data.instance_source`, and the message."""
+
+    @functools.wraps(fn)
+    def counted(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
+        mesh = m.mesh
+        for f in fn(m, ctx):
+            if mesh.instance_source is None:
+                yield f
+                continue
+            k = mesh.instances
+            via = "native instances" if mesh.instance_source == "native" else "a PointInstancer"
+            yield dataclasses.replace(
+                f,
+                message=f"{f.message}; checked once for its {k} instance{'s' * (k != 1)} "
+                f"({via})",
+                data={**f.data, "instances": k, "instance_source": mesh.instance_source},
+            )
+
+    return counted
 
 
 def _normals_prop(m: MeshChecks) -> str | None:
@@ -44,6 +76,7 @@ def _edge_data(e: EdgeSet) -> dict[str, Any]:
 
 @rule(code="GEO301", name="mesh-normals-not-unit", target=MeshChecks, severity="warning",
       fixable=True)  # fmt: skip
+@_instanced
 def mesh_normals_not_unit(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     """Normals whose length differs from 1 beyond tolerance.
 
@@ -78,6 +111,7 @@ def mesh_normals_not_unit(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
 
 @rule(code="GEO302", name="mesh-normals-degenerate", target=MeshChecks, severity="error",
       fixable=True)  # fmt: skip
+@_instanced
 def mesh_normals_degenerate(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     """Zero-length or non-finite (NaN, infinite) normals.
 
@@ -125,6 +159,7 @@ def mesh_normals_degenerate(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding
 
 @rule(code="GEO303", name="mesh-normals-count-mismatch", target=MeshChecks, severity="error",
       fixable=True)  # fmt: skip
+@_instanced
 def mesh_normals_count_mismatch(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     """Normals whose count does not match their interpolation, or indices out of range.
 
@@ -158,6 +193,7 @@ def mesh_normals_count_mismatch(m: MeshChecks, ctx: RuleContext) -> Iterator[Fin
 
 @rule(code="GEO304", name="mesh-normals-flipped", target=MeshChecks, severity="error",
       fixable=True)  # fmt: skip
+@_instanced
 def mesh_normals_flipped(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     """Normals opposing the geometric normal given by the winding and `orientation`.
 
@@ -193,6 +229,7 @@ def mesh_normals_flipped(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
 
 @rule(code="GEO305", name="mesh-normals-ignored-on-subdiv", target=MeshChecks,
       severity="warning")  # fmt: skip
+@_instanced
 def mesh_normals_ignored_on_subdiv(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     """Normals authored on a subdivision surface, which renderers ignore.
 
@@ -229,6 +266,7 @@ def mesh_normals_ignored_on_subdiv(m: MeshChecks, ctx: RuleContext) -> Iterator[
 
 
 @rule(code="GEO306", name="mesh-normals-missing", target=MeshChecks, severity="info")
+@_instanced
 def mesh_normals_missing(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     """A polygonal mesh (`subdivisionScheme = "none"`) without normals.
 
@@ -259,6 +297,7 @@ def mesh_normals_missing(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
 
 @rule(code="GEO307", name="mesh-normals-inconsistent-smoothing", target=MeshChecks,
       severity="warning")  # fmt: skip
+@_instanced
 def mesh_normals_inconsistent_smoothing(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     """Normals neither flat nor averaged where the topology says they should be.
 
@@ -292,6 +331,7 @@ def mesh_normals_inconsistent_smoothing(m: MeshChecks, ctx: RuleContext) -> Iter
 
 
 @rule(code="GEO308", name="mesh-degenerate-faces", target=MeshChecks, severity="warning")
+@_instanced
 def mesh_degenerate_faces(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     """Zero-area faces, faces with fewer than 3 vertices, out-of-range indices.
 
@@ -357,6 +397,7 @@ def mesh_degenerate_faces(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
 
 
 @rule(code="GEO309", name="mesh-non-manifold", target=MeshChecks, severity="warning")
+@_instanced
 def mesh_non_manifold(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     """Non-manifold edges or vertices, or inconsistent winding between neighbours.
 
@@ -402,6 +443,7 @@ def mesh_non_manifold(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
 
 
 @rule(code="GEO310", name="mesh-unused-points", target=MeshChecks, severity="info")
+@_instanced
 def mesh_unused_points(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     """Points no face uses.
 
@@ -431,6 +473,7 @@ def mesh_unused_points(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
 
 @rule(code="GEO311", name="mesh-normals-wrong-type", target=MeshChecks, severity="error",
       fixable=True)  # fmt: skip
+@_instanced
 def mesh_normals_wrong_type(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     """Normals authored with a type that cannot hold normals (e.g. `int[]`).
 
@@ -461,6 +504,7 @@ def mesh_normals_wrong_type(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding
 
 
 @rule(code="GEO312", name="mesh-points-non-finite", target=MeshChecks, severity="error")
+@_instanced
 def mesh_points_non_finite(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     """Points with a NaN or infinite coordinate.
 
@@ -487,4 +531,103 @@ def mesh_points_non_finite(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]
         f"{_of(e, 'points')} have a NaN or infinite coordinate",
         data=e.to_data("point"),
         fix="Re-export the mesh with finite point positions.",
+    )
+
+
+@rule(code="GEO313", name="geometry-not-drawn", target=Scene, severity="info")
+def geometry_not_drawn(scene: Scene, ctx: RuleContext) -> Iterator[Finding]:
+    """A geometry prim that usdlight neither checks nor draws.
+
+    ## What it does
+    Reports, one finding per prim with its type in `data.type`, every geometry prim lint and
+    render leave out: curves (`BasisCurves`, `NurbsCurves`, `HermiteCurves`), `Points`,
+    `NurbsPatch`, `TetMesh` and Gprim types usdlight does not know (info), and drawable prims
+    whose data is broken (warning, `data.reason` says what): a PointInstancer whose
+    `protoIndices` name a prototype it does not have, whose `positions`, `orientations` or
+    `scales` do not match `protoIndices` in length, whose prototype is not a prim, or which
+    is nested too deep; a gprim with a negative, zero or NaN size.
+
+    ## Why it matters
+    What is not drawn is not checked either: a preview without the hair or the scattered
+    rocks looks complete, and a clean lint says nothing about geometry it never read. A
+    broken instancer draws nothing (or garbage) in every renderer.
+
+    ## Example
+    ```usda
+    def PointInstancer "Rocks" {
+        rel prototypes = [</Rocks/Protos/Rock>]
+        int[] protoIndices = [0, 1]   # there is no prototype 1
+        point3f[] positions = [(0, 0, 0), (1, 0, 0)]
+    }
+    ```
+
+    ## Fix
+    Curves and points need no fix (check them in a renderer that draws them); repair a
+    broken instancer's arrays or prototypes in the DCC that scattered it.
+    """
+    for u in scene.undrawn:
+        invalid = u.kind == "invalid"
+        what = f"{u.type_name} is not drawn or checked by usdlight"
+        yield ctx.finding(
+            u.location(),
+            f"{what}: {u.reason}" if invalid else f"{what} ({u.reason})",
+            data={"type": u.type_name, "reason": u.reason, "kind": u.kind},
+            severity=Severity.WARNING if invalid else None,
+            fix="Repair the prim's data in the DCC that wrote it." if invalid else None,
+        )
+
+
+def _box(b: Any) -> list[list[float | None]]:
+    """A (2, 3) box as JSON rows (non-finite numbers as null)."""
+    return [[float(x) if np.isfinite(x) else None for x in row] for row in np.asarray(b)]
+
+
+@rule(code="GEO314", name="gprim-extent-mismatch", target=MeshRecord, severity="warning")
+def gprim_extent_mismatch(mesh: MeshRecord, ctx: RuleContext) -> Iterator[Finding]:
+    """A gprim whose authored `extent` is not the box its own parameters give.
+
+    ## What it does
+    For a Sphere, Cube, Cylinder, Cone, Capsule, Plane, Cylinder_1 or Capsule_1 that
+    authors `extent`, compares it with the extent UsdGeom's schema computes from `radius`,
+    `size`, `height`, `width`, `length`, `radiusTop`, `radiusBottom` and `axis`, and reports
+    a difference larger than 0.1 % of the schema box's largest coordinate, with both boxes
+    (`data.authored`, `data.schema`).
+
+    ## Why it matters
+    Renderers and USD's bounding-box cache trust the authored extent: a sphere grown from
+    radius 1 to 2 without its extent is culled while still on screen, framed wrongly, and
+    clipped by bounds-based selection and physics.
+
+    ## Example
+    ```usda
+    def Sphere "Ball" {
+        float3[] extent = [(-1, -1, -1), (1, 1, 1)]
+        double radius = 2
+    }
+    ```
+
+    ## Fix
+    Recompute the extent (`UsdGeom.Boundable.ComputeExtentFromPlugins`) after changing the
+    gprim's parameters, or delete it.
+    """
+    authored, schema = mesh.authored_extent, mesh.schema_extent
+    if authored is None or schema is None:
+        return
+    scale = float(np.max(np.abs(schema)))
+    with np.errstate(invalid="ignore"):
+        off = float(np.max(np.abs(np.asarray(authored, dtype=np.float64) - schema)))
+    if np.isfinite(off) and off <= EXTENT_TOLERANCE * scale:
+        return
+    shown = f"{off:.3g}" if np.isfinite(off) else "a non-finite amount"
+    yield ctx.finding(
+        mesh.location("extent"),
+        f"the authored extent differs from the {mesh.source_type}'s own by {shown} "
+        f"(tolerance {EXTENT_TOLERANCE:g} of its size)",
+        data={
+            "type": mesh.source_type,
+            "authored": _box(authored),
+            "schema": _box(schema),
+            "max_difference": off if np.isfinite(off) else None,
+        },
+        fix="Recompute the extent from the gprim's parameters, or delete it.",
     )

@@ -15,10 +15,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, UsdSkel
 
-from usdlight.scene import mtlx
+from usdlight.scene import gprims, mtlx
 from usdlight.scene.model import (
+    MAX_INSTANCER_DEPTH,
     AssetValue,
     BindingRecord,
     CameraRecord,
@@ -35,6 +36,7 @@ from usdlight.scene.model import (
     StageMeta,
     StageRecord,
     SubsetRecord,
+    UndrawnGeometry,
     Value,
 )
 from usdlight.stage import (
@@ -110,6 +112,8 @@ class _Context:
         self.time = time_code(time)
         self.xforms = UsdGeom.XformCache(self.time)
         self.stage_dir = stage_dir
+        self.skinning: _Skinning | None = None
+        """Set by `scene_from_stage`: skinned meshes are posed."""
 
     def layer_of(self, prim: Usd.Prim) -> str | None:
         with contextlib.suppress(Exception):
@@ -299,7 +303,455 @@ def mesh_from_prim(prim: Usd.Prim, ctx: _Context) -> MeshRecord:
         visible=ctx.visible(prim),
         points_time_varying=bool(points_attr.ValueMightBeTimeVarying()),
         primvar_means=_primvar_means(prim, t),
+        texcoords=_texcoords(prim, t),
     )
+
+
+_TEXCOORD_SCALARS = frozenset(
+    str(t)
+    for t in (
+        Sdf.ValueTypeNames.Float2, Sdf.ValueTypeNames.TexCoord2f, Sdf.ValueTypeNames.Double2,
+        Sdf.ValueTypeNames.TexCoord2d, Sdf.ValueTypeNames.Half2, Sdf.ValueTypeNames.TexCoord2h,
+    )
+)  # fmt: skip
+"""Scalar types of the 2-component float primvars read as texture coordinates."""
+
+
+def _texcoords(prim: Usd.Prim, t: Usd.TimeCode) -> dict[str, PrimvarData]:
+    """Every authored 2-component float array primvar by name without `primvars:`."""
+    out: dict[str, PrimvarData] = {}
+    for pv in UsdGeom.PrimvarsAPI(prim).GetAuthoredPrimvars():
+        type_name = pv.GetTypeName()
+        if not type_name.isArray or str(type_name.scalarType) not in _TEXCOORD_SCALARS:
+            continue
+        data = _primvar(pv, t, 2)
+        if data is not None and data.type_error is None:
+            out[str(pv.GetPrimvarName())] = data
+    return dict(sorted(out.items()))
+
+
+# --- gprims, point instancers, native instances, skinning ----------------------------------
+
+
+_CURVED_OR_POINTS = ("BasisCurves", "NurbsCurves", "HermiteCurves", "Points", "NurbsPatch",
+                     "TetMesh")  # fmt: skip
+"""Gprim types usdlight neither tessellates nor draws (GEO313 says so, one per prim)."""
+
+
+def _gprim_params(prim: Usd.Prim, type_name: str, t: Usd.TimeCode) -> dict[str, float | str]:
+    params: dict[str, float | str] = {}
+    for name in gprims.DEFAULTS[type_name]:
+        attr = prim.GetAttribute(name)
+        value = attr.Get(t) if attr else None
+        if isinstance(value, bool) or value is None:
+            continue
+        params[name] = float(value) if isinstance(value, int | float) else str(value)
+    return params
+
+
+def _extent(prim: Usd.Prim, t: Usd.TimeCode) -> np.ndarray[Any, Any] | None:
+    attr = UsdGeom.Boundable(prim).GetExtentAttr()
+    if not attr or not attr.HasAuthoredValue():
+        return None
+    arr = _vectors(attr.Get(t), 3)
+    if arr is None or arr.shape[0] != 2:
+        return None
+    return arr.astype(np.float64)
+
+
+def gprim_from_prim(prim: Usd.Prim, ctx: _Context) -> MeshRecord | UndrawnGeometry:
+    """A Sphere, Cube, Cylinder, Cone, Capsule, Plane, Cylinder_1 or Capsule_1 tessellated by
+    `scene.gprims` as a mesh record (subdivisionScheme none, faceVarying analytic normals, an
+    `st` primvar unless one is authored), or why it cannot be (GEO313)."""
+    t = ctx.time
+    type_name = str(prim.GetTypeName())
+    gprim = UsdGeom.Gprim(prim)
+    orientation = str(gprim.GetOrientationAttr().Get(t) or UsdGeom.Tokens.rightHanded)
+    params = _gprim_params(prim, type_name, t)
+    try:
+        mesh = gprims.tessellate(type_name, params, left_handed=orientation == "leftHanded")
+        box = gprims.schema_extent(type_name, params)
+    except gprims.GprimError as exc:
+        return UndrawnGeometry(
+            path=str(prim.GetPath()), layer=ctx.layer_of(prim), type_name=type_name,
+            reason=str(exc), kind="invalid",
+        )  # fmt: skip
+    normals = PrimvarData(values=mesh.normals, interpolation="faceVarying", source="tessellated",
+                          type_name="normal3f[]")  # fmt: skip
+    texcoords = _texcoords(prim, t)
+    if "st" not in texcoords:
+        texcoords = dict(sorted({**texcoords, "st": PrimvarData(
+            values=mesh.st, interpolation="faceVarying", source="tessellated",
+            type_name="texCoord2f[]")}.items()))  # fmt: skip
+    binding = _binding(prim)
+    pv_api = UsdGeom.PrimvarsAPI(prim)
+    return MeshRecord(
+        path=str(prim.GetPath()),
+        layer=ctx.layer_of(prim),
+        points=mesh.points,
+        face_vertex_counts=mesh.face_vertex_counts,
+        face_vertex_indices=mesh.face_vertex_indices,
+        world_matrix=ctx.world(prim),
+        orientation=orientation,
+        subdivision_scheme="none",
+        normals=normals,
+        material=binding.material if binding else None,
+        binding=binding,
+        display_color=_primvar(pv_api.GetPrimvar("displayColor"), t, 3),
+        display_opacity=_primvar(pv_api.GetPrimvar("displayOpacity"), t, None),
+        visible=ctx.visible(prim),
+        points_time_varying=any(
+            prim.GetAttribute(n).ValueMightBeTimeVarying()
+            for n in gprims.DEFAULTS[type_name]
+            if prim.GetAttribute(n)
+        ),
+        primvar_means=_primvar_means(prim, t),
+        texcoords=texcoords,
+        source_type=type_name,
+        authored_extent=_extent(prim, t),
+        schema_extent=box,
+    )
+
+
+def _drawable(prim: Usd.Prim) -> str | None:
+    """`mesh`, `gprim`, `instancer`, `undrawn` (a geometry type not drawn) or None."""
+    if prim.IsA(UsdGeom.Mesh):
+        return "mesh"
+    if prim.IsA(UsdGeom.PointInstancer):
+        return "instancer"
+    if not prim.IsA(UsdGeom.Gprim):
+        return None
+    if str(prim.GetTypeName()) in gprims.GPRIM_TYPES:
+        return "gprim"
+    return "undrawn"
+
+
+def _undrawn(prim: Usd.Prim, ctx: _Context, reason: str | None = None) -> UndrawnGeometry:
+    type_name = str(prim.GetTypeName())
+    if reason is None:
+        known = type_name in _CURVED_OR_POINTS
+        reason = "not supported" if known else "an unknown Gprim type: not supported"
+    return UndrawnGeometry(
+        path=str(prim.GetPath()), layer=ctx.layer_of(prim), type_name=type_name,
+        reason=reason, kind="unsupported" if reason.endswith("not supported") else "invalid",
+    )  # fmt: skip
+
+
+def _geometry_record(prim: Usd.Prim, ctx: _Context) -> MeshRecord | UndrawnGeometry:
+    """A mesh (posed, when skinned) or a tessellated gprim."""
+    if prim.IsA(UsdGeom.Mesh):
+        record = mesh_from_prim(prim, ctx)
+        return ctx.skinning.pose(record, prim, ctx) if ctx.skinning is not None else record
+    return gprim_from_prim(prim, ctx)
+
+
+def _file(
+    made: MeshRecord | UndrawnGeometry, meshes: list[MeshRecord], undrawn: list[UndrawnGeometry]
+) -> None:
+    if isinstance(made, MeshRecord):
+        meshes.append(made)
+    else:
+        undrawn.append(made)
+
+
+def _under_instancer(prim: Usd.Prim, instancers: set[str]) -> bool:
+    """Whether an ancestor of `prim` is one of the PointInstancers seen so far."""
+    return bool(instancers) and any(
+        str(a) in instancers for a in prim.GetPath().GetParentPath().GetAncestorsRange()
+    )
+
+
+class _Instances:
+    """Placements collected for the prims drawn through PointInstancers."""
+
+    def __init__(self) -> None:
+        self.placements: dict[str, list[np.ndarray[Any, Any]]] = {}
+        self.prims: dict[str, Usd.Prim] = {}
+        self.source: dict[str, str] = {}
+        self.undrawn: list[UndrawnGeometry] = []
+
+    def add(self, prim: Usd.Prim, matrices: np.ndarray[Any, Any], source: str) -> None:
+        key = str(prim.GetPath())
+        self.placements.setdefault(key, []).append(matrices)
+        self.prims[key] = prim
+        self.source.setdefault(key, source)
+
+
+def _instancer_problem(pi: UsdGeom.PointInstancer, t: Usd.TimeCode, n_protos: int) -> str | None:
+    """What makes a PointInstancer's arrays unusable at `t`, or None."""
+    indices = _ints(pi.GetProtoIndicesAttr().Get(t))
+    positions = _vectors(pi.GetPositionsAttr().Get(t), 3)
+    n = int(indices.shape[0])
+    if positions is None or positions.shape[0] != n:
+        have = 0 if positions is None else positions.shape[0]
+        return f"{have} positions for {n} protoIndices"
+    for name, attr in (
+        ("orientations", pi.GetOrientationsAttr()),
+        ("orientationsf", pi.GetOrientationsfAttr()),
+        ("scales", pi.GetScalesAttr()),
+    ):
+        if attr and attr.HasAuthoredValue():
+            value = attr.Get(t)
+            count = len(value) if value is not None else 0
+            if count != n:
+                return f"{count} {name} for {n} protoIndices"
+    if n and (int(indices.min()) < 0 or int(indices.max()) >= n_protos):
+        bad = int(np.count_nonzero((indices < 0) | (indices >= n_protos)))
+        return (f"{bad} of {n} protoIndices are outside [0, {n_protos}) "
+                f"(the instancer has {n_protos} prototype{'s' * (n_protos != 1)})")  # fmt: skip
+    return None
+
+
+def _expand_instancer(
+    prim: Usd.Prim,
+    to_world: np.ndarray[Any, Any],
+    ctx: _Context,
+    out: _Instances,
+    source: str,
+    depth: int,
+) -> None:
+    """Place every mesh and gprim of `prim`'s prototypes at each of its instances.
+
+    `to_world` is (k, 4, 4): the instancer's local space to world for each of the k places
+    the instancer itself is drawn at (one, unless nested in another instancer's prototype).
+    An instance's world matrix is prim-to-prototype-root (without the root's own transform,
+    which UsdGeom's instance transform includes) @ instance transform @ to_world.
+    """
+    pi = UsdGeom.PointInstancer(prim)
+    t = ctx.time
+    if depth > MAX_INSTANCER_DEPTH:
+        out.undrawn.append(_undrawn(prim, ctx, f"nested more than {MAX_INSTANCER_DEPTH} "
+                                               "instancers deep: not expanded"))  # fmt: skip
+        return
+    protos = [ctx.stage.GetPrimAtPath(p) for p in pi.GetPrototypesRel().GetForwardedTargets()]
+    missing = [i for i, p in enumerate(protos) if not p]
+    if missing:
+        out.undrawn.append(_undrawn(prim, ctx, f"prototype {missing[0]} of {len(protos)} is "
+                                               "not a prim of the stage"))  # fmt: skip
+        return
+    problem = _instancer_problem(pi, t, len(protos))
+    if problem is not None:
+        out.undrawn.append(_undrawn(prim, ctx, problem))
+        return
+    indices = _ints(pi.GetProtoIndicesAttr().Get(t)).astype(np.int64)
+    if indices.size == 0:
+        return
+    mask = np.asarray(pi.ComputeMaskAtTime(t), dtype=bool)
+    if mask.size:
+        indices = indices[mask]
+    xforms = pi.ComputeInstanceTransformsAtTime(t, t)
+    rows = np.asarray(xforms, dtype=np.float64).reshape(-1, 4, 4)
+    if rows.shape[0] != indices.shape[0]:
+        out.undrawn.append(_undrawn(prim, ctx, "UsdGeom could not compute its instance "
+                                               "transforms"))  # fmt: skip
+        return
+    for p, root in enumerate(protos):
+        chosen = rows[indices == p]
+        # (m instances) x (k places of the instancer): instance @ to_world
+        placed = np.einsum("mij,kjl->mkil", chosen, to_world).reshape(-1, 4, 4)
+        it = iter(Usd.PrimRange(root, Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)))
+        for sub in it:
+            kind = _drawable(sub)
+            if kind is None:
+                continue
+            rel = _matrix(ctx.xforms.ComputeRelativeTransform(sub, root)[0])
+            here = np.einsum("ij,mjl->mil", rel, placed)
+            if kind == "instancer":
+                it.PruneChildren()
+                _expand_instancer(sub, here, ctx, out, source, depth + 1)
+            elif kind == "undrawn":
+                out.undrawn.append(_undrawn(sub, ctx))
+            else:
+                out.add(sub, here, source)
+
+
+def _instanced_records(out: _Instances, ctx: _Context) -> list[MeshRecord | UndrawnGeometry]:
+    """One record per prim drawn through instancers, with every world matrix it is drawn at
+    (an instancer whose instances are all hidden leaves its prototypes checked, drawn 0 times)."""
+    records: list[MeshRecord | UndrawnGeometry] = []
+    for key in sorted(out.placements):
+        record = _geometry_record(out.prims[key], ctx)
+        if isinstance(record, MeshRecord):
+            matrices = np.concatenate(out.placements[key]).reshape(-1, 4, 4)
+            record = dataclasses.replace(
+                record,
+                world_matrix=matrices[0] if matrices.shape[0] else record.world_matrix,
+                instance_matrices=np.ascontiguousarray(matrices),
+                instance_source=out.source[key],
+            )
+        records.append(record)
+    return records
+
+
+def _native_key(prim: Usd.Prim, ctx: _Context) -> tuple[Any, ...]:
+    """What instance proxies of one prototype prim must share to be checked and drawn as one
+    record: the prototype prim, the bindings (of the prim and its subsets), visibility."""
+    def key(b: BindingRecord | None) -> tuple[Any, ...] | None:
+        return (b.material, b.target, b.purpose, b.via, b.api_applied) if b else None
+
+    subsets = tuple(
+        (str(s.GetPath().name), key(_binding(s.GetPrim())))
+        for s in UsdGeom.Subset.GetAllGeomSubsets(UsdGeom.Imageable(prim))
+    )
+    return (str(prim.GetPrimInPrototype().GetPath()), key(_binding(prim)), subsets,
+            ctx.visible(prim))  # fmt: skip
+
+
+def _native_records(
+    groups: dict[tuple[Any, ...], list[Usd.Prim]], ctx: _Context
+) -> list[MeshRecord | UndrawnGeometry]:
+    """One record per group of instance proxies, at the first proxy's path in sorted order,
+    with every proxy's world matrix (in that order)."""
+    records: list[MeshRecord | UndrawnGeometry] = []
+    for members in groups.values():
+        members = sorted(members, key=lambda p: str(p.GetPath()))
+        record = _geometry_record(members[0], ctx)
+        if isinstance(record, MeshRecord):
+            matrices = np.stack([ctx.world(p) for p in members])
+            record = dataclasses.replace(
+                record, instance_matrices=matrices, instance_source="native"
+            )
+        records.append(record)
+    return records
+
+
+class _Skinning:
+    """UsdSkel's skinning of every skinned mesh of the stage at the context's time."""
+
+    def __init__(self, stage: Usd.Stage, ctx: _Context) -> None:
+        self.targets: dict[str, tuple[Any, Any, np.ndarray[Any, Any] | None, str | None]] = {}
+        predicate = Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)
+        roots = [p for p in stage.Traverse(predicate) if p.IsA(UsdSkel.Root)]
+        if not roots:
+            return
+        cache = UsdSkel.Cache()
+        for root in roots:
+            skel_root = UsdSkel.Root(root)
+            cache.Populate(skel_root, predicate)
+            for binding in cache.ComputeSkelBindings(skel_root, predicate):
+                skel = binding.GetSkeleton()
+                query = cache.GetSkelQuery(skel)
+                xforms = query.ComputeSkinningTransforms(ctx.time) if query else None
+                why = None
+                if not query or xforms is None or len(xforms) == 0:
+                    why = "the skeleton's joint transforms could not be computed"
+                world = ctx.world(skel.GetPrim())
+                for target in binding.GetSkinningTargets():
+                    self.targets[str(target.GetPrim().GetPath())] = (
+                        target, xforms, world, why
+                    )
+
+    def pose(self, record: MeshRecord, prim: Usd.Prim, ctx: _Context) -> MeshRecord:
+        """`record` posed at the context's time (points, and normals where authored, in the
+        skeleton's space), or as it was with `skinning` saying why it stays unposed."""
+        entry = self.targets.get(str(prim.GetPath()))
+        if entry is None:
+            return record
+        target, xforms, skel_world, why = entry
+        if why is None and target.HasBlendShapes():
+            why = "blend shapes are not evaluated"
+        if why is None and not target.HasJointInfluences():
+            why = "no joint influences (skel:jointIndices, skel:jointWeights)"
+        if why is not None:
+            return dataclasses.replace(record, skinning=f"unposed: {why}")
+        t = ctx.time
+        points = UsdGeom.Mesh(prim).GetPointsAttr().Get(t)
+        if points is None or not target.ComputeSkinnedPoints(xforms, points, t):
+            return dataclasses.replace(record, skinning="unposed: UsdSkel could not skin it")
+        posed = np.asarray(points, dtype=np.float32).reshape(-1, 3)
+        normals = record.normals
+        if normals is not None and normals.type_error is None and normals.values.size:
+            skinned = _skinned_normals(record, target, xforms, t)
+            if skinned is None:
+                return dataclasses.replace(
+                    record, skinning="unposed: its normals' interpolation cannot be skinned"
+                )
+            normals = dataclasses.replace(normals, values=skinned)
+        return dataclasses.replace(
+            record,
+            points=posed,
+            normals=normals,
+            world_matrix=skel_world if skel_world is not None else record.world_matrix,
+            skinning="posed",
+        )
+
+
+def _skinned_normals(
+    record: MeshRecord, target: Any, xforms: Any, t: Usd.TimeCode
+) -> np.ndarray[Any, Any] | None:
+    """The record's normals skinned like its points (linear blend of the joints' 3x3
+    transforms, applied to normals by the inverse transpose), or None when influences and
+    normals do not line up (normals per face with per-point influences)."""
+    n_points = record.n_points
+    influences = target.ComputeVaryingJointInfluences(n_points, t)
+    if not influences:
+        return None
+    joint_idx = np.asarray(influences[0], dtype=np.int64).reshape(n_points, -1)
+    weights = np.asarray(influences[1], dtype=np.float64).reshape(n_points, -1)
+    mats = np.asarray(xforms, dtype=np.float64).reshape(-1, 4, 4)[:, :3, :3]
+    if joint_idx.size and (int(joint_idx.min()) < 0 or int(joint_idx.max()) >= mats.shape[0]):
+        return None
+    bind = _matrix(target.GetGeomBindTransform(t))[:3, :3]
+    return skin_normals(
+        record.normals.values if record.normals is not None else np.zeros((0, 3)),
+        record.normals.interpolation if record.normals is not None else "vertex",
+        record.normals.indices if record.normals is not None else None,
+        record.face_vertex_indices,
+        joint_idx,
+        weights,
+        mats,
+        bind,
+    )
+
+
+def skin_normals(
+    normals: np.ndarray[Any, Any],
+    interpolation: str,
+    indices: np.ndarray[Any, Any] | None,
+    face_vertex_indices: np.ndarray[Any, Any],
+    joint_indices: np.ndarray[Any, Any],
+    joint_weights: np.ndarray[Any, Any],
+    joint_matrices: np.ndarray[Any, Any],
+    bind: np.ndarray[Any, Any],
+) -> np.ndarray[Any, Any] | None:
+    """Linear-blend-skinned normals (pure numpy).
+
+    normals : (n, 3) as authored; interpolation and indices as authored.
+    face_vertex_indices : (c,) the mesh's corners' points.
+    joint_indices, joint_weights : (n_points, k) influences per point.
+    joint_matrices : (j, 3, 3) skinning transforms' linear parts (row vectors).
+    bind : (3, 3) the geomBindTransform's linear part.
+
+    Each point's blended matrix A = bind @ Σ w_i J_i maps rows p -> p A; a normal maps by
+    the inverse transpose, n -> n (A⁻¹)ᵀ, renormalized. faceVarying normals use their
+    corner's point, vertex/varying their point; uniform and constant normals, and indexed
+    normals, are skinned only when one matrix serves every point (rigid skinning); else None.
+    """
+    blended = bind @ np.einsum("pk,pkij->pij", joint_weights, joint_matrices[joint_indices])
+    with np.errstate(all="ignore"):
+        inv_t = np.transpose(np.linalg.pinv(blended), (0, 2, 1))
+    values = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
+    n_points = blended.shape[0]
+    if interpolation in ("vertex", "varying") and indices is None and values.shape[0] == n_points:
+        per = inv_t
+    elif interpolation == "faceVarying" and indices is None and (
+        values.shape[0] == face_vertex_indices.shape[0]
+    ):
+        fvi = np.asarray(face_vertex_indices, dtype=np.int64)
+        if fvi.size and (int(fvi.min()) < 0 or int(fvi.max()) >= n_points):
+            return None
+        per = inv_t[fvi]
+    elif n_points and np.allclose(blended, blended[:1]):
+        per = np.broadcast_to(inv_t[:1], (values.shape[0], 3, 3))
+    else:
+        return None
+    out = np.einsum("ni,nij->nj", values, per)
+    with np.errstate(all="ignore"):
+        length = np.linalg.norm(out, axis=1, keepdims=True)
+        out = np.where(length > 0, out / np.where(length > 0, length, 1.0), out)
+    dtype = np.asarray(normals).dtype
+    skinned: np.ndarray[Any, Any] = out.astype(dtype if dtype.kind == "f" else np.float32)
+    return skinned
 
 
 _LIGHT_ATTRIBUTE_SKIP = ("points", "faceVertexCounts", "faceVertexIndices", "normals", "extent")
@@ -648,16 +1100,35 @@ def scene_from_stage(opened: OpenedStage, time: float | None = None) -> Scene:
     lights: list[RawLight] = []
     materials: list[RawMaterial] = []
     cameras: list[CameraRecord] = []
+    undrawn: list[UndrawnGeometry] = []
+    instanced = _Instances()
+    native: dict[tuple[Any, ...], list[Usd.Prim]] = {}
+    instancers: set[str] = set()
     with trapped_diagnostics() as diags:
+        ctx.skinning = _Skinning(stage, ctx)
         for prim in _prims(stage):
-            if prim.IsA(UsdGeom.Mesh):
-                meshes.append(mesh_from_prim(prim, ctx))
+            kind = _drawable(prim)
+            if kind is None or _under_instancer(prim, instancers):
+                pass  # not geometry, or drawn only through its instancer
+            elif kind == "instancer":
+                path = str(prim.GetPath())
+                instancers.add(path)
+                _expand_instancer(prim, ctx.world(prim)[None], ctx, instanced, path, 0)
+            elif kind == "undrawn":
+                undrawn.append(_undrawn(prim, ctx))
+            elif prim.IsInstanceProxy():
+                native.setdefault(_native_key(prim, ctx), []).append(prim)
+            else:
+                _file(_geometry_record(prim, ctx), meshes, undrawn)
             if prim.IsA(UsdShade.Material):
                 materials.append(material_from_prim(prim, ctx))
             elif prim.IsA(UsdGeom.Camera):
                 cameras.append(camera_from_prim(prim, ctx))
             if _is_light_prim(prim):
                 lights.append(light_from_prim(prim, ctx))
+        for made in _instanced_records(instanced, ctx) + _native_records(native, ctx):
+            _file(made, meshes, undrawn)
+        undrawn += instanced.undrawn
         meta = stage_meta(stage)
     record = StageRecord(
         path=opened.path,
@@ -673,4 +1144,5 @@ def scene_from_stage(opened: OpenedStage, time: float | None = None) -> Scene:
         lights=tuple(lights),
         materials=tuple(materials),
         cameras=tuple(cameras),
+        undrawn=tuple(sorted(undrawn, key=lambda u: (u.path, u.reason))),
     )

@@ -41,6 +41,14 @@ by R (1 - cos(π/n)) at the middle of each chord; an object filling a 512 px pre
 R = 256 px, and n = 64 puts the silhouette within 0.31 px of the circle (n = 51 would be the
 least below half a pixel; 64 keeps the quarter turns of capsule caps whole)."""
 
+EXTENT_TOLERANCE = 1e-3
+"""GEO314 fires when an authored gprim extent is off the schema's by more than this fraction
+of the schema box's largest coordinate. float32 storage rounds at 6e-8 and a DCC that bounds
+its own coarse tessellation instead of the surface can fall short by a little (at most its
+chord sag on the diagonal directions, none on the axes the extent is taken along), while a
+parameter changed without updating the extent (the fault that culls or misframes a
+primitive) is off by far more than 0.1 %."""
+
 GPRIM_TYPES = ("Sphere", "Cube", "Cylinder", "Cone", "Capsule", "Plane", "Cylinder_1",
                "Capsule_1")  # fmt: skip
 """The UsdGeom gprim types tessellated here."""

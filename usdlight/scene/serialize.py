@@ -41,6 +41,9 @@ def mesh_to_dict(mesh: MeshRecord, shading: MeshShading | None = None) -> dict[s
         "material": shading.material if shading else mesh.material,
         "points": mesh.n_points,
         "faces": mesh.n_faces,
+        "source_type": mesh.source_type,
+        "instances": mesh.instances,
+        "instance_source": mesh.instance_source,
         "normals": {
             "source": n.source if n is not None else "none",
             "interpolation": n.interpolation if n is not None else None,
@@ -52,6 +55,8 @@ def mesh_to_dict(mesh: MeshRecord, shading: MeshShading | None = None) -> dict[s
         out["binding"] = _binding_to_dict(shading.binding)
         if shading.uncovered_faces and shading.material is None and mesh.subsets:
             out["uncovered_faces"] = shading.uncovered_faces
+    if mesh.skinning is not None:
+        out["skinning"] = mesh.skinning
     if mesh.subsets:
         out["subsets"] = [{"path": s.path, "material": s.material} for s in mesh.subsets]
     return out

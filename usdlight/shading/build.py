@@ -24,6 +24,7 @@ of a stage start from the same numbers:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Collection, Sequence
 
@@ -34,7 +35,7 @@ from usdlight.scene.arrays import FloatArray, IntArray
 from usdlight.scene.geometry import expand_to_corners, face_normals, vertex_average_normals
 from usdlight.scene.lights import NormalizedLight, scene_ambient
 from usdlight.scene.materials import DEFAULT_DIFFUSE, MeshShading, NormalizedMaterial
-from usdlight.scene.model import MeshRecord, Scene
+from usdlight.scene.model import MAX_DRAWN_INSTANCE_TRIANGLES, MeshRecord, Scene
 from usdlight.scene.normalize import normalized_lights, normalized_materials, rendering_space
 from usdlight.scene.triangulate import triangulate
 from usdlight.shading.scene import (
@@ -296,22 +297,46 @@ def render_scene(
     index_of: dict[str, int] = {}
     meshes: list[RenderMesh] = []
     excluded: list[str] = []
+    instanced_triangles = 0  # drawn for instances past each record's first
     for mesh in sorted(scene.meshes, key=lambda m: m.path):
         if not mesh.visible:
             excluded.append(f"{mesh.path}: invisible")
+            continue
+        placements = mesh.placements  # one world matrix per instance (one if not instanced)
+        if placements.shape[0] == 0:
+            excluded.append(f"{mesh.path}: no visible instance ({mesh.instance_source})")
             continue
         try:
             n_before = len(materials)
             fm = _face_materials(
                 mesh, shading_of.get(mesh.path), usable, index_of, materials, materials_by_path
             )
-            meshes.append(render_mesh(mesh, fm))
+            first = render_mesh(dataclasses.replace(mesh, world_matrix=placements[0]), fm)
         except MeshExcluded as exc:
             # Materials only this mesh would have used are dropped again.
             for m in materials[n_before:]:
                 del index_of[m.name]
             del materials[n_before:]
             excluded.append(f"{mesh.path}: {exc}")
+            continue
+        meshes.append(first)
+        failed: dict[str, int] = {}
+        for k in range(1, placements.shape[0]):
+            if instanced_triangles + first.n_triangles > MAX_DRAWN_INSTANCE_TRIANGLES:
+                excluded.append(
+                    f"{mesh.path}: {placements.shape[0] - k} of its {placements.shape[0]} "
+                    f"instances not drawn (instances past {MAX_DRAWN_INSTANCE_TRIANGLES:,} "
+                    "triangles are left out)"
+                )
+                break
+            try:
+                placed = dataclasses.replace(mesh, world_matrix=placements[k])
+                meshes.append(render_mesh(placed, fm))
+                instanced_triangles += first.n_triangles
+            except MeshExcluded as exc:
+                failed[str(exc)] = failed.get(str(exc), 0) + 1
+        for why, count in sorted(failed.items()):
+            excluded.append(f"{mesh.path}: {count} of its {placements.shape[0]} instances: {why}")
 
     camera: Camera
     if camera_path is not None:
