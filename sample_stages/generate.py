@@ -1105,8 +1105,178 @@ PROD_MAT_GENERATORS: tuple[Callable[[Path], None], ...] = ()
 
 
 # --------------------------------------------------------------------------- a fix that converges: planted normal and winding defects (fix/)
+# Written to geo/ (their codes are GEO3xx): each reproduces a way `usdlight fix` used to make
+# a mesh worse, and lints (before and after the fix) as tests/test_fix_converges.py checks.
 
-FIX_GENERATORS: tuple[Callable[[Path], None], ...] = ()
+import math  # noqa: E402  (kept inside this section)
+
+
+def _fix_grid(nx: int, ny: int, height: Callable[[float, float], float] | None = None
+              ) -> tuple[list[Vec3], list[int], list[int]]:  # fmt: skip
+    """An nx x ny grid of unit quads, counter-clockwise seen from +Z, with z = height(x, y)."""
+    points = [(float(x), float(y), height(float(x), float(y)) if height else 0.0)
+              for y in range(ny + 1) for x in range(nx + 1)]  # fmt: skip
+    indices = []
+    for y in range(ny):
+        for x in range(nx):
+            a = y * (nx + 1) + x
+            indices += [a, a + 1, a + nx + 2, a + nx + 1]
+    return points, [4] * (nx * ny), indices
+
+
+def _unit3(v: Vec3) -> Vec3:
+    length = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) ** 0.5
+    return (v[0] / length, v[1] / length, v[2] / length)
+
+
+def _hills(x: float, y: float) -> float:
+    return 0.4 * math.sin(x / 7.0) * math.cos(y / 9.0)
+
+
+def _hills_normal(x: float, y: float) -> Vec3:
+    dx = 0.4 / 7.0 * math.cos(x / 7.0) * math.cos(y / 9.0)
+    dy = -0.4 / 9.0 * math.sin(x / 7.0) * math.sin(y / 9.0)
+    return _unit3((-dx, -dy, 1.0))
+
+
+def fix_bad_winding_left_handed(out: Path) -> None:
+    """GEO304, winding at fault: 3,720 quads with smooth upward normals, tagged leftHanded but
+    wound counter-clockwise seen from above (clockwise seen from below), so every face's
+    winding points down: the tag, not the normals, is wrong."""
+
+    def build(stage: Usd.Stage) -> None:
+        points, counts, indices = _fix_grid(62, 60, _hills)
+        normals = [_hills_normal(p[0], p[1]) for p in points]
+        mesh = _geo_mesh(stage, "/World/Terrain", points, counts, indices, normals, "vertex")
+        mesh.CreateOrientationAttr(UsdGeom.Tokens.leftHanded)
+
+    _geo_world(out, "bad_winding_left_handed.usda", build)
+
+
+def fix_bad_zero_area_zero_normals(out: Path) -> None:
+    """GEO302 on zero-area faces: two columns of quads collapsed to no width, zero vertex
+    normals on the points only those faces use, and on one unused point."""
+
+    def build(stage: Usd.Stage) -> None:
+        xs = [0.0, 1.0, 2.0, 2.0, 2.0, 3.0, 4.0]
+        nx, ny = len(xs) - 1, 3
+        points, counts, indices = _fix_grid(nx, ny)
+        points = [(xs[i % (nx + 1)], p[1], p[2]) for i, p in enumerate(points)]
+        points.append((9.0, 9.0, 0.0))  # used by no face
+        normals: list[Vec3] = [(0.0, 0.0, 1.0)] * len(points)
+        for i in range(len(points) - 1):
+            if i % (nx + 1) == 3:  # the middle collapsed column: only zero-area faces
+                normals[i] = (0.0, 0.0, 0.0)
+        normals[-1] = (0.0, 0.0, 0.0)
+        _geo_mesh(stage, "/World/Floor", points, counts, indices, normals, "vertex")
+
+    _geo_world(out, "bad_zero_area_zero_normals.usda", build)
+
+
+def _uv_sphere(rings: int, segments: int) -> tuple[list[Vec3], list[int], list[int]]:
+    """A unit UV sphere wound outward: triangle fans at the poles, quads between."""
+    points: list[Vec3] = [(0.0, 0.0, 1.0)]
+    for i in range(1, rings):
+        theta = math.pi * i / rings
+        for j in range(segments):
+            phi = 2.0 * math.pi * j / segments
+            points.append((math.sin(theta) * math.cos(phi), math.sin(theta) * math.sin(phi),
+                           math.cos(theta)))  # fmt: skip
+    points.append((0.0, 0.0, -1.0))
+    south = len(points) - 1
+
+    def ring(i: int, j: int) -> int:
+        return 1 + (i - 1) * segments + j % segments
+
+    counts: list[int] = []
+    indices: list[int] = []
+    for j in range(segments):
+        counts.append(3)
+        indices += [0, ring(1, j), ring(1, j + 1)]
+    for i in range(1, rings - 1):
+        for j in range(segments):
+            counts.append(4)
+            indices += [ring(i, j), ring(i + 1, j), ring(i + 1, j + 1), ring(i, j + 1)]
+    for j in range(segments):
+        counts.append(3)
+        indices += [south, ring(rings - 1, j + 1), ring(rings - 1, j)]
+    return points, counts, indices
+
+
+def _sphere_stage(out: Path, name: str, flip: Callable[[int], bool]) -> None:
+    def build(stage: Usd.Stage) -> None:
+        points, counts, indices = _uv_sphere(12, 24)
+        normals: list[Vec3] = []
+        start = 0
+        for f, c in enumerate(counts):
+            sign = -1.0 if flip(f) else 1.0
+            for i in indices[start : start + c]:
+                p = points[i]
+                normals.append((sign * p[0], sign * p[1], sign * p[2]))
+            start += c
+        _geo_mesh(stage, "/World/Ball", points, counts, indices, normals)
+
+    _geo_world(out, name, build)
+
+
+def fix_bad_few_faces_flipped(out: Path) -> None:
+    """GEO304, normals at fault: a closed UV sphere (triangles and quads) with smooth outward
+    normals but for three faces whose normals point inward."""
+    _sphere_stage(out, "bad_few_faces_flipped.usda", lambda f: f in (30, 31, 100))
+
+
+def fix_bad_inside_out_normals(out: Path) -> None:
+    """GEO304, normals at fault: a closed UV sphere wound outward whose every normal points
+    inward (the signed volume says the winding is right)."""
+    _sphere_stage(out, "bad_inside_out_normals.usda", lambda f: True)
+
+
+def fix_bad_reversed_shell(out: Path) -> None:
+    """GEO304, one shell's winding at fault: two cubes in one mesh with outward normals, the
+    second wound inward (its signed volume is negative)."""
+
+    def build(stage: Usd.Stage) -> None:
+        corners = [(x, y, z) for z in (0.0, 1.0) for y in (0.0, 1.0) for x in (0.0, 1.0)]
+        quads = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2),
+                 (1, 3, 7, 5)]  # outward
+        outward = [(0.0, 0.0, -1.0), (0.0, 0.0, 1.0), (0.0, -1.0, 0.0), (0.0, 1.0, 0.0),
+                   (-1.0, 0.0, 0.0), (1.0, 0.0, 0.0)]  # fmt: skip
+        points: list[Vec3] = list(corners) + [(x + 3.0, y, z) for x, y, z in corners]
+        counts = [4] * 12
+        indices = [i for q in quads for i in q] + [i + 8 for q in quads for i in reversed(q)]
+        normals = [n for n in outward for _ in range(4)] * 2
+        _geo_mesh(stage, "/World/Crates", points, counts, indices, normals)
+
+    _geo_world(out, "bad_reversed_shell.usda", build)
+
+
+def fix_bad_folded_sliver(out: Path) -> None:
+    """GEO315: a 4 x 4 grid of quads, one replaced by four triangles around a point nudged
+    0.0001 across its diagonal, so the thin triangle along the diagonal folds back (faces
+    down); one of its corners has a zero normal, which a repair must not take from it."""
+
+    def build(stage: Usd.Stage) -> None:
+        points, counts, indices = _fix_grid(4, 4)
+        a, b, c, d = indices[20:24]  # face 5: (1, 1)-(2, 2)
+        points.append((1.5 + 1e-4, 1.5 - 1e-4, 0.0))
+        m = len(points) - 1
+        counts = counts[:5] + counts[6:] + [3, 3, 3, 3]
+        indices = indices[:20] + indices[24:] + [a, b, c, a, c, m, a, m, d, m, c, d]
+        normals: list[Vec3] = [(0.0, 0.0, 1.0)] * len(indices)
+        normals[-8] = (0.0, 0.0, 0.0)  # the sliver (a, c, m): its corner at c
+        _geo_mesh(stage, "/World/Floor", points, counts, indices, normals)
+
+    _geo_world(out, "bad_folded_sliver.usda", build)
+
+
+FIX_GENERATORS: tuple[Callable[[Path], None], ...] = (
+    fix_bad_winding_left_handed,
+    fix_bad_zero_area_zero_normals,
+    fix_bad_few_faces_flipped,
+    fix_bad_inside_out_normals,
+    fix_bad_reversed_shell,
+    fix_bad_folded_sliver,
+)
 
 
 # --------------------------------------------------------------------------- previews a person can see: bright lights, framing, a mis-tagged up axis (prod/)
