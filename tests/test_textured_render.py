@@ -514,3 +514,99 @@ def test_stock_route_draws_means_and_says_so(renderer: PreviewRenderer, tmp_path
     _, _, info = renderer.render(rs, "phong", phong_route="vtk")
     assert info["route"] == "phong-vtk"
     assert any("textures drawn as their means" in loss for loss in info["losses"])
+
+
+# --------------------------------------------------------------------------- a whole stage
+
+STAGE = """#usda 1.0
+(
+    defaultPrim = "World"
+    metersPerUnit = 1
+    upAxis = "Y"
+)
+
+def Xform "World"
+{
+    def DistantLight "Sun"
+    {
+        float inputs:intensity = 40000
+        float3 xformOp:rotateXYZ = (-30, 20, 0)
+        uniform token[] xformOpOrder = ["xformOp:rotateXYZ"]
+    }
+
+    def Mesh "Card" (
+        prepend apiSchemas = ["MaterialBindingAPI"]
+    )
+    {
+        int[] faceVertexCounts = [4, 4]
+        int[] faceVertexIndices = [0, 1, 4, 3, 1, 2, 5, 4]
+        rel material:binding = </World/Looks/Paint>
+        point3f[] points = [(-1, -1, 0), (0, -1, 0), (1, -1, 0), (-1, 1, 0), (0, 1, 0), (1, 1, 0)]
+        texCoord2f[] primvars:st = [(0, 0), (0.5, 0), (1, 0), (0, 1), (0.5, 1), (1, 1)] (
+            interpolation = "faceVarying"
+        )
+        int[] primvars:st:indices = [0, 1, 4, 3, 1, 2, 5, 4]
+        uniform token subdivisionScheme = "none"
+    }
+
+    def "Looks"
+    {
+        def Material "Paint"
+        {
+            token outputs:surface.connect = </World/Looks/Paint/Surface.outputs:surface>
+
+            def Shader "Surface"
+            {
+                uniform token info:id = "UsdPreviewSurface"
+                color3f inputs:diffuseColor.connect = </World/Looks/Paint/Tex.outputs:rgb>
+                float inputs:roughness = 0.4
+                token outputs:surface
+            }
+
+            def Shader "Reader"
+            {
+                uniform token info:id = "UsdPrimvarReader_float2"
+                token inputs:varname = "st"
+                float2 outputs:result
+            }
+
+            def Shader "Tex"
+            {
+                uniform token info:id = "UsdUVTexture"
+                asset inputs:file = @./colour.png@
+                token inputs:sourceColorSpace = "sRGB"
+                float2 inputs:st.connect = </World/Looks/Paint/Reader.outputs:result>
+                token inputs:wrapS = "repeat"
+                token inputs:wrapT = "repeat"
+                float3 outputs:rgb
+            }
+        }
+    }
+}
+"""
+
+
+@pytest.mark.render
+def test_a_textured_stage_end_to_end(renderer: PreviewRenderer, tmp_path: Path) -> None:
+    from usdlight.scene.extract import scene_from_stage
+    from usdlight.shading.build import render_scene
+    from usdlight.stage import open_stage
+
+    smooth_colour(tmp_path)
+    path = tmp_path / "card.usda"
+    path.write_text(STAGE)
+    rs = render_scene(scene_from_stage(open_stage(str(path)), None), 128, 96)
+    (paint,) = rs.materials
+    assert [t.term for t in paint.textures] == ["kd"]
+    (card,) = rs.meshes
+    # the indexed faceVarying st, expanded: st = ((x + 1) / 2, (y + 1) / 2) at every corner
+    corners = card.texcoords["st"].corners
+    assert corners == pytest.approx((card.positions[..., :2] + 1.0) / 2.0)
+    ref, ref_cov, report = render_reference(rs)
+    assert report["texture_notes"] == []
+    assert report["texture_mean_cost"]["within_1_lsb"] < 0.5
+    img, cov, info = renderer.render(rs, "phong")
+    assert info["route"] == "phong-shader"
+    both = cov & ref_cov
+    diff = np.abs(to8(img) - to8(ref)).max(axis=2)[both]
+    assert float(np.mean(diff <= 1)) >= AGREE

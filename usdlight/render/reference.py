@@ -27,7 +27,7 @@ from usdlight.shading.model import Specular, bad_normal_mask, shade
 from usdlight.shading.scene import RenderScene
 from usdlight.shading.texturing import TextureCache, material_arrays
 
-__all__ = ["LSB", "mean_cost", "render_reference"]
+__all__ = ["LSB", "mean_cost", "mean_cost_note", "render_reference"]
 
 LSB = 1.0 / 255.0
 """One 8-bit level of a linear value in [0, 1]: the unit of every agreement figure."""
@@ -55,6 +55,15 @@ def mean_cost(textured: FloatArray, mean: FloatArray, covered: BoolArray) -> dic
         "rmse": float(np.sqrt(np.mean((a - b) ** 2))),
         "pixels": float(n),
     }
+
+
+def mean_cost_note(cost: dict[str, float]) -> str:
+    """One line for the render summary: what reading the textures as their means costs."""
+    return (
+        f"textures read as their means (normalize's numbers): {cost['within_1_lsb'] * 100:.2f} % "
+        f"of covered pixels within 1 LSB of the textured reference, worst {cost['worst_lsb']:.0f} "
+        f"LSB, RMSE {cost['rmse']:.4g} (linear, before exposure)"
+    )
 
 
 def pixel_triangles(rs: RenderScene, g: GBuffer) -> IntArray:
