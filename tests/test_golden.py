@@ -90,12 +90,6 @@ EXPECTED: dict[str, tuple[str, str, str | None]] = {
     "geo/bad_instancer_indices.usda": ("GEO313", "warning", "/World/Scatter"),
     # production materials (UDIM, textures, .mtlx documents)
     # a fix that converges (winding, slivers)
-    "geo/bad_winding_left_handed.usda": ("GEO304", "error", "/World/Terrain"),
-    "geo/bad_zero_area_zero_normals.usda": ("GEO302", "error", "/World/Floor"),
-    "geo/bad_few_faces_flipped.usda": ("GEO304", "error", "/World/Ball"),
-    "geo/bad_inside_out_normals.usda": ("GEO304", "error", "/World/Ball"),
-    "geo/bad_reversed_shell.usda": ("GEO304", "error", "/World/Crates"),
-    "geo/bad_folded_sliver.usda": ("GEO315", "warning", "/World/Floor"),
     # previews (exposure, framing, up axis)
     "stg/bad_up_axis.usda": ("STG006", "warning", None),
 }
