@@ -300,9 +300,10 @@ _STANDARD_SURFACE_MTLX = """\
 """
 
 
-def stg_bad_mtlx_reference(out: Path) -> None:
-    """STG004: a reference to a MaterialX document (usd-core has no usdMtlx plugin)."""
-    _write_text(out / "stg" / "standard_surface.mtlx", _STANDARD_SURFACE_MTLX)
+def clean_mtlx_reference(out: Path) -> None:
+    """A reference to a MaterialX document: usd-core has no usdMtlx plugin, usdlight reads it
+    with MaterialX (it was STG004 before; see the production materials section)."""
+    _write_text(out / "clean" / "standard_surface.mtlx", _STANDARD_SURFACE_MTLX)
 
     def build(stage: Usd.Stage) -> None:
         _set_metadata(stage)
@@ -310,7 +311,7 @@ def stg_bad_mtlx_reference(out: Path) -> None:
         UsdGeom.Scope.Define(stage, "/World/Looks")
         stage.DefinePrim("/World/Looks/MaterialX")
 
-    layer = _saved_layer(out / "stg" / "bad_mtlx_reference.usda", build)
+    layer = _saved_layer(out / "clean" / "mtlx_reference.usda", build)
     # The usdMtlx convention (as in OpenUSD's own tests): a typeless prim referencing the
     # document's /MaterialX root, whose Materials scope then holds `Red`.
     mtlx = layer.GetPrimAtPath("/World/Looks/MaterialX")
@@ -327,7 +328,7 @@ GENERATORS: tuple[Callable[[Path], None], ...] = (
     stg_bad_missing_sublayer,
     stg_bad_missing_reference,
     stg_bad_no_metadata,
-    stg_bad_mtlx_reference,
+    clean_mtlx_reference,
 )
 
 
@@ -1101,12 +1102,386 @@ SOURCE_GENERATORS: tuple[Callable[[Path], None], ...] = (
 
 # --------------------------------------------------------------------------- production materials: UDIM tiles, textured surfaces, referenced .mtlx documents (prod/)
 
-PROD_MAT_GENERATORS: tuple[Callable[[Path], None], ...] = ()
+
+
+_TILE_TEXELS = {
+    1001: ((255, 0, 0), 2),
+    1002: ((0, 255, 0), 4),
+    1011: ((0, 0, 255), 2),
+}
+"""UDIM tile -> (its one sRGB colour, its size in texels): linear 1 or 0 per channel, so the
+tile-count mean is (1/3, 1/3, 1/3) (a texel-count mean would be (0.2, 0.6, 0.2))."""
+
+
+def _uv_ground_quads(stage: Usd.Stage, path: str, tiles: tuple[int, ...], uv: str) -> None:
+    """One unit quad per UDIM tile on the ground (y = 0, facing +Y), side by side in x,
+    its faceVarying texture coordinates `uv` exactly covering that tile."""
+    points, uvs = [], []
+    for i, tile in enumerate(tiles):
+        u0, v0 = (tile - 1001) % 10, (tile - 1001) // 10
+        points += [(i, 0, 1), (i + 1, 0, 1), (i + 1, 0, 0), (i, 0, 0)]
+        uvs += [(u0, v0), (u0 + 1, v0), (u0 + 1, v0 + 1), (u0, v0 + 1)]
+    mesh = UsdGeom.Mesh.Define(stage, path)
+    mesh.CreatePointsAttr(Vt.Vec3fArray([Gf.Vec3f(*p) for p in points]))
+    mesh.CreateFaceVertexCountsAttr(Vt.IntArray([4] * len(tiles)))
+    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray(list(range(4 * len(tiles)))))
+    mesh.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(0, 0, 0), Gf.Vec3f(len(tiles), 0, 1)]))
+    mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+    api = UsdGeom.PrimvarsAPI(mesh)
+    normals = api.CreatePrimvar(
+        "normals", Sdf.ValueTypeNames.Normal3fArray, UsdGeom.Tokens.faceVarying
+    )
+    normals.Set(Vt.Vec3fArray([Gf.Vec3f(0, 1, 0)] * len(points)))
+    st = api.CreatePrimvar(uv, Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.faceVarying)
+    st.Set(Vt.Vec2fArray([Gf.Vec2f(*t) for t in uvs]))
+
+
+def _udim_stage(out: Path, rel: str, written: tuple[int, ...]) -> None:
+    """Quads on tiles 1001, 1002 and 1011 bound to a UsdPreviewSurface whose diffuseColor is
+    `textures/udim.<UDIM>.png`; only the tiles in `written` are written."""
+    for tile in written:
+        rgb, size = _TILE_TEXELS[tile]
+        _png(out / Path(rel).parent / "textures" / f"udim.{tile}.png", size, size,
+             lambda x, y, c=rgb: c)  # fmt: skip
+    stage = _new_stage(out / rel)
+    _set_metadata(stage)
+    _world(stage)
+    _uv_ground_quads(stage, "/World/Tiles", tuple(_TILE_TEXELS), "st")
+    material, shader = _surface(stage, "/World/Looks/Udim")
+    shader.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(0.5)
+    tex = _texture(stage, "/World/Looks/Udim/Diffuse", "./textures/udim.<UDIM>.png")
+    shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(
+        tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3)
+    )
+    _bind(stage.GetPrimAtPath("/World/Tiles"), material)
+    _save(stage)
+
+
+def prod_udim_tiles(out: Path) -> None:
+    """Three UDIM tiles of one colour each (sizes 2, 4 and 2 texels), all present."""
+    _udim_stage(out, "prod/udim_tiles.usda", (1001, 1002, 1011))
+
+
+def mat_bad_udim_missing_tile(out: Path) -> None:
+    """MAT212: the quads reach tile 1011, whose file is missing (1001 and 1002 exist)."""
+    _udim_stage(out, "mat/bad_udim_missing_tile.usda", (1001, 1002))
+
+
+def _transform_texel(x: int, y: int) -> tuple[int, int, int]:
+    return ((255, 255, 255), (0, 0, 0), (255, 0, 0), (0, 0, 255))[y * 2 + x]
+
+
+def prod_textured_transform(out: Path) -> None:
+    """A UsdPreviewSurface whose diffuseColor and roughness read one texture through a
+    primvar reader of `uv` and a UsdTransform2d, with wrap modes, scale and bias."""
+    _png(out / "prod" / "textures" / "quad.png", 2, 2, _transform_texel)
+    stage = _new_stage(out / "prod" / "textured_transform.usda")
+    _set_metadata(stage)
+    _world(stage)
+    _uv_ground_quads(stage, "/World/Ground", (1001,), "uv")
+    material, shader = _surface(stage, "/World/Looks/Textured")
+    reader = UsdShade.Shader.Define(stage, "/World/Looks/Textured/Reader")
+    reader.CreateIdAttr("UsdPrimvarReader_float2")
+    reader.CreateInput("varname", Sdf.ValueTypeNames.Token).Set("uv")
+    place = UsdShade.Shader.Define(stage, "/World/Looks/Textured/Place")
+    place.CreateIdAttr("UsdTransform2d")
+    place.CreateInput("in", Sdf.ValueTypeNames.Float2).ConnectToSource(
+        reader.CreateOutput("result", Sdf.ValueTypeNames.Float2)
+    )
+    place.CreateInput("scale", Sdf.ValueTypeNames.Float2).Set(Gf.Vec2f(2.0, 2.0))
+    place.CreateInput("rotation", Sdf.ValueTypeNames.Float).Set(90.0)
+    place.CreateInput("translation", Sdf.ValueTypeNames.Float2).Set(Gf.Vec2f(0.5, 0.0))
+    tex = UsdShade.Shader.Define(stage, "/World/Looks/Textured/Tex")
+    tex.CreateIdAttr("UsdUVTexture")
+    tex.CreateInput("file", Sdf.ValueTypeNames.Asset).Set(Sdf.AssetPath("./textures/quad.png"))
+    tex.CreateInput("sourceColorSpace", Sdf.ValueTypeNames.Token).Set("sRGB")
+    tex.CreateInput("st", Sdf.ValueTypeNames.Float2).ConnectToSource(
+        place.CreateOutput("result", Sdf.ValueTypeNames.Float2)
+    )
+    tex.CreateInput("wrapS", Sdf.ValueTypeNames.Token).Set("mirror")
+    tex.CreateInput("wrapT", Sdf.ValueTypeNames.Token).Set("clamp")
+    tex.CreateInput("scale", Sdf.ValueTypeNames.Float4).Set(Gf.Vec4f(0.5, 0.5, 0.5, 1.0))
+    tex.CreateInput("bias", Sdf.ValueTypeNames.Float4).Set(Gf.Vec4f(0.1, 0.1, 0.1, 0.0))
+    shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(
+        tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3)
+    )
+    shader.CreateInput("roughness", Sdf.ValueTypeNames.Float).ConnectToSource(
+        tex.CreateOutput("r", Sdf.ValueTypeNames.Float)
+    )
+    _bind(stage.GetPrimAtPath("/World/Ground"), material)
+    _save(stage)
+
+
+_LOOKS_MTLX = """\
+<?xml version="1.0"?>
+<materialx version="1.38">
+  <nodegraph name="NG_paint">
+    <image name="paint_image" type="color3">
+      <input name="file" type="filename" value="paint.png" colorspace="srgb_texture" />
+    </image>
+    <output name="out_color" type="color3" nodename="paint_image" />
+  </nodegraph>
+  <standard_surface name="SR_paint" type="surfaceshader">
+    <input name="base_color" type="color3" nodegraph="NG_paint" output="out_color" />
+    <input name="specular_roughness" type="float" value="0.5" />
+  </standard_surface>
+  <surfacematerial name="Paint" type="material">
+    <input name="surfaceshader" type="surfaceshader" nodename="SR_paint" />
+  </surfacematerial>
+  <gltf_image name="base_image" type="color3">
+    <input name="file" type="filename" value="paint.png" colorspace="srgb_texture" />
+    <input name="factor" type="color3" value="0.5, 1, 1" />
+  </gltf_image>
+  <gltf_pbr name="SR_gltf" type="surfaceshader">
+    <input name="base_color" type="color3" nodename="base_image" />
+    <input name="metallic" type="float" value="0" />
+    <input name="roughness" type="float" value="0.5" />
+  </gltf_pbr>
+  <surfacematerial name="Gltf" type="material">
+    <input name="surfaceshader" type="surfaceshader" nodename="SR_gltf" />
+  </surfacematerial>
+</materialx>
+"""
+"""A standard_surface reading an image through a nodegraph, and a glTF PBR reading a
+gltf_image (factor 0.5, 1, 1); both sample `paint.png` (sRGB mean 0.5 per channel)."""
+
+
+def _paint_texel(x: int, y: int) -> tuple[int, int, int]:
+    return ((255, 0, 0), (0, 255, 0), (0, 0, 255), (255, 255, 255))[y * 2 + x]
+
+
+def prod_mtlx_reference(out: Path) -> None:
+    """Two quads bound to materials of a referenced .mtlx document: the whole document on
+    /World/Looks/MX (usdMtlx's /MaterialX root) and one material on /World/Looks/Gltf."""
+    _write_text(out / "prod" / "mtlx" / "looks.mtlx", _LOOKS_MTLX)
+    _png(out / "prod" / "mtlx" / "paint.png", 2, 2, _paint_texel)
+
+    def build(stage: Usd.Stage) -> None:
+        _set_metadata(stage)
+        _world(stage)
+        _uv_ground_quads(stage, "/World/PaintQuad", (1001,), "st")
+        _uv_ground_quads(stage, "/World/GltfQuad", (1001,), "st")
+        UsdGeom.Xformable(stage.GetPrimAtPath("/World/GltfQuad")).AddTranslateOp().Set(
+            Gf.Vec3d(2.0, 0.0, 0.0)
+        )
+        UsdGeom.Scope.Define(stage, "/World/Looks")
+        stage.DefinePrim("/World/Looks/MX")
+        UsdShade.Material.Define(stage, "/World/Looks/Gltf")
+        for prim, target in (("PaintQuad", "MX/Materials/Paint"), ("GltfQuad", "Gltf")):
+            binding = UsdShade.MaterialBindingAPI.Apply(stage.GetPrimAtPath(f"/World/{prim}"))
+            binding.GetDirectBindingRel().SetTargets([Sdf.Path(f"/World/Looks/{target}")])
+
+    layer = _saved_layer(out / "prod" / "mtlx_reference.usda", build)
+    mx = layer.GetPrimAtPath("/World/Looks/MX")
+    mx.referenceList.Prepend(Sdf.Reference("./mtlx/looks.mtlx", Sdf.Path("/MaterialX")))
+    gltf = layer.GetPrimAtPath("/World/Looks/Gltf")
+    gltf.referenceList.Prepend(
+        Sdf.Reference("./mtlx/looks.mtlx", Sdf.Path("/MaterialX/Materials/Gltf"))
+    )
+    layer.Save()
+
+
+def stg_bad_mtlx_unreadable(out: Path) -> None:
+    """STG004: a quad bound into a referenced .mtlx document that is not XML (no MAT208)."""
+    _write_text(out / "stg" / "broken.mtlx", "<?xml version=\"1.0\"?>\n<materialx version=\n")
+
+    def build(stage: Usd.Stage) -> None:
+        _set_metadata(stage)
+        _world(stage)
+        _uv_ground_quads(stage, "/World/Quad", (1001,), "st")
+        UsdGeom.Scope.Define(stage, "/World/Looks")
+        stage.DefinePrim("/World/Looks/MX")
+        binding = UsdShade.MaterialBindingAPI.Apply(stage.GetPrimAtPath("/World/Quad"))
+        binding.GetDirectBindingRel().SetTargets([Sdf.Path("/World/Looks/MX/Materials/Red")])
+
+    layer = _saved_layer(out / "stg" / "bad_mtlx_unreadable.usda", build)
+    mx = layer.GetPrimAtPath("/World/Looks/MX")
+    mx.referenceList.Prepend(Sdf.Reference("./broken.mtlx", Sdf.Path("/MaterialX")))
+    layer.Save()
+
+
+PROD_MAT_GENERATORS: tuple[Callable[[Path], None], ...] = (
+    prod_udim_tiles,
+    mat_bad_udim_missing_tile,
+    prod_textured_transform,
+    prod_mtlx_reference,
+    stg_bad_mtlx_unreadable,
+)
 
 
 # --------------------------------------------------------------------------- a fix that converges: planted normal and winding defects (fix/)
+# Written to geo/ (their codes are GEO3xx): each reproduces a way `usdlight fix` used to make
+# a mesh worse, and lints (before and after the fix) as tests/test_fix_converges.py checks.
 
-FIX_GENERATORS: tuple[Callable[[Path], None], ...] = ()
+import math  # noqa: E402  (kept inside this section)
+
+
+def _fix_grid(nx: int, ny: int, height: Callable[[float, float], float] | None = None
+              ) -> tuple[list[Vec3], list[int], list[int]]:  # fmt: skip
+    """An nx x ny grid of unit quads, counter-clockwise seen from +Z, with z = height(x, y)."""
+    points = [(float(x), float(y), height(float(x), float(y)) if height else 0.0)
+              for y in range(ny + 1) for x in range(nx + 1)]  # fmt: skip
+    indices = []
+    for y in range(ny):
+        for x in range(nx):
+            a = y * (nx + 1) + x
+            indices += [a, a + 1, a + nx + 2, a + nx + 1]
+    return points, [4] * (nx * ny), indices
+
+
+def _unit3(v: Vec3) -> Vec3:
+    length = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) ** 0.5
+    return (v[0] / length, v[1] / length, v[2] / length)
+
+
+def _hills(x: float, y: float) -> float:
+    return 0.4 * math.sin(x / 7.0) * math.cos(y / 9.0)
+
+
+def _hills_normal(x: float, y: float) -> Vec3:
+    dx = 0.4 / 7.0 * math.cos(x / 7.0) * math.cos(y / 9.0)
+    dy = -0.4 / 9.0 * math.sin(x / 7.0) * math.sin(y / 9.0)
+    return _unit3((-dx, -dy, 1.0))
+
+
+def fix_bad_winding_left_handed(out: Path) -> None:
+    """GEO304, winding at fault: 3,720 quads with smooth upward normals, tagged leftHanded but
+    wound counter-clockwise seen from above (clockwise seen from below), so every face's
+    winding points down: the tag, not the normals, is wrong."""
+
+    def build(stage: Usd.Stage) -> None:
+        points, counts, indices = _fix_grid(62, 60, _hills)
+        normals = [_hills_normal(p[0], p[1]) for p in points]
+        mesh = _geo_mesh(stage, "/World/Terrain", points, counts, indices, normals, "vertex")
+        mesh.CreateOrientationAttr(UsdGeom.Tokens.leftHanded)
+
+    _geo_world(out, "bad_winding_left_handed.usda", build)
+
+
+def fix_bad_zero_area_zero_normals(out: Path) -> None:
+    """GEO302 on zero-area faces: two columns of quads collapsed to no width, zero vertex
+    normals on the points only those faces use, and on one unused point."""
+
+    def build(stage: Usd.Stage) -> None:
+        xs = [0.0, 1.0, 2.0, 2.0, 2.0, 3.0, 4.0]
+        nx, ny = len(xs) - 1, 3
+        points, counts, indices = _fix_grid(nx, ny)
+        points = [(xs[i % (nx + 1)], p[1], p[2]) for i, p in enumerate(points)]
+        points.append((9.0, 9.0, 0.0))  # used by no face
+        normals: list[Vec3] = [(0.0, 0.0, 1.0)] * len(points)
+        for i in range(len(points) - 1):
+            if i % (nx + 1) == 3:  # the middle collapsed column: only zero-area faces
+                normals[i] = (0.0, 0.0, 0.0)
+        normals[-1] = (0.0, 0.0, 0.0)
+        _geo_mesh(stage, "/World/Floor", points, counts, indices, normals, "vertex")
+
+    _geo_world(out, "bad_zero_area_zero_normals.usda", build)
+
+
+def _uv_sphere(rings: int, segments: int) -> tuple[list[Vec3], list[int], list[int]]:
+    """A unit UV sphere wound outward: triangle fans at the poles, quads between."""
+    points: list[Vec3] = [(0.0, 0.0, 1.0)]
+    for i in range(1, rings):
+        theta = math.pi * i / rings
+        for j in range(segments):
+            phi = 2.0 * math.pi * j / segments
+            points.append((math.sin(theta) * math.cos(phi), math.sin(theta) * math.sin(phi),
+                           math.cos(theta)))  # fmt: skip
+    points.append((0.0, 0.0, -1.0))
+    south = len(points) - 1
+
+    def ring(i: int, j: int) -> int:
+        return 1 + (i - 1) * segments + j % segments
+
+    counts: list[int] = []
+    indices: list[int] = []
+    for j in range(segments):
+        counts.append(3)
+        indices += [0, ring(1, j), ring(1, j + 1)]
+    for i in range(1, rings - 1):
+        for j in range(segments):
+            counts.append(4)
+            indices += [ring(i, j), ring(i + 1, j), ring(i + 1, j + 1), ring(i, j + 1)]
+    for j in range(segments):
+        counts.append(3)
+        indices += [south, ring(rings - 1, j + 1), ring(rings - 1, j)]
+    return points, counts, indices
+
+
+def _sphere_stage(out: Path, name: str, flip: Callable[[int], bool]) -> None:
+    def build(stage: Usd.Stage) -> None:
+        points, counts, indices = _uv_sphere(12, 24)
+        normals: list[Vec3] = []
+        start = 0
+        for f, c in enumerate(counts):
+            sign = -1.0 if flip(f) else 1.0
+            for i in indices[start : start + c]:
+                p = points[i]
+                normals.append((sign * p[0], sign * p[1], sign * p[2]))
+            start += c
+        _geo_mesh(stage, "/World/Ball", points, counts, indices, normals)
+
+    _geo_world(out, name, build)
+
+
+def fix_bad_few_faces_flipped(out: Path) -> None:
+    """GEO304, normals at fault: a closed UV sphere (triangles and quads) with smooth outward
+    normals but for three faces whose normals point inward."""
+    _sphere_stage(out, "bad_few_faces_flipped.usda", lambda f: f in (30, 31, 100))
+
+
+def fix_bad_inside_out_normals(out: Path) -> None:
+    """GEO304, normals at fault: a closed UV sphere wound outward whose every normal points
+    inward (the signed volume says the winding is right)."""
+    _sphere_stage(out, "bad_inside_out_normals.usda", lambda f: True)
+
+
+def fix_bad_reversed_shell(out: Path) -> None:
+    """GEO304, one shell's winding at fault: two cubes in one mesh with outward normals, the
+    second wound inward (its signed volume is negative)."""
+
+    def build(stage: Usd.Stage) -> None:
+        corners = [(x, y, z) for z in (0.0, 1.0) for y in (0.0, 1.0) for x in (0.0, 1.0)]
+        quads = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2),
+                 (1, 3, 7, 5)]  # outward
+        outward = [(0.0, 0.0, -1.0), (0.0, 0.0, 1.0), (0.0, -1.0, 0.0), (0.0, 1.0, 0.0),
+                   (-1.0, 0.0, 0.0), (1.0, 0.0, 0.0)]  # fmt: skip
+        points: list[Vec3] = list(corners) + [(x + 3.0, y, z) for x, y, z in corners]
+        counts = [4] * 12
+        indices = [i for q in quads for i in q] + [i + 8 for q in quads for i in reversed(q)]
+        normals = [n for n in outward for _ in range(4)] * 2
+        _geo_mesh(stage, "/World/Crates", points, counts, indices, normals)
+
+    _geo_world(out, "bad_reversed_shell.usda", build)
+
+
+def fix_bad_folded_sliver(out: Path) -> None:
+    """GEO315: a 4 x 4 grid of quads, one replaced by four triangles around a point nudged
+    0.0001 across its diagonal, so the thin triangle along the diagonal folds back (faces
+    down); one of its corners has a zero normal, which a repair must not take from it."""
+
+    def build(stage: Usd.Stage) -> None:
+        points, counts, indices = _fix_grid(4, 4)
+        a, b, c, d = indices[20:24]  # face 5: (1, 1)-(2, 2)
+        points.append((1.5 + 1e-4, 1.5 - 1e-4, 0.0))
+        m = len(points) - 1
+        counts = counts[:5] + counts[6:] + [3, 3, 3, 3]
+        indices = indices[:20] + indices[24:] + [a, b, c, a, c, m, a, m, d, m, c, d]
+        normals: list[Vec3] = [(0.0, 0.0, 1.0)] * len(indices)
+        normals[-8] = (0.0, 0.0, 0.0)  # the sliver (a, c, m): its corner at c
+        _geo_mesh(stage, "/World/Floor", points, counts, indices, normals)
+
+    _geo_world(out, "bad_folded_sliver.usda", build)
+
+
+FIX_GENERATORS: tuple[Callable[[Path], None], ...] = (
+    fix_bad_winding_left_handed,
+    fix_bad_zero_area_zero_normals,
+    fix_bad_few_faces_flipped,
+    fix_bad_inside_out_normals,
+    fix_bad_reversed_shell,
+    fix_bad_folded_sliver,
+)
 
 
 # --------------------------------------------------------------------------- previews a person can see: bright lights, framing, a mis-tagged up axis (prod/)

@@ -754,6 +754,8 @@ class _Evaluator:
             self.textures[node.path] = _add_feed(previous, self.feeding)
             if previous.status == "read" and previous.mean is not None:
                 self.varying = True
+                if self.feeding and self.feeding not in _IGNORED_INPUTS:
+                    self.note(f"{self.feeding}: texture @{previous.authored}@ read as its mean")
                 return previous.mean
             return fallback
         authored = asset.authored if isinstance(asset, AssetValue) else None
@@ -801,15 +803,15 @@ class _Evaluator:
                     self.lookups[node.path] = replace(
                         lookup, file=resolved, tiles=dict(tiles), fallback=_rgba(fallback)
                     )
-                if self.feeding not in _IGNORED_INPUTS:
+                if tiles and self.feeding not in _IGNORED_INPUTS:
+                    self.note(
+                        f"{self.feeding}: UDIM texture @{authored}@ read as the mean of its "
+                        f"{len(tiles)} tiles, each tile weighted equally (tile-count weighting)"
+                    )
+                elif self.feeding not in _IGNORED_INPUTS:
                     self.note(
                         f"{self.feeding}: texture @{authored}@ ({sample.width}x{sample.height}) "
                         "read as its mean"
-                    )
-                if tiles and self.feeding not in _IGNORED_INPUTS:
-                    self.note(
-                        f"{self.feeding}: UDIM texture @{authored}@: the mean of its "
-                        f"{len(tiles)} tiles, each tile weighted equally (tile-count weighting)"
                     )
         self.textures[node.path] = use
         return use.mean if use.mean is not None else fallback
