@@ -12,7 +12,7 @@ import numpy as np
 from usdlight.findings import Finding, Severity
 from usdlight.rules.base import RuleContext, rule
 from usdlight.scene.gprims import EXTENT_TOLERANCE
-from usdlight.scene.mesh_checks import EdgeSet, Elements, MeshChecks
+from usdlight.scene.mesh_checks import WINDING_SHARE, EdgeSet, Elements, MeshChecks
 from usdlight.scene.model import MeshRecord, Scene
 from usdlight.tolerances import (
     NORMAL_UNIT_TOLERANCE,
@@ -193,7 +193,6 @@ def mesh_normals_count_mismatch(m: MeshChecks, ctx: RuleContext) -> Iterator[Fin
 
 @rule(code="GEO304", name="mesh-normals-flipped", target=MeshChecks, severity="error",
       fixable=True)  # fmt: skip
-@_instanced
 def mesh_normals_flipped(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     """Normals opposing the geometric normal given by the winding and `orientation`.
 
@@ -204,27 +203,65 @@ def mesh_normals_flipped(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     flipped face among a million is caught with the count 1. A mirroring transform is
     correct (renderers flip the front face with it) and does not fire.
 
+    The finding says which is likely wrong, shell by shell (a shell: faces joined across
+    consistently wound edges). A few faces against their neighbours are the normals' fault
+    (`data.likely_cause = "normals"`). A shell whose normals oppose its winding on at least
+    80 % of its faces is consistently reversed, and its winding (or the mesh's
+    `orientation`) is the likely fault (`"winding"`; `"mixed"` when both occur): for a
+    closed shell the signed volume decides (a winding pointing inwards is the fault; normals
+    pointing inwards are), for an open one the consistency does. `data` carries
+    `winding_faces` (flipped faces in such shells), `flipped_share` (of the judged faces),
+    `shells`, `reversed_shells` and `whole_mesh` (flipping `orientation` would repair it).
+
     ## Why it matters
     Flipped faces are lit from behind and culled as back faces: dark patches, holes with
-    backface culling, and wrong refraction.
+    backface culling, and wrong refraction. Rewriting the normals of a mesh whose winding is
+    what is wrong turns a correct look upside down.
 
     ## Example
-    A cube exported with the normals of one side pointing inwards.
+    A cube exported with the normals of one side pointing inwards; or a grid tagged
+    `orientation = "leftHanded"` whose faces are wound counter-clockwise seen from its
+    upward normals (every face flipped: the tag is wrong, not the normals).
 
     ## Fix
-    Recompute the normals of those faces (`usdlight fix`), or reverse the face winding if
-    the normals are right and the winding is not.
+    Recompute the normals of those faces (`usdlight fix`). When the winding is the likely
+    fault, `usdlight fix` leaves the normals alone; `usdlight fix --flip-orientation` flips
+    the mesh's `orientation` instead (or reverse the faces' winding in the DCC).
     """
     e = m.flipped_faces
     if not e or not _shaded_normals(m):
         return
-    yield ctx.finding(
-        m.location(_normals_prop(m)),
-        f"{_of(e, 'faces')} have normals opposing their winding "
-        f"({'orientation leftHanded' if m.mesh.orientation == 'leftHanded' else 'rightHanded'})",
-        data=e.to_data("face"),
-        fix=_FIX,
-    )
+    causes = m.flip_causes
+    side = "orientation leftHanded" if m.mesh.orientation == "leftHanded" else "rightHanded"
+    message = f"{_of(e, 'faces')} have normals opposing their winding ({side})"
+    data: dict[str, Any] = dict(e.to_data("face"))
+    fix = _FIX
+    if causes is not None:
+        cause = causes.likely_cause
+        data.update(
+            likely_cause=cause,
+            winding_faces=causes.winding,
+            flipped_share=round(causes.flipped / max(causes.judged, 1), 6),
+            shells=causes.shells,
+            reversed_shells=causes.reversed_shells,
+            whole_mesh=causes.whole_mesh,
+        )
+        if causes.whole_mesh:
+            message += (": the whole mesh is consistently against its normals, so its winding "
+                        "or `orientation` is the likely fault, not the normals")  # fmt: skip
+            fix = ("Flip the mesh's orientation (`usdlight fix STAGE --output FIX.usda "
+                   "--flip-orientation`) or reverse its winding in the DCC.")  # fmt: skip
+        elif cause == "normals" and causes.flipped >= WINDING_SHARE * causes.judged:
+            message += (": the winding encloses a positive volume, so the normals, not the "
+                        "winding, point the wrong way (inwards)")  # fmt: skip
+        elif cause != "normals":
+            message += (f": {causes.winding} of them in {causes.reversed_shells} shell(s) "
+                        "wound against their normals (the winding is likely wrong)")  # fmt: skip
+            fix = ("Reverse the winding of the reversed shells in the DCC; `usdlight fix` "
+                   "repairs the normals of the other flipped faces.")  # fmt: skip
+    yield ctx.finding(m.location(_normals_prop(m)), message, data=data, fix=fix)
+
+
 
 
 @rule(code="GEO305", name="mesh-normals-ignored-on-subdiv", target=MeshChecks,
@@ -630,4 +667,39 @@ def gprim_extent_mismatch(mesh: MeshRecord, ctx: RuleContext) -> Iterator[Findin
             "max_difference": off if np.isfinite(off) else None,
         },
         fix="Recompute the extent from the gprim's parameters, or delete it.",
+    )
+
+
+@rule(code="GEO315", name="mesh-folded-slivers", target=MeshChecks, severity="warning")
+def mesh_folded_slivers(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
+    """Sliver faces folded back over their neighbours.
+
+    ## What it does
+    Among the slivers (faces thinner than about 500:1, which GEO304 and GEO307 do not
+    judge), counts those whose winding's normal makes more than 90° with the summed normals
+    of the judged faces around their corners: the sliver lies folded back over its
+    neighbour. The test uses the geometry only (not the authored normals).
+
+    ## Why it matters
+    A folded sliver's normal points into the surface: a renderer that computes normals (or
+    a repair that averages face normals) gets a dark streak or a dent along it, and
+    backface culling shows a crack. Its normal is no reference, so `usdlight fix` never
+    derives a normal from it: it uses the faces around it.
+
+    ## Example
+    A quad split into four triangles around a point nudged 0.0001 units across the
+    diagonal: the thin triangle along the diagonal faces down while its neighbours face up.
+
+    ## Fix
+    Collapse the sliver in the DCC (merge by distance, or dissolve the degenerate edge).
+    """
+    e = m.folded_slivers
+    if not e:
+        return
+    yield ctx.finding(
+        m.location("faceVertexIndices"),
+        f"{_of(e, 'faces')} are slivers folded back over their neighbours (their normal "
+        "points into the surface; it is no reference for smoothing or repairs)",
+        data=e.to_data("face"),
+        fix="Collapse the slivers in the DCC (merge by distance, dissolve degenerate edges).",
     )
