@@ -300,9 +300,10 @@ _STANDARD_SURFACE_MTLX = """\
 """
 
 
-def stg_bad_mtlx_reference(out: Path) -> None:
-    """STG004: a reference to a MaterialX document (usd-core has no usdMtlx plugin)."""
-    _write_text(out / "stg" / "standard_surface.mtlx", _STANDARD_SURFACE_MTLX)
+def clean_mtlx_reference(out: Path) -> None:
+    """A reference to a MaterialX document: usd-core has no usdMtlx plugin, usdlight reads it
+    with MaterialX (it was STG004 before; see the production materials section)."""
+    _write_text(out / "clean" / "standard_surface.mtlx", _STANDARD_SURFACE_MTLX)
 
     def build(stage: Usd.Stage) -> None:
         _set_metadata(stage)
@@ -310,7 +311,7 @@ def stg_bad_mtlx_reference(out: Path) -> None:
         UsdGeom.Scope.Define(stage, "/World/Looks")
         stage.DefinePrim("/World/Looks/MaterialX")
 
-    layer = _saved_layer(out / "stg" / "bad_mtlx_reference.usda", build)
+    layer = _saved_layer(out / "clean" / "mtlx_reference.usda", build)
     # The usdMtlx convention (as in OpenUSD's own tests): a typeless prim referencing the
     # document's /MaterialX root, whose Materials scope then holds `Red`.
     mtlx = layer.GetPrimAtPath("/World/Looks/MaterialX")
@@ -327,7 +328,7 @@ GENERATORS: tuple[Callable[[Path], None], ...] = (
     stg_bad_missing_sublayer,
     stg_bad_missing_reference,
     stg_bad_no_metadata,
-    stg_bad_mtlx_reference,
+    clean_mtlx_reference,
 )
 
 
@@ -1101,7 +1102,211 @@ SOURCE_GENERATORS: tuple[Callable[[Path], None], ...] = (
 
 # --------------------------------------------------------------------------- production materials: UDIM tiles, textured surfaces, referenced .mtlx documents (prod/)
 
-PROD_MAT_GENERATORS: tuple[Callable[[Path], None], ...] = ()
+
+
+_TILE_TEXELS = {
+    1001: ((255, 0, 0), 2),
+    1002: ((0, 255, 0), 4),
+    1011: ((0, 0, 255), 2),
+}
+"""UDIM tile -> (its one sRGB colour, its size in texels): linear 1 or 0 per channel, so the
+tile-count mean is (1/3, 1/3, 1/3) (a texel-count mean would be (0.2, 0.6, 0.2))."""
+
+
+def _uv_ground_quads(stage: Usd.Stage, path: str, tiles: tuple[int, ...], uv: str) -> None:
+    """One unit quad per UDIM tile on the ground (y = 0, facing +Y), side by side in x,
+    its faceVarying texture coordinates `uv` exactly covering that tile."""
+    points, uvs = [], []
+    for i, tile in enumerate(tiles):
+        u0, v0 = (tile - 1001) % 10, (tile - 1001) // 10
+        points += [(i, 0, 1), (i + 1, 0, 1), (i + 1, 0, 0), (i, 0, 0)]
+        uvs += [(u0, v0), (u0 + 1, v0), (u0 + 1, v0 + 1), (u0, v0 + 1)]
+    mesh = UsdGeom.Mesh.Define(stage, path)
+    mesh.CreatePointsAttr(Vt.Vec3fArray([Gf.Vec3f(*p) for p in points]))
+    mesh.CreateFaceVertexCountsAttr(Vt.IntArray([4] * len(tiles)))
+    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray(list(range(4 * len(tiles)))))
+    mesh.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(0, 0, 0), Gf.Vec3f(len(tiles), 0, 1)]))
+    mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+    api = UsdGeom.PrimvarsAPI(mesh)
+    normals = api.CreatePrimvar(
+        "normals", Sdf.ValueTypeNames.Normal3fArray, UsdGeom.Tokens.faceVarying
+    )
+    normals.Set(Vt.Vec3fArray([Gf.Vec3f(0, 1, 0)] * len(points)))
+    st = api.CreatePrimvar(uv, Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.faceVarying)
+    st.Set(Vt.Vec2fArray([Gf.Vec2f(*t) for t in uvs]))
+
+
+def _udim_stage(out: Path, rel: str, written: tuple[int, ...]) -> None:
+    """Quads on tiles 1001, 1002 and 1011 bound to a UsdPreviewSurface whose diffuseColor is
+    `textures/udim.<UDIM>.png`; only the tiles in `written` are written."""
+    for tile in written:
+        rgb, size = _TILE_TEXELS[tile]
+        _png(out / Path(rel).parent / "textures" / f"udim.{tile}.png", size, size,
+             lambda x, y, c=rgb: c)  # fmt: skip
+    stage = _new_stage(out / rel)
+    _set_metadata(stage)
+    _world(stage)
+    _uv_ground_quads(stage, "/World/Tiles", tuple(_TILE_TEXELS), "st")
+    material, shader = _surface(stage, "/World/Looks/Udim")
+    shader.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(0.5)
+    tex = _texture(stage, "/World/Looks/Udim/Diffuse", "./textures/udim.<UDIM>.png")
+    shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(
+        tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3)
+    )
+    _bind(stage.GetPrimAtPath("/World/Tiles"), material)
+    _save(stage)
+
+
+def prod_udim_tiles(out: Path) -> None:
+    """Three UDIM tiles of one colour each (sizes 2, 4 and 2 texels), all present."""
+    _udim_stage(out, "prod/udim_tiles.usda", (1001, 1002, 1011))
+
+
+def mat_bad_udim_missing_tile(out: Path) -> None:
+    """MAT212: the quads reach tile 1011, whose file is missing (1001 and 1002 exist)."""
+    _udim_stage(out, "mat/bad_udim_missing_tile.usda", (1001, 1002))
+
+
+def _transform_texel(x: int, y: int) -> tuple[int, int, int]:
+    return ((255, 255, 255), (0, 0, 0), (255, 0, 0), (0, 0, 255))[y * 2 + x]
+
+
+def prod_textured_transform(out: Path) -> None:
+    """A UsdPreviewSurface whose diffuseColor and roughness read one texture through a
+    primvar reader of `uv` and a UsdTransform2d, with wrap modes, scale and bias."""
+    _png(out / "prod" / "textures" / "quad.png", 2, 2, _transform_texel)
+    stage = _new_stage(out / "prod" / "textured_transform.usda")
+    _set_metadata(stage)
+    _world(stage)
+    _uv_ground_quads(stage, "/World/Ground", (1001,), "uv")
+    material, shader = _surface(stage, "/World/Looks/Textured")
+    reader = UsdShade.Shader.Define(stage, "/World/Looks/Textured/Reader")
+    reader.CreateIdAttr("UsdPrimvarReader_float2")
+    reader.CreateInput("varname", Sdf.ValueTypeNames.Token).Set("uv")
+    place = UsdShade.Shader.Define(stage, "/World/Looks/Textured/Place")
+    place.CreateIdAttr("UsdTransform2d")
+    place.CreateInput("in", Sdf.ValueTypeNames.Float2).ConnectToSource(
+        reader.CreateOutput("result", Sdf.ValueTypeNames.Float2)
+    )
+    place.CreateInput("scale", Sdf.ValueTypeNames.Float2).Set(Gf.Vec2f(2.0, 2.0))
+    place.CreateInput("rotation", Sdf.ValueTypeNames.Float).Set(90.0)
+    place.CreateInput("translation", Sdf.ValueTypeNames.Float2).Set(Gf.Vec2f(0.5, 0.0))
+    tex = UsdShade.Shader.Define(stage, "/World/Looks/Textured/Tex")
+    tex.CreateIdAttr("UsdUVTexture")
+    tex.CreateInput("file", Sdf.ValueTypeNames.Asset).Set(Sdf.AssetPath("./textures/quad.png"))
+    tex.CreateInput("sourceColorSpace", Sdf.ValueTypeNames.Token).Set("sRGB")
+    tex.CreateInput("st", Sdf.ValueTypeNames.Float2).ConnectToSource(
+        place.CreateOutput("result", Sdf.ValueTypeNames.Float2)
+    )
+    tex.CreateInput("wrapS", Sdf.ValueTypeNames.Token).Set("mirror")
+    tex.CreateInput("wrapT", Sdf.ValueTypeNames.Token).Set("clamp")
+    tex.CreateInput("scale", Sdf.ValueTypeNames.Float4).Set(Gf.Vec4f(0.5, 0.5, 0.5, 1.0))
+    tex.CreateInput("bias", Sdf.ValueTypeNames.Float4).Set(Gf.Vec4f(0.1, 0.1, 0.1, 0.0))
+    shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(
+        tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3)
+    )
+    shader.CreateInput("roughness", Sdf.ValueTypeNames.Float).ConnectToSource(
+        tex.CreateOutput("r", Sdf.ValueTypeNames.Float)
+    )
+    _bind(stage.GetPrimAtPath("/World/Ground"), material)
+    _save(stage)
+
+
+_LOOKS_MTLX = """\
+<?xml version="1.0"?>
+<materialx version="1.38">
+  <nodegraph name="NG_paint">
+    <image name="paint_image" type="color3">
+      <input name="file" type="filename" value="paint.png" colorspace="srgb_texture" />
+    </image>
+    <output name="out_color" type="color3" nodename="paint_image" />
+  </nodegraph>
+  <standard_surface name="SR_paint" type="surfaceshader">
+    <input name="base_color" type="color3" nodegraph="NG_paint" output="out_color" />
+    <input name="specular_roughness" type="float" value="0.5" />
+  </standard_surface>
+  <surfacematerial name="Paint" type="material">
+    <input name="surfaceshader" type="surfaceshader" nodename="SR_paint" />
+  </surfacematerial>
+  <gltf_image name="base_image" type="color3">
+    <input name="file" type="filename" value="paint.png" colorspace="srgb_texture" />
+    <input name="factor" type="color3" value="0.5, 1, 1" />
+  </gltf_image>
+  <gltf_pbr name="SR_gltf" type="surfaceshader">
+    <input name="base_color" type="color3" nodename="base_image" />
+    <input name="metallic" type="float" value="0" />
+    <input name="roughness" type="float" value="0.5" />
+  </gltf_pbr>
+  <surfacematerial name="Gltf" type="material">
+    <input name="surfaceshader" type="surfaceshader" nodename="SR_gltf" />
+  </surfacematerial>
+</materialx>
+"""
+"""A standard_surface reading an image through a nodegraph, and a glTF PBR reading a
+gltf_image (factor 0.5, 1, 1); both sample `paint.png` (sRGB mean 0.5 per channel)."""
+
+
+def _paint_texel(x: int, y: int) -> tuple[int, int, int]:
+    return ((255, 0, 0), (0, 255, 0), (0, 0, 255), (255, 255, 255))[y * 2 + x]
+
+
+def prod_mtlx_reference(out: Path) -> None:
+    """Two quads bound to materials of a referenced .mtlx document: the whole document on
+    /World/Looks/MX (usdMtlx's /MaterialX root) and one material on /World/Looks/Gltf."""
+    _write_text(out / "prod" / "mtlx" / "looks.mtlx", _LOOKS_MTLX)
+    _png(out / "prod" / "mtlx" / "paint.png", 2, 2, _paint_texel)
+
+    def build(stage: Usd.Stage) -> None:
+        _set_metadata(stage)
+        _world(stage)
+        _uv_ground_quads(stage, "/World/PaintQuad", (1001,), "st")
+        _uv_ground_quads(stage, "/World/GltfQuad", (1001,), "st")
+        UsdGeom.Xformable(stage.GetPrimAtPath("/World/GltfQuad")).AddTranslateOp().Set(
+            Gf.Vec3d(2.0, 0.0, 0.0)
+        )
+        UsdGeom.Scope.Define(stage, "/World/Looks")
+        stage.DefinePrim("/World/Looks/MX")
+        UsdShade.Material.Define(stage, "/World/Looks/Gltf")
+        for prim, target in (("PaintQuad", "MX/Materials/Paint"), ("GltfQuad", "Gltf")):
+            binding = UsdShade.MaterialBindingAPI.Apply(stage.GetPrimAtPath(f"/World/{prim}"))
+            binding.GetDirectBindingRel().SetTargets([Sdf.Path(f"/World/Looks/{target}")])
+
+    layer = _saved_layer(out / "prod" / "mtlx_reference.usda", build)
+    mx = layer.GetPrimAtPath("/World/Looks/MX")
+    mx.referenceList.Prepend(Sdf.Reference("./mtlx/looks.mtlx", Sdf.Path("/MaterialX")))
+    gltf = layer.GetPrimAtPath("/World/Looks/Gltf")
+    gltf.referenceList.Prepend(
+        Sdf.Reference("./mtlx/looks.mtlx", Sdf.Path("/MaterialX/Materials/Gltf"))
+    )
+    layer.Save()
+
+
+def stg_bad_mtlx_unreadable(out: Path) -> None:
+    """STG004: a quad bound into a referenced .mtlx document that is not XML (no MAT208)."""
+    _write_text(out / "stg" / "broken.mtlx", "<?xml version=\"1.0\"?>\n<materialx version=\n")
+
+    def build(stage: Usd.Stage) -> None:
+        _set_metadata(stage)
+        _world(stage)
+        _uv_ground_quads(stage, "/World/Quad", (1001,), "st")
+        UsdGeom.Scope.Define(stage, "/World/Looks")
+        stage.DefinePrim("/World/Looks/MX")
+        binding = UsdShade.MaterialBindingAPI.Apply(stage.GetPrimAtPath("/World/Quad"))
+        binding.GetDirectBindingRel().SetTargets([Sdf.Path("/World/Looks/MX/Materials/Red")])
+
+    layer = _saved_layer(out / "stg" / "bad_mtlx_unreadable.usda", build)
+    mx = layer.GetPrimAtPath("/World/Looks/MX")
+    mx.referenceList.Prepend(Sdf.Reference("./broken.mtlx", Sdf.Path("/MaterialX")))
+    layer.Save()
+
+
+PROD_MAT_GENERATORS: tuple[Callable[[Path], None], ...] = (
+    prod_udim_tiles,
+    mat_bad_udim_missing_tile,
+    prod_textured_transform,
+    prod_mtlx_reference,
+    stg_bad_mtlx_unreadable,
+)
 
 
 # --------------------------------------------------------------------------- a fix that converges: planted normal and winding defects (fix/)

@@ -55,7 +55,6 @@ EXPECTED: dict[str, tuple[str, str, str | None]] = {
     "stg/bad_missing_sublayer.usda": ("STG002", "error", None),
     "stg/bad_missing_reference.usda": ("STG002", "error", "/World/Chair"),
     "stg/bad_no_metadata.usda": ("STG003", "warning", None),
-    "stg/bad_mtlx_reference.usda": ("STG004", "warning", "/World/Looks/MaterialX"),
     "lux/bad_legacy_intensity.usda": ("LUX101", "warning", "/World/Key"),
     "lux/bad_portal.usda": ("LUX102", "warning", "/World/Window"),
     "lux/bad_soft_cone.usda": ("LUX103", "info", "/World/Spot"),
@@ -89,6 +88,8 @@ EXPECTED: dict[str, tuple[str, str, str | None]] = {
     "geo/bad_curves_not_drawn.usda": ("GEO313", "info", "/World/Hair"),
     "geo/bad_instancer_indices.usda": ("GEO313", "warning", "/World/Scatter"),
     # production materials (UDIM, textures, .mtlx documents)
+    "mat/bad_udim_missing_tile.usda": ("MAT212", "error", "/World/Looks/Udim/Diffuse"),
+    "stg/bad_mtlx_unreadable.usda": ("STG004", "warning", "/World/Looks/MX"),
     # a fix that converges (winding, slivers)
     "geo/bad_winding_left_handed.usda": ("GEO304", "error", "/World/Terrain"),
     "geo/bad_zero_area_zero_normals.usda": ("GEO302", "error", "/World/Floor"),
