@@ -426,12 +426,14 @@ def _phong_case(tmp: Path, case: str) -> RenderScene:
         m = material("/M", [kd_term(smooth_colour(tmp), **look)])
         return scene([uv_sphere()], [m], [sun], ambient=(0.1, 0.1, 0.1), size=(160, 160))
     if case == "udim":
-        tiles = {1001: smooth_colour(tmp, "t1001.png", 2), 1002: smooth_colour(tmp, "t1002.png", 3)}
+        # four of the six tiles st' = (3 s, 2 t) reaches (1003 and 1012 missing: fallback),
+        # laid out on a 2 x 2 grid in the atlas
+        tiles = {n: smooth_colour(tmp, f"t{n}.png", n) for n in (1001, 1002, 1011, 1013)}
         look = TextureLookup(
             node="/M/udim",
             file="t<UDIM>.png",
             tiles=tiles,
-            scale_st=(3.0, 1.0),
+            scale_st=(3.0, 2.0),
             fallback=(1.0, 0.0, 1.0, 1.0),
             source_color_space="sRGB",
         )

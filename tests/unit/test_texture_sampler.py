@@ -189,3 +189,63 @@ def test_grey_image_repeats_its_channel_and_exr_wrap_metadata(tmp_path: Path) ->
     assert at.texels[0, :, :3] == pytest.approx(np.array([[0.25] * 3, [2.0] * 3]))
     assert (at.wrap_s, at.wrap_t) == ("mirror", "clamp")
     assert math.isclose(float(sample(look, at, [(0.5, 0.5)])[0, 0]), 1.125)
+
+
+def _block_means(img: np.ndarray, f: int) -> np.ndarray:
+    """Box-reduce by hand, block by block (ragged edge blocks average what they have)."""
+    h, w = img.shape[:2]
+    out = np.zeros((-(-h // f), -(-w // f), img.shape[2]))
+    for r in range(out.shape[0]):
+        for c in range(out.shape[1]):
+            out[r, c] = img[r * f : (r + 1) * f, c * f : (c + 1) * f].mean(axis=(0, 1))
+    return out
+
+
+def test_large_textures_are_box_reduced_within_the_budget(tmp_path: Path) -> None:
+    rng = np.random.default_rng(5)
+    pixels = rng.random((5, 7, 3)).astype(np.float32)
+    path = tmp_path / "big.exr"
+    _write(path, pixels, "float")
+    look = TextureLookup(node="/t", file=str(path), source_color_space="raw")
+    # 7 x 5 = 35 texels > 12; factor 2 gives 4 x 3 = 12
+    at = load_atlas(look, "lin_rec709_scene", budget=12)
+    assert at.reduced == 2
+    assert at.texels.shape == (3, 4, 4)
+    assert at.texels[..., :3] == pytest.approx(_block_means(pixels, 2), abs=1e-6)
+    assert load_atlas(look, "lin_rec709_scene").reduced == 1
+
+
+def test_tiled_file_reduced_across_tile_rows(tmp_path: Path) -> None:
+    # 16 x 300 in 16 x 16 tiles, reduced by 7: read in bands of 240 rows (whole tile rows),
+    # not a multiple of 7, so a band's last rows wait for the next band
+    rng = np.random.default_rng(6)
+    pixels = rng.random((300, 16, 3)).astype(np.float32)
+    path = tmp_path / "tiled.tif"
+    out = oiio.ImageOutput.create(str(path))
+    spec = oiio.ImageSpec(16, 300, 3, "float")
+    spec.tile_width = spec.tile_height = 16
+    assert out.open(str(path), spec)
+    assert out.write_image(pixels)
+    out.close()
+    look = TextureLookup(node="/t", file=str(path), source_color_space="raw")
+    at = load_atlas(look, "lin_rec709_scene", budget=140)  # 3 x 43 = 129 at 7, 150 at 6
+    assert at.reduced == 7
+    assert at.texels[..., :3] == pytest.approx(_block_means(pixels, 7), abs=1e-6)
+
+
+def test_udim_tiles_on_a_grid(tmp_path: Path) -> None:
+    colours = {1001: (1.0, 0.0, 0.0), 1002: (0.0, 1.0, 0.0), 1011: (0.0, 0.0, 1.0),
+               1013: (0.5, 0.5, 0.5)}  # fmt: skip
+    tiles = {}
+    for number, colour in colours.items():
+        px = np.broadcast_to(np.asarray(colour, np.float32), (2, 2, 3)).copy()
+        tiles[number] = str(tmp_path / f"t.{number}.exr")
+        _write(Path(tiles[number]), px, "float")
+    look = TextureLookup(node="/t", file="t.<UDIM>.exr", tiles=tiles, source_color_space="raw",
+                         fallback=(0.25, 0.25, 0.25, 1.0))  # fmt: skip
+    at = load_atlas(look, "lin_rec709_scene")
+    assert {(t.row0, t.col0) for t in at.tiles} == {(0, 0), (0, 2), (2, 0), (2, 2)}
+    got = sample(look, at, [(0.5, 0.5), (1.5, 0.5), (0.5, 1.5), (2.5, 1.5), (2.5, 0.5)])
+    for row, number in zip(got[:4], (1001, 1002, 1011, 1013), strict=True):
+        assert row[:3] == pytest.approx(colours[number])
+    assert got[4] == pytest.approx([0.25, 0.25, 0.25, 1.0])  # 1003: no file

@@ -65,6 +65,7 @@ from usdlight.shading.texturing import (
     TextureCache,
     lookup_primvar,
     material_arrays,
+    reduced_note,
     sample,
     texture_output,
 )
@@ -840,20 +841,20 @@ def _glsl_sampler(k: int, term: TermTexture, atlas: TextureAtlas) -> str:
     scale, bias = _glsl_vec(lookup.scale), _glsl_vec(lookup.bias)
     flip = "1.0 - t" if lookup.flip_t else "t"
     texel = (
-        f"vec4 ulTexel{k}(float i, float j, float row0, float w, float h)\n{{\n"
+        f"vec4 ulTexel{k}(float i, float j, vec2 o, float w, float h)\n{{\n"
         + _GLSL_WRAP[atlas.wrap_s].format(v="ii", i="i", n="w")
         + _GLSL_WRAP[atlas.wrap_t].format(v="jj", i="j", n="h")
-        + f"  return texelFetch(ulTex{k}, ivec2(int(ii), int(row0 + jj)), 0);\n}}\n"
+        + f"  return texelFetch(ulTex{k}, ivec2(int(o.x + ii), int(o.y + jj)), 0);\n}}\n"
     )
     bilerp = (
-        f"vec4 ulBilerp{k}(float s, float t, float row0, float w, float h)\n{{\n"
+        f"vec4 ulBilerp{k}(float s, float t, vec2 o, float w, float h)\n{{\n"
         f"  float x = s * w - 0.5;\n  float y = ({flip}) * h - 0.5;\n"
         "  float x0 = floor(x);\n  float y0 = floor(y);\n"
         "  float fx = x - x0;\n  float fy = y - y0;\n"
-        f"  return (1.0 - fx) * (1.0 - fy) * ulTexel{k}(x0, y0, row0, w, h)\n"
-        f"    + fx * (1.0 - fy) * ulTexel{k}(x0 + 1.0, y0, row0, w, h)\n"
-        f"    + (1.0 - fx) * fy * ulTexel{k}(x0, y0 + 1.0, row0, w, h)\n"
-        f"    + fx * fy * ulTexel{k}(x0 + 1.0, y0 + 1.0, row0, w, h);\n}}\n"
+        f"  return (1.0 - fx) * (1.0 - fy) * ulTexel{k}(x0, y0, o, w, h)\n"
+        f"    + fx * (1.0 - fy) * ulTexel{k}(x0 + 1.0, y0, o, w, h)\n"
+        f"    + (1.0 - fx) * fy * ulTexel{k}(x0, y0 + 1.0, o, w, h)\n"
+        f"    + fx * fy * ulTexel{k}(x0 + 1.0, y0 + 1.0, o, w, h);\n}}\n"
     )
     head = (
         f"vec4 ulSample{k}(vec2 st)\n{{\n"
@@ -867,7 +868,8 @@ def _glsl_sampler(k: int, term: TermTexture, atlas: TextureAtlas) -> str:
     if not atlas.udim:
         tile = atlas.tiles[0]
         body = (
-            f"  return ulBilerp{k}(c.x, c.y, 0.0, {_glsl_float(tile.width)}, "
+            f"  return ulBilerp{k}(c.x, c.y, {_glsl_vec((tile.col0, tile.row0))}, "
+            f"{_glsl_float(tile.width)}, "
             f"{_glsl_float(tile.height)}) * {scale} + {bias};\n}}\n"
         )
     else:
@@ -881,7 +883,7 @@ def _glsl_sampler(k: int, term: TermTexture, atlas: TextureAtlas) -> str:
         for tile in atlas.tiles:
             body += (
                 f"  if (n == {_glsl_float(tile.number)}) {{ return ulBilerp{k}(l.x, l.y, "
-                f"{_glsl_float(tile.row0)}, {_glsl_float(tile.width)}, "
+                f"{_glsl_vec((tile.col0, tile.row0))}, {_glsl_float(tile.width)}, "
                 f"{_glsl_float(tile.height)}) * {scale} + {bias}; }}\n"
             )
         body += f"  return {fallback};\n}}\n"
@@ -944,6 +946,8 @@ def _texturing(
             value = texture_output(term, sample(term.lookup, None, np.zeros((1, 2))))[0]
             expr = _glsl_vec(value)
         else:
+            if atlas.reduced > 1:
+                notes.append(reduced_note(term.lookup, atlas))
             if name not in uvs:
                 uvs[name] = f"ulUV{len(uvs)}"
                 uv_arrays.append((uvs[name], coords.corners[sel]))

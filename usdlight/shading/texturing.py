@@ -52,6 +52,7 @@ __all__ = [
     "Tile",
     "load_atlas",
     "material_arrays",
+    "reduced_note",
     "resolve_wrap",
     "roughness_exponents",
     "sample",
@@ -68,6 +69,11 @@ UDIM_FIRST: Final = 1001
 """The UDIM tile covering 0 <= s, t < 1; tile 1001 + u + 10 v covers [u, u+1) x [v, v+1)."""
 UDIM_COLUMNS: Final = 10
 """Tiles per UDIM row: s' must lie in [0, 10)."""
+MAX_ATLAS_TEXELS: Final = 4096 * 4096
+"""Texels one texture (all its UDIM tiles) may keep: 256 MiB of float32 RGBA, and a
+near-square atlas of them stays far below llvmpipe's 16384-texel texture side. Above it the
+tiles are box-reduced by one integer factor: a 512² image cannot show more detail (there is
+no MIP mapping), while an 8k x 8k texture would hold 1 GiB here and again on the GPU."""
 READ_ROWS: Final = 256
 """Rows per OpenImageIO read while loading a whole texture (`texture_stats`'s band)."""
 OUTPUT_CHANNELS: Final = {"r": 0, "g": 1, "b": 2, "a": 3}
@@ -76,13 +82,14 @@ OUTPUT_CHANNELS: Final = {"r": 0, "g": 1, "b": 2, "a": 3}
 
 @dataclass(frozen=True, slots=True)
 class Tile:
-    """One image of an atlas: rows `row0 .. row0 + height` and columns `0 .. width`."""
+    """One image of an atlas: rows `row0 .. row0 + height`, columns `col0 .. col0 + width`."""
 
     number: int
     """The UDIM tile number; 0 for a texture that is not a UDIM set."""
     row0: int
     width: int
     height: int
+    col0: int = 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -98,6 +105,8 @@ class TextureAtlas:
     wrap_t: str
     source_color_space: str | None = None
     """What the texels were converted from (None: values as stored)."""
+    reduced: int = 1
+    """Box factor the tiles were reduced by to fit `MAX_ATLAS_TEXELS` (1: full size)."""
 
 
 def resolve_wrap(authored: str, metadata: str | None) -> str:
@@ -112,12 +121,38 @@ def resolve_wrap(authored: str, metadata: str | None) -> str:
     return WRAP_METADATA_DEFAULT
 
 
+def _tile_size(path: str) -> tuple[int, int]:
+    """(width, height) of a texture file's top MIP level."""
+    from usdlight import textures as tx
+
+    with tx._local_file(path) as local:
+        inp, spec = tx._open(local, path)
+        inp.close()
+    return int(spec.width), int(spec.height)
+
+
+def _reduce(band: npt.NDArray[np.float32], factor: int) -> npt.NDArray[np.float32]:
+    """Box-average `factor` x `factor` blocks of a (rows, w, 4) band (ragged edge blocks
+    average the texels they have)."""
+    if factor == 1:
+        return band
+    rows, cols = band.shape[:2]
+    r_idx = np.arange(0, rows, factor)
+    c_idx = np.arange(0, cols, factor)
+    sums = np.add.reduceat(np.add.reduceat(band, r_idx, axis=0, dtype=np.float64), c_idx, axis=1)
+    counts = np.outer(np.diff(np.append(r_idx, rows)), np.diff(np.append(c_idx, cols)))
+    out: npt.NDArray[np.float32] = (sums / counts[:, :, None]).astype(np.float32)
+    return out
+
+
 def _read_tile(
-    path: str, source_color_space: str, rendering_space: str
+    path: str, source_color_space: str, rendering_space: str, factor: int = 1
 ) -> tuple[npt.NDArray[np.float32], list[str], str | None]:
     """(h, w, 4) linearized texels, the file's two wrap modes ([] if none), source space.
 
-    The same reading as `usdlight.textures.texture_stats` for the mean (its helpers)."""
+    The same reading as `usdlight.textures.texture_stats` for the mean (its helpers): bands
+    of rows, colour converted band by band; with `factor` > 1 each band is then reduced by a
+    `factor` x `factor` box (the mean of linearized texels, as the texture's mean is)."""
     from usdlight import textures as tx
     from usdlight.color import canonical_space, convert_pixels, is_data, resolve_texture_space
 
@@ -131,25 +166,51 @@ def _read_tile(
             convert = source != target and not is_data(source) and not is_data(target)
             wraps = [w for w in str(spec.get_string_attribute("wrapmodes")).split(",") if w]
             colour, alpha = tx._layout(nch, int(spec.alpha_channel))
-            out = np.ones((height, width, 4), dtype=np.float32)
-            for first, chunk in tx._chunks(inp, spec, path, READ_ROWS):
-                band = out[first : first + chunk.shape[0]]
+            out = np.ones((-(-height // factor), -(-width // factor), 4), dtype=np.float32)
+            rows = max(factor, READ_ROWS // factor * factor)
+            pending = np.zeros((0, width, 4), dtype=np.float32)  # rows not reduced yet
+            done = 0  # output rows written
+            for first, chunk in tx._chunks(inp, spec, path, rows):
+                band = np.ones((chunk.shape[0], width, 4), dtype=np.float32)
                 band[..., 0:3] = chunk[..., list(colour)]
                 if alpha is not None:
                     band[..., 3] = chunk[..., alpha]
+                del chunk
+                if convert:
+                    band = convert_pixels(band, source, target, in_place=True)
+                # NaN / infinite texels (left out of the mean) are drawn as 0.
+                np.nan_to_num(band, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+                if pending.shape[0]:
+                    band = np.concatenate([pending, band])
+                last = first + band.shape[0] - pending.shape[0] >= height
+                take = band.shape[0] if last else band.shape[0] // factor * factor
+                reduced = _reduce(band[:take], factor)
+                out[done : done + reduced.shape[0]] = reduced
+                done += reduced.shape[0]
+                pending = band[take:]
         finally:
             inp.close()
-    if convert:
-        out = convert_pixels(out, source, target, in_place=True)
-    # NaN / infinite texels (left out of the mean) are drawn as 0.
-    np.nan_to_num(out, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
     if len(wraps) == 1:
         wraps = wraps * 2
     return out, wraps, source if convert else None
 
 
-def load_atlas(lookup: TextureLookup, rendering_space: str) -> TextureAtlas:
+def reduction_factor(sizes: Sequence[tuple[int, int]], budget: int) -> int:
+    """The smallest integer box factor f with sum(ceil(w/f) · ceil(h/f)) <= budget."""
+    factor = 1
+    while sum(-(-w // factor) * -(-h // factor) for w, h in sizes) > budget:
+        factor += 1
+    return factor
+
+
+def load_atlas(
+    lookup: TextureLookup, rendering_space: str, budget: int = MAX_ATLAS_TEXELS
+) -> TextureAtlas:
     """Every tile of `lookup`'s texture, linearized, in one atlas.
+
+    The tiles are laid out on a grid of equal cells (as square as it goes), each at the
+    top-left of its cell. When their texels exceed `budget`, every tile is reduced by the
+    same box factor (`TextureAtlas.reduced`).
 
     Raises `usdlight.textures.TextureError` (one line) for a file that cannot be read (for a
     UDIM set: when no tile can be read; unreadable tiles are left out) and
@@ -158,31 +219,45 @@ def load_atlas(lookup: TextureLookup, rendering_space: str) -> TextureAtlas:
 
     udim = bool(lookup.tiles)
     files = sorted(lookup.tiles.items()) if udim else [(0, lookup.file)]
-    images: list[tuple[int, npt.NDArray[np.float32]]] = []
-    wraps: list[str] = []
-    source: str | None = None
+    sizes: list[tuple[int, str, tuple[int, int]]] = []
     errors: list[str] = []
     for number, path in files:
         try:
-            image, file_wraps, source = _read_tile(path, lookup.source_color_space, rendering_space)
+            sizes.append((number, path, _tile_size(path)))
         except TextureError as exc:
             if not udim:
                 raise
             errors.append(str(exc))
+    if not sizes:
+        raise TextureError(errors[0] if errors else f"no UDIM tile of {lookup.file}")
+    factor = reduction_factor([size for _, _, size in sizes], budget)
+    images: list[tuple[int, npt.NDArray[np.float32]]] = []
+    wraps: list[str] = []
+    source: str | None = None
+    for number, path, _ in sizes:
+        try:
+            image, file_wraps, source = _read_tile(
+                path, lookup.source_color_space, rendering_space, factor
+            )
+        except TextureError:
+            if not udim:
+                raise
             continue
         images.append((number, image))
         wraps = wraps or file_wraps
     if not images:
-        raise TextureError(errors[0] if errors else f"no UDIM tile of {lookup.file}")
-    rows = sum(im.shape[0] for _, im in images)
-    cols = max(im.shape[1] for _, im in images)
-    texels = np.zeros((rows, cols, 4), dtype=np.float32)
+        raise TextureError(errors[0] if errors else f"no UDIM tile of {lookup.file} is readable")
+    cell_h = max(im.shape[0] for _, im in images)
+    cell_w = max(im.shape[1] for _, im in images)
+    columns = max(1, math.ceil(math.sqrt(len(images) * cell_h / cell_w)))
+    columns = min(columns, len(images))
+    grid_rows = -(-len(images) // columns)
+    texels = np.zeros((grid_rows * cell_h, columns * cell_w, 4), dtype=np.float32)
     tiles = []
-    row0 = 0
-    for number, im in images:
-        texels[row0 : row0 + im.shape[0], : im.shape[1]] = im
-        tiles.append(Tile(number, row0, int(im.shape[1]), int(im.shape[0])))
-        row0 += im.shape[0]
+    for k, (number, im) in enumerate(images):
+        row0, col0 = (k // columns) * cell_h, (k % columns) * cell_w
+        texels[row0 : row0 + im.shape[0], col0 : col0 + im.shape[1]] = im
+        tiles.append(Tile(number, row0, int(im.shape[1]), int(im.shape[0]), col0))
     meta: list[str | None] = [*wraps, None, None][:2]
     return TextureAtlas(
         texels=texels,
@@ -191,6 +266,7 @@ def load_atlas(lookup: TextureLookup, rendering_space: str) -> TextureAtlas:
         wrap_s="clamp" if udim else resolve_wrap(lookup.wrap_s, meta[0]),
         wrap_t="clamp" if udim else resolve_wrap(lookup.wrap_t, meta[1]),
         source_color_space=source,
+        reduced=factor,
     )
 
 
@@ -270,7 +346,7 @@ def _bilinear(
     ):
         i, ok_i = _wrap_index(x0 + dx, w, atlas.wrap_s)
         j, ok_j = _wrap_index(y0 + dy, h, atlas.wrap_t)
-        texel = atlas.texels[tile.row0 + j, i].astype(np.float64)
+        texel = atlas.texels[tile.row0 + j, tile.col0 + i].astype(np.float64)
         out += np.where((ok_i & ok_j)[:, None], texel, 0.0) * weight
     return out
 
@@ -414,6 +490,8 @@ def material_arrays(
                 atlas = cache.get(term.lookup)
                 if isinstance(atlas, str):
                     notes.append(f"{term.lookup.node}: {atlas}: its fallback is drawn")
+                elif atlas.reduced > 1:
+                    notes.append(reduced_note(term.lookup, atlas))
                 value = texture_output(term, sample(term.lookup, _atlas(atlas), st))
                 if term.term == "kd":
                     kd[sel] = value
@@ -427,6 +505,14 @@ def material_arrays(
                     notes.append(f"{material.name}: unknown textured term {term.term!r} ignored")
     arrays = replace(base, kd=kd, ks=ks, ka=ka, p=p, p_blinn=p_blinn)
     return arrays, sorted(set(notes))
+
+
+def reduced_note(lookup: TextureLookup, atlas: TextureAtlas) -> str:
+    """The note for a texture drawn box-reduced (`MAX_ATLAS_TEXELS`)."""
+    return (
+        f"{lookup.node}: texture @{lookup.file}@ drawn at 1/{atlas.reduced} resolution "
+        f"(box-averaged linear texels; more than {MAX_ATLAS_TEXELS} texels)"
+    )
 
 
 def _atlas(value: TextureAtlas | str) -> TextureAtlas | None:
