@@ -577,3 +577,31 @@ def Mesh "Quad"
     assert st.values.tolist() == [[0.0, 0.0], [1.0, 1.0]]
     assert mesh.texcoords["uv2"].interpolation == "vertex"
     assert mesh.texcoords["uv3"].values.dtype == np.float64
+
+
+def test_guides_are_checked_not_drawn_and_empty_instancers_are_fine(make_scene: Any) -> None:
+    from usdlight.shading.build import render_scene
+
+    scene = make_scene(
+        """
+def Sphere "Collider"
+{
+    uniform token purpose = "guide"
+    color3f[] primvars:displayColor = [(0.5, 0.5, 0.5)]
+}
+def Cube "Body"
+{
+    color3f[] primvars:displayColor = [(0.5, 0.5, 0.5)]
+}
+def PointInstancer "Empty"
+{
+}
+"""
+    )
+    assert sorted((m.path, m.purpose) for m in scene.meshes) == [
+        ("/Body", "default"), ("/Collider", "guide")
+    ]  # fmt: skip
+    assert scene.undrawn == ()  # an instancer without instances is not broken
+    rs = render_scene(scene, 32, 32)
+    assert [m.path for m in rs.meshes] == ["/Body"]
+    assert any(e.startswith("/Collider: guide purpose") for e in rs.excluded)

@@ -304,6 +304,7 @@ def mesh_from_prim(prim: Usd.Prim, ctx: _Context) -> MeshRecord:
         points_time_varying=bool(points_attr.ValueMightBeTimeVarying()),
         primvar_means=_primvar_means(prim, t),
         texcoords=_texcoords(prim, t),
+        purpose=_purpose(prim),
     )
 
 
@@ -334,7 +335,7 @@ def _texcoords(prim: Usd.Prim, t: Usd.TimeCode) -> dict[str, PrimvarData]:
 
 
 _CURVED_OR_POINTS = ("BasisCurves", "NurbsCurves", "HermiteCurves", "Points", "NurbsPatch",
-                     "TetMesh")  # fmt: skip
+                     "TetMesh", "Volume")  # fmt: skip
 """Gprim types usdlight neither tessellates nor draws (GEO313 says so, one per prim)."""
 
 
@@ -347,6 +348,13 @@ def _gprim_params(prim: Usd.Prim, type_name: str, t: Usd.TimeCode) -> dict[str, 
             continue
         params[name] = float(value) if isinstance(value, int | float) else str(value)
     return params
+
+
+def _purpose(prim: Usd.Prim) -> str:
+    """The prim's computed purpose (its own, else the nearest ancestor's)."""
+    with contextlib.suppress(Exception):
+        return str(UsdGeom.Imageable(prim).ComputePurpose()) or "default"
+    return "default"
 
 
 def _extent(prim: Usd.Prim, t: Usd.TimeCode) -> np.ndarray[Any, Any] | None:
@@ -410,6 +418,7 @@ def gprim_from_prim(prim: Usd.Prim, ctx: _Context) -> MeshRecord | UndrawnGeomet
         source_type=type_name,
         authored_extent=_extent(prim, t),
         schema_extent=box,
+        purpose=_purpose(prim),
     )
 
 
@@ -482,6 +491,8 @@ def _instancer_problem(pi: UsdGeom.PointInstancer, t: Usd.TimeCode, n_protos: in
     indices = _ints(pi.GetProtoIndicesAttr().Get(t))
     positions = _vectors(pi.GetPositionsAttr().Get(t), 3)
     n = int(indices.shape[0])
+    if n == 0:
+        return None  # an empty instancer draws nothing, and nothing is wrong with it
     if positions is None or positions.shape[0] != n:
         have = 0 if positions is None else positions.shape[0]
         return f"{have} positions for {n} protoIndices"

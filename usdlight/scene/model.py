@@ -219,6 +219,9 @@ class MeshRecord:
     """(2, 3) the gprim's authored `extent` (min, max), or None (meshes, or not authored)."""
     schema_extent: FloatArray | None = None
     """(2, 3) the extent the gprim's schema gives for its parameters (gprims only)."""
+    purpose: str = "default"
+    """UsdGeom's computed purpose: `default`, `render`, `proxy` or `guide` (guides, such as
+    physics colliders, are checked but not drawn: renderers show them only when asked)."""
 
     @property
     def instances(self) -> int:

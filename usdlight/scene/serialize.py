@@ -57,6 +57,8 @@ def mesh_to_dict(mesh: MeshRecord, shading: MeshShading | None = None) -> dict[s
             out["uncovered_faces"] = shading.uncovered_faces
     if mesh.skinning is not None:
         out["skinning"] = mesh.skinning
+    if mesh.purpose != "default":
+        out["purpose"] = mesh.purpose
     if mesh.subsets:
         out["subsets"] = [{"path": s.path, "material": s.material} for s in mesh.subsets]
     return out

@@ -302,6 +302,9 @@ def render_scene(
         if not mesh.visible:
             excluded.append(f"{mesh.path}: invisible")
             continue
+        if mesh.purpose == "guide":
+            excluded.append(f"{mesh.path}: guide purpose (drawn by renderers only on request)")
+            continue
         placements = mesh.placements  # one world matrix per instance (one if not instanced)
         if placements.shape[0] == 0:
             excluded.append(f"{mesh.path}: no visible instance ({mesh.instance_source})")
