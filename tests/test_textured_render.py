@@ -332,6 +332,9 @@ def test_reference_mean_cost_and_textures_off(tmp_path: Path) -> None:
     assert cost["rmse"] == pytest.approx(float(np.sqrt(np.mean((image[cov] - 0.5) ** 2))))
     assert cost["pixels"] == float(cov.sum())
     assert cost["within_1_lsb"] < 0.2  # a full-range gradient is far from its mean
+    _, _, kept = render_reference(rs, keep_mean_image=True)
+    assert kept["mean_image"] == pytest.approx(mean_image)
+    assert "mean_image" not in report
 
 
 @pytest.mark.render

@@ -57,12 +57,14 @@ def mean_cost(textured: FloatArray, mean: FloatArray, covered: BoolArray) -> dic
     }
 
 
-def mean_cost_note(cost: dict[str, float]) -> str:
-    """One line for the render summary: what reading the textures as their means costs."""
+def mean_cost_note(cost: dict[str, float], exposure_ev: float | None = None) -> str:
+    """One line for the render summary: what reading the textures as their means costs
+    (`exposure_ev`: the EV both images were exposed by before `mean_cost`, if any)."""
+    where = "linear" if exposure_ev is None else f"linear, exposed {exposure_ev:+.2f} EV"
     return (
         f"textures read as their means (normalize's numbers): {cost['within_1_lsb'] * 100:.2f} % "
         f"of covered pixels within 1 LSB of the textured reference, worst {cost['worst_lsb']:.0f} "
-        f"LSB, RMSE {cost['rmse']:.4g} (linear, before exposure)"
+        f"LSB, RMSE {cost['rmse']:.4g} ({where})"
     )
 
 
@@ -81,6 +83,7 @@ def render_reference(
     energy_normalized: bool = True,
     textures: bool = True,
     measure_mean: bool = True,
+    keep_mean_image: bool = False,
 ) -> tuple[FloatArray, BoolArray, dict[str, Any]]:
     """Render `rs` with the reference evaluation.
 
@@ -94,6 +97,8 @@ def render_reference(
         texture's mean.
     measure_mean : on a textured scene (with `textures`), also shade the mean-colour image
         and put `mean_cost`'s figures in `report["texture_mean_cost"]`.
+    keep_mean_image : also return that image as `report["mean_image"]` ((H, W, 3) float64,
+        not JSON: pop it), to measure the cost again after an exposure.
 
     Returns
     -------
@@ -154,6 +159,7 @@ def render_reference(
             mesh_paths=paths,
         )
     cost = None
+    kept: FloatArray | None = None
     t_mean = time.perf_counter()
     if textured and measure_mean:
         mean_image = np.zeros_like(image)
@@ -172,6 +178,8 @@ def render_reference(
                 mesh_paths=paths,
             )
         cost = mean_cost(image, mean_image, cov)
+        if keep_mean_image:
+            kept = mean_image
         del mean_image
     t2 = time.perf_counter()
     bad = bad_normal_mask(normals)
@@ -203,4 +211,6 @@ def render_reference(
     if cost is not None:
         report["texture_mean_cost"] = cost
         report["seconds"]["mean_image"] = t2 - t_mean
+        if kept is not None:
+            report["mean_image"] = kept
     return image, cov, report
