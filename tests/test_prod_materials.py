@@ -85,7 +85,8 @@ def test_udim_without_any_tile_is_mat203(tmp_path: Path) -> None:
     )
     result = usdlight.lint_stage(str(stage))
     mat203 = [f for f in result.findings if f.code == "MAT203"]
-    assert len(mat203) == 1 and "no tile" in mat203[0].message
+    assert len(mat203) == 1
+    assert "no tile" in mat203[0].message
 
 
 def test_missing_tiles_edge_rule() -> None:
@@ -115,12 +116,18 @@ def test_textured_transform_numbers_and_terms() -> None:
     terms = {t.term: t for t in m.term_textures}
     assert sorted(terms) == ["kd", "roughness"]  # ks = F0 does not depend on diffuseColor
     kd, rough = terms["kd"], terms["roughness"]
-    assert kd.lookup.output == "rgb" and rough.lookup.output == "r"
-    assert kd.gain == pytest.approx((0.96, 0.96, 0.96)) and kd.offset == pytest.approx((0, 0, 0))
-    assert rough.gain[0] == pytest.approx(1.0) and rough.offset[0] == pytest.approx(0.0)
+    assert kd.lookup.output == "rgb"
+    assert rough.lookup.output == "r"
+    assert kd.gain == pytest.approx((0.96, 0.96, 0.96))
+    assert kd.offset == pytest.approx((0, 0, 0))
+    assert rough.gain[0] == pytest.approx(1.0)
+    assert rough.offset[0] == pytest.approx(0.0)
     lk = kd.lookup
     assert (lk.primvar, lk.scale_st, lk.rotation_deg, lk.translation_st) == (
-        "uv", (2.0, 2.0), 90.0, (0.5, 0.0)
+        "uv",
+        (2.0, 2.0),
+        90.0,
+        (0.5, 0.0),
     )
     assert (lk.wrap_s, lk.wrap_t, lk.source_color_space) == ("mirror", "clamp", "sRGB")
     assert lk.scale == pytest.approx((0.5, 0.5, 0.5, 1.0))
@@ -145,7 +152,7 @@ def test_textured_metallic_has_no_kd_term(make_scene, tmp_path: Path) -> None:
         "        float inputs:metallic.connect = </M/T.outputs:r>\n"
         "        token outputs:surface\n    }\n"
         '    def Shader "T" {\n        uniform token info:id = "UsdUVTexture"\n'
-        f"        asset inputs:file = @{tex}@\n        token inputs:sourceColorSpace = \"raw\"\n"
+        f'        asset inputs:file = @{tex}@\n        token inputs:sourceColorSpace = "raw"\n'
         "        float outputs:r\n    }\n"
         "}\n"
     )
@@ -169,7 +176,8 @@ def test_mtlx_usduvtexture_23_and_gltf_image_are_evaluated(make_scene, tmp_path:
     scene = make_scene(
         'def Material "A" {\n'
         "    token outputs:mtlx:surface.connect = </A/S.outputs:surface>\n"
-        '    def Shader "S" {\n        uniform token info:id = "ND_UsdPreviewSurface_surfaceshader"\n'
+        '    def Shader "S" {\n'
+        '        uniform token info:id = "ND_UsdPreviewSurface_surfaceshader"\n'
         "        color3f inputs:diffuseColor.connect = </A/T.outputs:rgb>\n"
         "        token outputs:surface\n    }\n"
         '    def Shader "T" {\n        uniform token info:id = "ND_UsdUVTexture_23"\n'
@@ -299,3 +307,37 @@ def test_corpus_mtlx_asset_reads_its_document() -> None:
     assert m.kd == pytest.approx((0.768, 0.768, 0.768), abs=1e-12)
     bound = {m["path"]: m["material"] for m in usdlight.normalize(str(stage)).to_dict()["meshes"]}
     assert bound.get("/MaterialXSphere") == "/Materials/MaterialX/Materials/Default_White"
+
+
+@pytest.mark.parametrize("arc", ["payload", "sublayer"])
+def test_payloaded_and_sublayered_mtlx_documents_are_read(tmp_path: Path, arc: str) -> None:
+    # SR: base_color (0.5, 0.25, 1) -> k_d = 0.96 · that (lin_rec709, no conversion)
+    (tmp_path / "look.mtlx").write_text(
+        '<?xml version="1.0"?>\n<materialx version="1.39" colorspace="lin_rec709">\n'
+        '  <standard_surface name="SR" type="surfaceshader">\n'
+        '    <input name="base_color" type="color3" value="0.5, 0.25, 1" />\n'
+        "  </standard_surface>\n"
+        '  <surfacematerial name="Look" type="material">\n'
+        '    <input name="surfaceshader" type="surfaceshader" nodename="SR" />\n'
+        "  </surfacematerial>\n</materialx>\n"
+    )
+    head = '#usda 1.0\n(\n    upAxis = "Y"\n    metersPerUnit = 1\n'
+    if arc == "sublayer":
+        head += "    subLayers = [@./look.mtlx@]\n"
+        target, body = "/MaterialX/Materials/Look", ""
+    else:
+        target = "/Looks/Look"
+        body = 'def "Looks" (\n    payload = @./look.mtlx@</MaterialX/Materials>\n)\n{\n}\n'
+    stage = tmp_path / "s.usda"
+    stage.write_text(
+        head
+        + ")\n"
+        + body
+        + 'def Mesh "Tri" (\n    prepend apiSchemas = ["MaterialBindingAPI"]\n)\n'
+        "{\n    int[] faceVertexCounts = [3]\n    int[] faceVertexIndices = [0, 1, 2]\n"
+        "    point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 0, -1)]\n"
+        f"    rel material:binding = <{target}>\n}}\n"
+    )
+    codes = {f.code for f in usdlight.lint_stage(str(stage)).findings}
+    assert not codes & {"STG004", "MAT208", "STG002"}
+    assert _material(stage, target).kd == pytest.approx((0.48, 0.24, 0.96), abs=1e-12)

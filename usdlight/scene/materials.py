@@ -754,8 +754,6 @@ class _Evaluator:
             self.textures[node.path] = _add_feed(previous, self.feeding)
             if previous.status == "read" and previous.mean is not None:
                 self.varying = True
-                if self.feeding and self.feeding not in _IGNORED_INPUTS:
-                    self.note(f"{self.feeding}: texture @{previous.authored}@ read as its mean")
                 return previous.mean
             return fallback
         authored = asset.authored if isinstance(asset, AssetValue) else None
