@@ -115,9 +115,14 @@ def material_texture_unresolved(m: MaterialNormalization, ctx: RuleContext) -> I
     read (missing inside a `.usdz`, truncated, not an image). usdlight then uses the node's
     `fallback` (UsdUVTexture: black, alpha 1), as renderers do.
 
+    A `<UDIM>` pattern none of whose tiles exists is reported here; missing single tiles
+    are MAT212.
+
     ## Why it matters
     A missing texture renders as the fallback colour in every renderer: usually black, or
-    a flat colour that hides the look the asset was published with.
+    a flat colour that hides the look the asset was published with. Unresolved textures are
+    errors for materials and lights alike (LUX102 for a dome's or rect's texture): the asset
+    names a file it does not ship, a broken publish rather than an approximation.
 
     ## Example
     ```usda
