@@ -47,15 +47,61 @@ def _write_png(path: Path, rgb: tuple[int, int, int], size: int = 2) -> None:
 # --------------------------------------------------------------------------- UDIM
 
 
-def test_udim_mean_is_tile_count_weighted() -> None:
-    # tiles 1001 red (2x2), 1002 green (4x4), 1011 blue (2x2), 8-bit sRGB 255/0 -> linear 1/0:
-    # tile-count mean (1/3, 1/3, 1/3), k_d = 0.96/3 = 0.32 (a texel-count mean would give
-    # 0.96 · (4, 16, 4)/24 = (0.16, 0.64, 0.16)).
+def test_udim_mean_on_equal_tiles() -> None:
+    # tiles 1001 red (2x2), 1002 green (4x4), 1011 blue (2x2), 8-bit sRGB 255/0 -> linear 1/0,
+    # one quad of UV area 1 on each: mean (1/3, 1/3, 1/3), k_d = 0.96/3 = 0.32 (a texel-count
+    # mean would give 0.96 · (4, 16, 4)/24 = (0.16, 0.64, 0.16)).
     m = _material(PROD / "udim_tiles.usda", "/World/Looks/Udim")
     assert m.kd == pytest.approx((0.32, 0.32, 0.32), abs=1e-12)
-    assert any("tile-count weighting" in a for a in m.approximations)
+    assert any("weighted by the UV area" in a for a in m.approximations)
     assert m.textures[0].tiles == (1001, 1002, 1011)
     assert _codes(PROD / "udim_tiles.usda") == [("MAT210", "info")]
+
+
+def _udim_text(folder: Path, st: str, counts: str, indices: str, points: str) -> Path:
+    for tile, rgb in ((1001, (255, 0, 0)), (1002, (0, 255, 0)), (1011, (0, 0, 255))):
+        _write_png(folder / f"t.{tile}.png", rgb)
+    stage = folder / "s.usda"
+    stage.write_text(
+        '#usda 1.0\n(\n    upAxis = "Y"\n    metersPerUnit = 1\n)\n'
+        'def Mesh "Quads" (\n    prepend apiSchemas = ["MaterialBindingAPI"]\n)\n{\n'
+        f"    int[] faceVertexCounts = {counts}\n    int[] faceVertexIndices = {indices}\n"
+        f"    point3f[] points = {points}\n"
+        f'    texCoord2f[] primvars:st = {st} (\n        interpolation = "vertex"\n    )\n'
+        "    rel material:binding = </M>\n}\n"
+        'def Material "M" {\n'
+        "    token outputs:surface.connect = </M/S.outputs:surface>\n"
+        '    def Shader "S" {\n        uniform token info:id = "UsdPreviewSurface"\n'
+        "        color3f inputs:diffuseColor.connect = </M/T.outputs:rgb>\n"
+        "        token outputs:surface\n    }\n"
+        '    def Shader "T" {\n        uniform token info:id = "UsdUVTexture"\n'
+        "        asset inputs:file = @./t.<UDIM>.png@\n        float3 outputs:rgb\n    }\n"
+        "}\n"
+    )
+    return stage
+
+
+def test_udim_mean_is_weighted_by_uv_area(tmp_path: Path) -> None:
+    # a quad of UV area 1 on tile 1001 (red) and one of area 0.5 on 1002 (green); 1011 (blue)
+    # exists but no face uses it: mean (1 · R + 0.5 · G)/1.5 = (2/3, 1/3, 0), k_d = 0.96 · that
+    # = (0.64, 0.32, 0) (tile-count weighting would give 0.32 everywhere).
+    stage = _udim_text(
+        tmp_path,
+        "[(0, 0), (1, 0), (1, 1), (0, 1), (1, 0), (1.5, 0), (1.5, 1), (1, 1)]",
+        "[4, 4]",
+        "[0, 1, 2, 3, 4, 5, 6, 7]",
+        "[(0, 0, 1), (1, 0, 1), (1, 0, 0), (0, 0, 0), (2, 0, 1), (3, 0, 1), (3, 0, 0), (2, 0, 0)]",
+    )
+    m = _material(stage, "/M")
+    assert m.kd == pytest.approx((0.64, 0.32, 0.0), abs=1e-12)
+    assert _codes(stage) == [("MAT210", "info")]
+
+
+def test_udim_without_texcoords_is_tile_count_weighted(tmp_path: Path) -> None:
+    stage = _udim_text(tmp_path, "[]", "[3]", "[0, 1, 2]", "[(0, 0, 1), (1, 0, 1), (1, 0, 0)]")
+    m = _material(stage, "/M")
+    assert m.kd == pytest.approx((0.32, 0.32, 0.32), abs=1e-12)
+    assert any("tile-count weighting" in a for a in m.approximations)
 
 
 def test_udim_missing_tile_is_mat212_not_mat203() -> None:

@@ -509,8 +509,9 @@ def material_udim_tile_missing(m: MaterialNormalization, ctx: RuleContext) -> It
     For every `<UDIM>` texture the surface reads (UsdUVTexture, MaterialX images) whose
     other tiles exist, lists the tiles (1001 + u + 10 v) that the texture coordinates of
     the bound meshes fall in and that have no file. A coordinate on a tile's edge counts for
-    the tile below and left of it, so a [0, 1] square uses 1001 alone; a UsdTransform2d is
-    not applied to the coordinates for this check. A pattern with no tile at all is MAT203.
+    the tile below and left of it, so a [0, 1] square uses 1001 alone; a UsdTransform2d
+    between the reader and the texture is applied first. A pattern with no tile at all is
+    MAT203.
 
     ## Why it matters
     The faces on that tile render with the texture's fallback (usually black) in every

@@ -27,6 +27,7 @@ from usdlight.scene.model import (
     BindingRecord,
     Connection,
     MeshRecord,
+    PrimvarData,
     PrimvarMean,
     RawMaterial,
     Scene,
@@ -280,8 +281,9 @@ TextureReader = Callable[[str, str], "TextureSample | str"]
 ColorConverter = Callable[[RGB, str], RGB]
 """(rgb, its colour space name) -> rgb in the rendering space."""
 PrimvarLookup = Callable[[str], "PrimvarMean | None"]
-TexcoordLookup = Callable[[str], "Sequence[np.ndarray[Any, Any]]"]
-"""(primvar name) -> the (n, 2) values of that primvar on every bound mesh that has it."""
+TexcoordLookup = Callable[[str], "Sequence[tuple[np.ndarray[Any, Any], np.ndarray[Any, Any]]]"]
+"""(primvar name) -> for every bound mesh that has it: the (n_corners, 2) texture coordinate
+of each face corner (`corner_texcoords`) and the mesh's faceVertexCounts."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -775,14 +777,18 @@ class _Evaluator:
             use = replace(use, status="unresolved", error=error)
         else:
             tiles = asset.tiles if isinstance(asset, AssetValue) else ()
-            sample = self._sample(resolved, tiles, space)
+            corners: list[tuple[np.ndarray[Any, Any], np.ndarray[Any, Any]]] = []
             if tiles:
-                primvar = lookup.primvar if lookup is not None else "st"
+                primvar = (lookup.primvar if lookup is not None else None) or "st"
+                place = lookup or TextureLookup(node.path, "")
+                corners = [(_placed(uv, place), n) for uv, n in self.env.texcoords(primvar)]
                 use = replace(
                     use,
                     tiles=tuple(t for t, _ in tiles),
-                    missing_tiles=_missing_tiles(tiles, self.env.texcoords(primvar or "st")),
+                    missing_tiles=_missing_tiles(tiles, [uv for uv, _ in corners]),
                 )
+            weights = udim_tile_areas(corners) if tiles else {}
+            sample = self._sample(resolved, tiles, space, weights)
             if isinstance(sample, str):
                 use = replace(use, status="unreadable", error=sample)
             else:
@@ -802,9 +808,16 @@ class _Evaluator:
                         lookup, file=resolved, tiles=dict(tiles), fallback=_rgba(fallback)
                     )
                 if tiles and self.feeding not in _IGNORED_INPUTS:
+                    used = [t for t, _ in tiles if weights.get(t, 0.0) > 0.0]
+                    how = (
+                        f"the {len(used)} tile(s) the bound meshes use, each weighted by the UV "
+                        "area of the faces on it (a face counts for the tile of its UV centroid)"
+                        if used
+                        else f"its {len(tiles)} tiles, each weighted equally (tile-count "
+                        "weighting: no texture coordinates on the bound meshes reach a tile)"
+                    )
                     self.note(
-                        f"{self.feeding}: UDIM texture @{authored}@ read as the mean of its "
-                        f"{len(tiles)} tiles, each tile weighted equally (tile-count weighting)"
+                        f"{self.feeding}: UDIM texture @{authored}@ read as the mean of {how}"
                     )
                 elif self.feeding not in _IGNORED_INPUTS:
                     self.note(
@@ -815,24 +828,36 @@ class _Evaluator:
         return use.mean if use.mean is not None else fallback
 
     def _sample(
-        self, resolved: str, tiles: tuple[tuple[int, str], ...], space: str
+        self,
+        resolved: str,
+        tiles: tuple[tuple[int, str], ...],
+        space: str,
+        areas: Mapping[int, float],
     ) -> TextureSample | str:
-        """One file's sample, or the tile-count-weighted mean of a UDIM texture's tiles."""
+        """One file's sample, or a UDIM texture's tile means weighted by the UV area the
+        bound meshes put on each tile (`areas`; every tile equally when none is used)."""
         if not tiles:
             return self.env.read_texture(resolved, space)
         samples: list[TextureSample] = []
+        weights: list[float] = []
+        use_areas = any(areas.get(t, 0.0) > 0.0 for t, _ in tiles)
         for tile, path in tiles:
             one = self.env.read_texture(path, space)
             if isinstance(one, str):
                 return f"UDIM tile {tile}: {one}"
             samples.append(one)
-        n = float(len(samples))
-        rgb: RGB = tuple(sum(x.mean_rgb[i] for x in samples) / n for i in range(3))  # type: ignore[assignment]
+            weights.append(areas.get(tile, 0.0) if use_areas else 1.0)
+        n = sum(weights)
+        rgb: RGB = tuple(
+            sum(x.mean_rgb[i] * w for x, w in zip(samples, weights, strict=True)) / n
+            for i in range(3)
+        )  # type: ignore[assignment]
         alphas = [x.mean_alpha for x in samples]
         alpha = (
             None
             if all(a is None for a in alphas)
-            else sum(1.0 if a is None else a for a in alphas) / n
+            else sum((1.0 if a is None else a) * w for a, w in zip(alphas, weights, strict=True))
+            / n
         )
         first = samples[0]
         return TextureSample(rgb, alpha, first.width, first.height, first.format,
@@ -1086,6 +1111,82 @@ def _pair(vec: Vec) -> tuple[float, float]:
 def _rgba(vec: Vec) -> RGBA:
     v = fit(vec, 4)
     return (v[0], v[1], v[2], v[3])
+
+
+def corner_texcoords(mesh: MeshRecord, data: PrimvarData) -> np.ndarray[Any, Any] | None:
+    """A texture-coordinate primvar as one (u, v) per face corner (float64), whatever its
+    interpolation and indexing; None when its size does not fit the mesh's topology."""
+    values = np.asarray(data.values, dtype=np.float64)
+    if values.ndim != 2 or values.shape[1] != 2:
+        return None
+    if data.indices is not None:
+        idx = np.asarray(data.indices, dtype=np.int64)
+        if idx.size and (idx.min() < 0 or idx.max() >= len(values)):
+            return None
+        values = values[idx]
+    n_corners = int(mesh.face_vertex_indices.shape[0])
+    kind = data.interpolation
+    if kind == "faceVarying" and len(values) == n_corners:
+        return values
+    if kind in ("vertex", "varying") and len(values) == mesh.n_points:
+        fvi = np.asarray(mesh.face_vertex_indices, dtype=np.int64)
+        if fvi.size and (fvi.min() < 0 or fvi.max() >= len(values)):
+            return None
+        return values[fvi]
+    if kind == "uniform" and len(values) == mesh.n_faces:
+        return np.repeat(values, np.asarray(mesh.face_vertex_counts, dtype=np.int64), axis=0)
+    if kind == "constant" and len(values) >= 1:
+        return np.broadcast_to(values[0], (n_corners, 2))
+    return None
+
+
+def _placed(uv: np.ndarray[Any, Any], lookup: TextureLookup) -> np.ndarray[Any, Any]:
+    """UsdTransform2d applied to texture coordinates: st' = R(rotation) · (S · st) + T."""
+    identity = (lookup.scale_st, lookup.rotation_deg, lookup.translation_st)
+    if identity == ((1.0, 1.0), 0.0, (0.0, 0.0)):
+        return uv
+    angle = math.radians(lookup.rotation_deg)
+    c, s = math.cos(angle), math.sin(angle)
+    su = uv[:, 0] * lookup.scale_st[0]
+    sv = uv[:, 1] * lookup.scale_st[1]
+    return np.stack(
+        (c * su - s * sv + lookup.translation_st[0], s * su + c * sv + lookup.translation_st[1]),
+        axis=1,
+    )
+
+
+def udim_tile_areas(
+    meshes: Sequence[tuple[np.ndarray[Any, Any], np.ndarray[Any, Any]]],
+) -> dict[int, float]:
+    """UV area per UDIM tile over every face of `meshes` ((corner uv, faceVertexCounts) each):
+    each face's shoelace area in UV goes wholly to the tile of its corners' centroid (a face
+    straddling a tile edge is not split)."""
+    totals: dict[int, float] = {}
+    for uv, counts_in in meshes:
+        counts = np.asarray(counts_in, dtype=np.int64)
+        if int(counts.sum()) != len(uv) or not len(uv) or (counts < 0).any():
+            continue
+        keep = counts > 0
+        counts = counts[keep]
+        starts = np.cumsum(counts) - counts
+        nxt = np.arange(1, len(uv) + 1)
+        nxt[starts + counts - 1] = starts
+        cross = uv[:, 0] * uv[nxt, 1] - uv[nxt, 0] * uv[:, 1]
+        area = 0.5 * np.abs(np.add.reduceat(cross, starts))
+        centre = np.add.reduceat(uv, starts, axis=0) / counts[:, None]
+        ok = (
+            np.isfinite(area)
+            & (centre[:, 0] >= 0.0)
+            & (centre[:, 0] < UDIM_COLUMNS)
+            & (centre[:, 1] >= 0.0)
+        )
+        cells = np.floor(centre[ok]).astype(np.int64)
+        ids = 1001 + cells[:, 0] + UDIM_COLUMNS * cells[:, 1]
+        found, inverse = np.unique(ids, return_inverse=True)
+        sums = np.bincount(inverse, weights=area[ok], minlength=len(found))
+        for tile, value in zip(found.tolist(), sums.tolist(), strict=True):
+            totals[tile] = totals.get(tile, 0.0) + value
+    return totals
 
 
 def _missing_tiles(
@@ -1688,7 +1789,12 @@ def normalize_scene_materials(
             return _merge_means([m.primvar_means[name] for m in meshes if name in m.primvar_means])
 
         def texcoords(name: str, meshes: list[MeshRecord] = bound_meshes) -> list[Any]:
-            return [m.texcoords[name].values for m in meshes if name in m.texcoords]
+            out = []
+            for m in meshes:
+                uv = corner_texcoords(m, m.texcoords[name]) if name in m.texcoords else None
+                if uv is not None:
+                    out.append((uv, m.face_vertex_counts))
+            return out
 
         env = MaterialEnv(cached_read, to_rendering, rendering_space, lookup, texcoords)
         materials[raw.path] = normalize_material(raw, env)
