@@ -1011,6 +1011,12 @@ def _mtlx_arcs(stage: Usd.Stage) -> list[tuple[str, str, str]]:
     """Every reference, payload and sublayer naming a `.mtlx` document: (document's absolute
     path, path inside the document, stage prim it lands on)."""
     arcs: list[tuple[str, str, str]] = []
+    if not any(
+        dep.lower().endswith(_MTLX_SUFFIX)
+        for layer in stage.GetUsedLayers()
+        for dep in layer.GetCompositionAssetDependencies()
+    ):
+        return arcs  # no layer names a document: no prim walk
     for layer in stage.GetLayerStack(includeSessionLayers=False):
         for sub in layer.subLayerPaths:
             if sub.lower().endswith(_MTLX_SUFFIX):
