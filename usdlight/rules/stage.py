@@ -13,8 +13,8 @@ import numpy as np
 
 from usdlight.findings import Finding, Severity
 from usdlight.rules.base import RuleContext, rule
-from usdlight.scene.arrays import FloatArray
-from usdlight.scene.geometry import face_ids, face_normals
+from usdlight.scene.arrays import FloatArray, IntArray
+from usdlight.scene.geometry import face_normals
 from usdlight.scene.model import Diagnostic, MeshRecord, Scene, StageFailure, StageRecord
 from usdlight.scene.mtlx import MTLX_UNREADABLE
 
@@ -290,10 +290,11 @@ UP_AXIS_MAX_RISE: Final = 0.5
 along the tagged one, which lies in the ground (a landscape, a city block, a room seen
 whole). A small floor with a tall fin or a plinth under a statue is not judged: with so
 little ground either reading is plausible."""
-UP_AXIS_MAX_FACES: Final = 200_000
-"""Faces examined per mesh, evenly strided beyond that: area shares of a large mesh are
-estimated to well under a percent from 200k faces, and lint of a 4M-triangle mesh stays
-within its time budget (README, "Normals and mesh checks")."""
+UP_AXIS_MAX_FACES: Final = 50_000
+"""Faces examined per mesh, evenly strided beyond that: a ground is a large region, whose
+area share 50k evenly spread faces estimate to a fraction of a percent, and the check then
+costs tens of milliseconds on the 4M-triangle benchmark mesh instead of a second (README,
+"Normals and mesh checks")."""
 _AXES: Final = ("X", "Y", "Z")
 
 
@@ -311,35 +312,37 @@ def _ground_areas(
     for mesh in meshes:
         if not mesh.visible:
             continue
-        counts = np.asarray(mesh.face_vertex_counts, dtype=np.int64).reshape(-1)
-        fvi = np.asarray(mesh.face_vertex_indices, dtype=np.int64).reshape(-1)
-        pts = np.asarray(mesh.points, dtype=np.float64).reshape(-1, 3)
+        counts = np.asarray(mesh.face_vertex_counts).reshape(-1)
+        fvi = np.asarray(mesh.face_vertex_indices).reshape(-1)
+        pts = np.asarray(mesh.points).reshape(-1, 3)
         m = np.asarray(mesh.world_matrix, dtype=np.float64).reshape(4, 4)
-        if (counts.size == 0 or int(counts.min()) < 0 or int(counts.sum()) != fvi.size
-                or (fvi.size and (int(fvi.min()) < 0 or int(fvi.max()) >= pts.shape[0]))
-                or not np.all(np.isfinite(m)) or not np.all(np.isfinite(pts))):  # fmt: skip
+        if counts.size == 0 or pts.shape[0] == 0 or not np.all(np.isfinite(m)):
             continue
         det = float(np.linalg.det(m[:3, :3]))
         if not (math.isfinite(det) and det != 0.0):
             continue
-        world = pts @ m[:3, :3] + m[3, :3]
-        if world.shape[0]:
-            lo, hi = np.minimum(lo, world.min(axis=0)), np.maximum(hi, world.max(axis=0))
+        if int(counts.min()) < 0 or int(counts.sum(dtype=np.int64)) != fvi.size:
+            continue
+        box = _world_box(pts, m)
+        if box is None:
+            continue
         stride = max(1, -(-counts.size // UP_AXIS_MAX_FACES))
-        if stride > 1:
-            keep = (face_ids(counts) % stride) == 0
-            counts, fvi = counts[::stride], fvi[keep]
-        normals, areas = face_normals(world, counts, fvi)
+        sel_counts, sel_fvi = _sampled_faces(counts, fvi, stride)
+        if sel_fvi.size and (int(sel_fvi.min()) < 0 or int(sel_fvi.max()) >= pts.shape[0]):
+            continue
+        lo, hi = np.minimum(lo, box[0]), np.maximum(hi, box[1])
+        corners = np.asarray(pts[sel_fvi], dtype=np.float64) @ m[:3, :3] + m[3, :3]
+        normals, areas = face_normals(corners, sel_counts, np.arange(sel_fvi.size))
         if (mesh.orientation == "leftHanded") != (det < 0.0):
             normals = -normals
-        starts = np.zeros(counts.size, dtype=np.int64)
-        starts[1:] = np.cumsum(counts)[:-1]
-        nonempty = counts > 0
-        centroids = np.zeros((counts.size, 3))
-        centroids[nonempty] = np.add.reduceat(world[fvi], starts[nonempty], axis=0)
-        centroids /= np.maximum(counts, 1)[:, None]
+        starts = np.zeros(sel_counts.size, dtype=np.int64)
+        starts[1:] = np.cumsum(sel_counts)[:-1]
+        nonempty = sel_counts > 0
+        centroids = np.zeros((sel_counts.size, 3))
+        centroids[nonempty] = np.add.reduceat(corners, starts[nonempty], axis=0)
+        centroids /= np.maximum(sel_counts, 1)[:, None]
         faces.append((normals, areas * stride, centroids))
-        examined += int(counts.size)
+        examined += int(sel_counts.size)
     ground = np.zeros(3)
     if not faces:
         return ground, 0.0, np.zeros(3), np.zeros(3), 0
@@ -351,6 +354,44 @@ def _ground_areas(
     low = centroids <= band[None, :]
     ground = ((up & low) * areas[:, None]).sum(axis=0)
     return ground, float(areas.sum()), lo, hi, examined
+
+
+def _world_box(pts: FloatArray, m: FloatArray) -> tuple[FloatArray, FloatArray] | None:
+    """World bounds of a mesh's points, or None when a point is not finite. A transform
+    without rotation (scale and translation only) maps the local box exactly, so only its
+    8 corners are transformed; any other transform maps every point."""
+    # column by column: numpy's reduction along axis 0 of an (n, 3) array is ~10x slower
+    local_lo = np.array([pts[:, k].min() for k in range(3)], dtype=np.float64)
+    local_hi = np.array([pts[:, k].max() for k in range(3)], dtype=np.float64)
+    if not (np.all(np.isfinite(local_lo)) and np.all(np.isfinite(local_hi))):
+        return None
+    m3 = m[:3, :3]
+    if np.count_nonzero(m3 - np.diag(np.diag(m3))) == 0:
+        sel = np.array([[(k >> j) & 1 for j in range(3)] for k in range(8)], dtype=bool)
+        world = np.where(sel, local_hi, local_lo) @ m3 + m[3, :3]
+    else:
+        world = np.asarray(pts, dtype=np.float64) @ m3 + m[3, :3]
+    lo = np.array([world[:, k].min() for k in range(3)])
+    hi = np.array([world[:, k].max() for k in range(3)])
+    return lo, hi
+
+
+def _sampled_faces(counts: IntArray, fvi: IntArray, stride: int) -> tuple[IntArray, IntArray]:
+    """Every `stride`-th face: its corner counts and its point indices, gathered without any
+    corner-sized temporary when every face has the same size."""
+    if stride == 1:
+        return counts, fvi
+    picked = np.arange(0, counts.size, stride, dtype=np.int64)
+    k = int(counts[0])
+    if int(counts.min()) == k == int(counts.max()):
+        corner = (picked[:, None] * k + np.arange(k, dtype=np.int64)[None, :]).reshape(-1)
+        return counts[picked], fvi[corner]
+    starts = np.zeros(counts.size, dtype=np.int64)
+    starts[1:] = np.cumsum(counts[:-1], dtype=np.int64)
+    sel_counts = counts[picked].astype(np.int64)
+    offsets = np.cumsum(sel_counts) - sel_counts
+    corner = np.repeat(starts[picked] - offsets, sel_counts) + np.arange(int(sel_counts.sum()))
+    return counts[picked], fvi[corner]
 
 
 @rule(code="STG006", name="up-axis-suspect", target=Scene, severity="warning")
