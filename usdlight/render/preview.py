@@ -21,6 +21,15 @@ from the lecture's model, is in `spec/RENDERING.md`; this module sidesteps every
   lights in a uniform table; above `SHADER_MAX_LIGHTS` lights it draws several passes
   into a Float32 buffer and sums them.
 
+Textured terms (`ShadingMaterial.textures`, `usdlight.shading.texturing`): ``flat`` looks
+them up once per polygon (at the mean of its corners' texture coordinates), ``gouraud`` at
+every corner before lighting it, ``phong`` per fragment: the linearized float32 texels are
+uploaded as an RGBA32F texture (direct scalars: no 8-bit mapping, no sRGB decode, no
+mipmaps) and the fragment shader repeats the sampler's arithmetic (UsdTransform2d, UDIM tile,
+wrap, bilinear weights between `texelFetch`-ed texels, scale and bias), so it filters exactly
+as the reference does rather than with the GPU's fixed-point filter. A scene with a textured
+material takes the shader route under ``auto``.
+
 Colours travel as float vertex attributes, never as VTK scalars (those go through RGBA8), so
 values above 1 survive until the framebuffer: the RGBA8 buffer clamps and rounds them, the
 Float32 one (``float_output``) keeps them. Lighting is two-sided as in VTK: a triangle seen

@@ -338,6 +338,8 @@ def _bilinear(
     fx = (x - x0)[:, None]
     fy = (y - y0)[:, None]
     out = np.zeros((s.shape[0], 4))
+    flat = atlas.texels.reshape(-1, 4)
+    stride = atlas.texels.shape[1]
     for dx, dy, weight in (
         (0, 0, (1.0 - fx) * (1.0 - fy)),
         (1, 0, fx * (1.0 - fy)),
@@ -346,8 +348,8 @@ def _bilinear(
     ):
         i, ok_i = _wrap_index(x0 + dx, w, atlas.wrap_s)
         j, ok_j = _wrap_index(y0 + dy, h, atlas.wrap_t)
-        texel = atlas.texels[tile.row0 + j, tile.col0 + i].astype(np.float64)
-        out += np.where((ok_i & ok_j)[:, None], texel, 0.0) * weight
+        texel = flat[(tile.row0 + j) * stride + (tile.col0 + i)]
+        out += texel * (weight * (ok_i & ok_j)[:, None])  # black: outside texels weigh 0
     return out
 
 
