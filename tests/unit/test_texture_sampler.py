@@ -18,6 +18,7 @@ from usdlight.shading.texturing import (
     TextureCache,
     Tile,
     load_atlas,
+    reduction_factor,
     resolve_wrap,
     roughness_exponents,
     sample,
@@ -249,3 +250,12 @@ def test_udim_tiles_on_a_grid(tmp_path: Path) -> None:
     for row, number in zip(got[:4], (1001, 1002, 1011, 1013), strict=True):
         assert row[:3] == pytest.approx(colours[number])
     assert got[4] == pytest.approx([0.25, 0.25, 0.25, 1.0])  # 1003: no file
+
+
+def test_reduction_factor_keeps_the_atlas_uploadable() -> None:
+    assert reduction_factor([(4096, 4096)], 4096 * 4096) == 1
+    assert reduction_factor([(8192, 8192)], 4096 * 4096) == 2
+    # 4M texels but 65536 wide: a GL texture side is at most 16384
+    assert reduction_factor([(65536, 64)], 4096 * 4096, max_side=16384) == 4
+    # ten 4k UDIM tiles: 160M texels -> ceil(4096/f)^2 * 10 <= 16M at f = 4 (1024^2 * 10)
+    assert reduction_factor([(4096, 4096)] * 10, 4096 * 4096) == 4

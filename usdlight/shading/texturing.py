@@ -74,6 +74,9 @@ MAX_ATLAS_TEXELS: Final = 4096 * 4096
 near-square atlas of them stays far below llvmpipe's 16384-texel texture side. Above it the
 tiles are box-reduced by one integer factor: a 512² image cannot show more detail (there is
 no MIP mapping), while an 8k x 8k texture would hold 1 GiB here and again on the GPU."""
+MAX_TEXTURE_SIDE: Final = 16384
+"""GL_MAX_TEXTURE_SIZE of Mesa's llvmpipe (and of most GPUs): an atlas wider or taller is
+reduced further, or the Phong preview could not upload it."""
 READ_ROWS: Final = 256
 """Rows per OpenImageIO read while loading a whole texture (`texture_stats`'s band)."""
 OUTPUT_CHANNELS: Final = {"r": 0, "g": 1, "b": 2, "a": 3}
@@ -195,12 +198,27 @@ def _read_tile(
     return out, wraps, source if convert else None
 
 
-def reduction_factor(sizes: Sequence[tuple[int, int]], budget: int) -> int:
-    """The smallest integer box factor f with sum(ceil(w/f) · ceil(h/f)) <= budget."""
+def _grid(n: int, cell_w: int, cell_h: int) -> tuple[int, int]:
+    """(columns, rows) of a near-square grid of `n` cells of `cell_w` x `cell_h` texels."""
+    columns = min(n, max(1, math.ceil(math.sqrt(n * cell_h / cell_w))))
+    return columns, -(-n // columns)
+
+
+def reduction_factor(
+    sizes: Sequence[tuple[int, int]], budget: int, max_side: int = MAX_TEXTURE_SIDE
+) -> int:
+    """The smallest integer box factor f with sum(ceil(w/f) · ceil(h/f)) <= budget whose
+    atlas (`_grid` of the largest reduced tile) has no side above `max_side`."""
     factor = 1
-    while sum(-(-w // factor) * -(-h // factor) for w, h in sizes) > budget:
+    while True:
+        reduced = [(-(-w // factor), -(-h // factor)) for w, h in sizes]
+        cell_w = max(w for w, _ in reduced)
+        cell_h = max(h for _, h in reduced)
+        columns, rows = _grid(len(reduced), cell_w, cell_h)
+        fits = max(columns * cell_w, rows * cell_h) <= max_side
+        if fits and sum(w * h for w, h in reduced) <= budget:
+            return factor
         factor += 1
-    return factor
 
 
 def load_atlas(
@@ -249,9 +267,7 @@ def load_atlas(
         raise TextureError(errors[0] if errors else f"no UDIM tile of {lookup.file} is readable")
     cell_h = max(im.shape[0] for _, im in images)
     cell_w = max(im.shape[1] for _, im in images)
-    columns = max(1, math.ceil(math.sqrt(len(images) * cell_h / cell_w)))
-    columns = min(columns, len(images))
-    grid_rows = -(-len(images) // columns)
+    columns, grid_rows = _grid(len(images), cell_w, cell_h)
     texels = np.zeros((grid_rows * cell_h, columns * cell_w, 4), dtype=np.float32)
     tiles = []
     for k, (number, im) in enumerate(images):
