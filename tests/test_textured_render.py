@@ -615,3 +615,44 @@ def test_a_textured_stage_end_to_end(renderer: PreviewRenderer, tmp_path: Path) 
     both = cov & ref_cov
     diff = np.abs(to8(img) - to8(ref)).max(axis=2)[both]
     assert float(np.mean(diff <= 1)) >= AGREE
+
+
+# --------------------------------------------------------------------------- real stages
+
+CORPUS_TEXTURED = [
+    "usd-wg_assets/test_assets/TextureFileFormatTests/all_files.usda",
+    "kaolin/tests/samples/io/armchair.usdz",
+]
+
+
+@pytest.mark.corpus
+@pytest.mark.render
+@pytest.mark.parametrize("rel", CORPUS_TEXTURED)
+def test_corpus_textured_stages_phong_matches_the_reference(
+    renderer: PreviewRenderer, rel: str
+) -> None:
+    import dataclasses
+
+    from conftest import corpus_or_skip
+
+    from usdlight.render.run import _camera_light
+    from usdlight.scene.extract import scene_from_stage
+    from usdlight.shading.build import render_scene
+    from usdlight.stage import open_stage
+
+    path = corpus_or_skip() / rel
+    rs = render_scene(scene_from_stage(open_stage(str(path)), None), 160, 160)
+    assert rs.textured
+    if not rs.lights:
+        rs = dataclasses.replace(rs, lights=(_camera_light(rs),))
+    ref, ref_cov, report = render_reference(rs)
+    img, cov, info = renderer.render(rs, "phong")
+    both = cov & ref_cov
+    assert both.sum() > 500
+    diff = np.abs(to8(img) - to8(ref)).max(axis=2)[both]
+    assert float(np.mean(diff <= 1)) >= AGREE
+    assert report["texture_mean_cost"]["within_1_lsb"] < 0.9
+    if "armchair" in rel:
+        # the legs' material reads `st1`, which the legs mesh does not author
+        assert any("Sides_LP" in n and "'st1'" in n for n in report["texture_notes"])
+        assert info["texture_notes"] == report["texture_notes"]
