@@ -8,6 +8,7 @@ of the joint rotations.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 from typing import Any
@@ -605,3 +606,28 @@ def PointInstancer "Empty"
     rs = render_scene(scene, 32, 32)
     assert [m.path for m in rs.meshes] == ["/Body"]
     assert any(e.startswith("/Collider: guide purpose") for e in rs.excluded)
+
+
+def test_moved_instances_equal_instances_rebuilt_from_the_record() -> None:
+    from usdlight.shading.build import _moved, render_mesh
+
+    scene = _scene(CLEAN / "chess_instancers.usda")
+    head = _by_path(scene)["/World/WhitePawns/Prototypes/Pawn/Head"]
+    fm = np.zeros(head.n_faces, dtype=np.int64)
+    m0 = head.instance_matrices[0]
+    # exact similarities after the first instance (the file's quath orientations are not)
+    turns = [_trs((k, 0.5 * k, -k), _quat_matrix(math.cos(0.3 * k), 0, math.sin(0.3 * k), 0),
+                  (1.0 + 0.1 * k,) * 3) for k in range(1, 5)]  # fmt: skip
+    m = np.stack([m0] + [m0 @ t for t in turns])
+    first = render_mesh(dataclasses.replace(head, world_matrix=m[0]), fm)
+    for k in range(1, m.shape[0]):
+        rebuilt = render_mesh(dataclasses.replace(head, world_matrix=m[k]), fm)
+        moved = _moved(first, m[0], m[k])
+        assert moved is not None  # turned and uniformly scaled: a similarity
+        for name in ("positions", "normals", "face_normals", "face_centroids"):
+            np.testing.assert_allclose(getattr(moved, name), getattr(rebuilt, name), atol=1e-6)
+    sheared = m[1].copy()
+    sheared[0, 1] += 0.5
+    assert _moved(first, m[0], sheared) is None
+    mirrored = m[1] @ np.diag([-1.0, 1.0, 1.0, 1.0])
+    assert _moved(first, m[0], mirrored) is None

@@ -333,8 +333,10 @@ def render_scene(
                 )
                 break
             try:
-                placed = dataclasses.replace(mesh, world_matrix=placements[k])
-                meshes.append(render_mesh(placed, fm))
+                moved = _moved(first, placements[0], placements[k])
+                if moved is None:  # not a similarity: the mesh is rebuilt in place
+                    moved = render_mesh(dataclasses.replace(mesh, world_matrix=placements[k]), fm)
+                meshes.append(moved)
                 instanced_triangles += first.n_triangles
             except MeshExcluded as exc:
                 failed[str(exc)] = failed.get(str(exc), 0) + 1
@@ -362,6 +364,38 @@ def render_scene(
         height=int(height),
         excluded=tuple(excluded),
         rendering_space=rendering_space(scene),
+    )
+
+
+SIMILARITY_TOLERANCE = 1e-6
+"""An instance is drawn by moving the first instance's triangles when the transform between
+them is a similarity (a rotation with one scale, RᵀR = s²I to this relative tolerance): its
+triangles, authored normals and computed angle-weighted normals are then the moved ones, to
+this order (a millionth of a radian, far below one 8-bit level of shading). Transforms held
+in float32 (6e-8) pass; shear, a scale per axis, a mirror, or half-float quaternions (1e-3)
+are rebuilt from the mesh record."""
+
+
+def _moved(first: RenderMesh, m0: FloatArray, mk: FloatArray) -> RenderMesh | None:
+    """`first` (drawn with world matrix m0) drawn with world matrix mk instead, or None when
+    the relative transform is not a proper similarity (then rebuild the mesh)."""
+    with np.errstate(all="ignore"):
+        # row vectors: p @ mk = (p @ m0) @ rel, rel = m0⁻¹ mk
+        rel = np.linalg.solve(np.asarray(m0, dtype=np.float64), np.asarray(mk, dtype=np.float64))
+    r3 = rel[:3, :3]
+    gram = r3 @ r3.T
+    s2 = float(np.trace(gram)) / 3.0
+    if not (np.all(np.isfinite(rel)) and s2 > 0.0 and float(np.linalg.det(r3)) > 0.0):
+        return None
+    if float(np.max(np.abs(gram - s2 * np.eye(3)))) > SIMILARITY_TOLERANCE * s2:
+        return None
+    turn = r3 / math.sqrt(s2)  # normals turn by the rotation alone
+    return dataclasses.replace(
+        first,
+        positions=first.positions @ r3 + rel[3, :3],
+        normals=first.normals @ turn,
+        face_normals=first.face_normals @ turn,
+        face_centroids=first.face_centroids @ r3 + rel[3, :3],
     )
 
 
