@@ -387,3 +387,38 @@ def test_payloaded_and_sublayered_mtlx_documents_are_read(tmp_path: Path, arc: s
     codes = {f.code for f in usdlight.lint_stage(str(stage)).findings}
     assert not codes & {"STG004", "MAT208", "STG002"}
     assert _material(stage, target).kd == pytest.approx((0.48, 0.24, 0.96), abs=1e-12)
+
+
+def test_tiledimage_placement_in_the_lookup(tmp_path: Path) -> None:
+    # NG_tiledimage: st' = (st · uvtiling − uvoffset) / realworldimagesize · realworldtilesize;
+    # tiling (2, 3), offset (0.5, 0.25), image size (1, 2), tile size (1, 1):
+    # scale (2/1 · 1, 3/2 · 1) = (2, 1.5), translation (−0.5, −0.25/2) = (−0.5, −0.125)
+    _write_png(tmp_path / "t.png", (255, 255, 255))
+    (tmp_path / "look.mtlx").write_text(
+        '<?xml version="1.0"?>\n<materialx version="1.39">\n'
+        '  <tiledimage name="tiles" type="color3">\n'
+        '    <input name="file" type="filename" value="t.png" />\n'
+        '    <input name="uvtiling" type="vector2" value="2, 3" />\n'
+        '    <input name="uvoffset" type="vector2" value="0.5, 0.25" />\n'
+        '    <input name="realworldimagesize" type="vector2" value="1, 2" />\n'
+        "  </tiledimage>\n"
+        '  <standard_surface name="SR" type="surfaceshader">\n'
+        '    <input name="base_color" type="color3" nodename="tiles" />\n'
+        "  </standard_surface>\n"
+        '  <surfacematerial name="Look" type="material">\n'
+        '    <input name="surfaceshader" type="surfaceshader" nodename="SR" />\n'
+        "  </surfacematerial>\n</materialx>\n"
+    )
+    stage = tmp_path / "s.usda"
+    stage.write_text(
+        '#usda 1.0\n(\n    upAxis = "Y"\n    metersPerUnit = 1\n)\n'
+        'def Material "Look" (\n    references = @./look.mtlx@</MaterialX/Materials/Look>\n)\n'
+        "{\n}\n"
+    )
+    m = _material(stage, "/Look")
+    # base 1, base_color = white texture (raw, 1) -> k_d = 0.96
+    assert m.kd == pytest.approx((0.96, 0.96, 0.96), abs=1e-12)
+    (term,) = m.term_textures
+    assert term.lookup.scale_st == pytest.approx((2.0, 1.5))
+    assert term.lookup.translation_st == pytest.approx((-0.5, -0.125))
+    assert (term.lookup.wrap_s, term.lookup.wrap_t) == ("repeat", "repeat")

@@ -954,10 +954,37 @@ class _Evaluator:
             wrap_t=_WRAPS.get(str(v_mode), "repeat") if v_mode else "repeat",
             output="rgb" if width >= 3 else "r",
         )
+        if sid.startswith("ND_tiledimage_"):
+            lookup = self.tiled(node, lookup, depth)
         rgba = self.texture(node, asset, space, default, scale, (0.0,) * 4, lookup)
         if colorimage:
             return (rgba[3],) if output == "outa" else rgba[:3]
         return fit(rgba, width) if width != 4 else rgba
+
+    def tiled(self, node: ShaderNode, lookup: TextureLookup, depth: int) -> TextureLookup:
+        """MaterialX tiledimage's placement after the reader's: st' = (st · uvtiling −
+        uvoffset) / realworldimagesize · realworldtilesize (`NG_tiledimage_*`), folded into
+        the lookup's scale and translation (exact unless a rotation precedes an unequal
+        tiling, which a scale-then-rotate transform cannot hold: then said, and dropped)."""
+        tiling = _pair(self.number(node, "uvtiling", (1.0, 1.0), depth))
+        offset = _pair(self.number(node, "uvoffset", (0.0, 0.0), depth))
+        image = _pair(self.number(node, "realworldimagesize", (1.0, 1.0), depth))
+        tile = _pair(self.number(node, "realworldtilesize", (1.0, 1.0), depth))
+        k = tuple(t * w / i if i != 0.0 else t for t, w, i in zip(tiling, tile, image, strict=True))
+        shift = tuple(
+            -o * w / i if i != 0.0 else -o for o, w, i in zip(offset, tile, image, strict=True)
+        )
+        if lookup.rotation_deg != 0.0 and k[0] != k[1]:
+            self.note(f"{node.path}: unequal uvtiling after a rotation: previews ignore the tiling")
+            return lookup
+        return replace(
+            lookup,
+            scale_st=(lookup.scale_st[0] * k[0], lookup.scale_st[1] * k[1]),
+            translation_st=(
+                lookup.translation_st[0] * k[0] + shift[0],
+                lookup.translation_st[1] * k[1] + shift[1],
+            ),
+        )
 
     def lookup(
         self, node: ShaderNode, coord: str, space: str, scale: Vec, bias: Vec, depth: int
