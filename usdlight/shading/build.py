@@ -390,12 +390,20 @@ def _moved(first: RenderMesh, m0: FloatArray, mk: FloatArray) -> RenderMesh | No
     if float(np.max(np.abs(gram - s2 * np.eye(3)))) > SIMILARITY_TOLERANCE * s2:
         return None
     turn = r3 / math.sqrt(s2)  # normals turn by the rotation alone
+
+    def rows(a: FloatArray, m3: FloatArray, shift: FloatArray | None = None) -> FloatArray:
+        flat = a.reshape(-1, 3) @ m3  # one (n, 3) product, not a stack of small ones
+        if shift is not None:
+            flat += shift
+        out: FloatArray = flat.reshape(a.shape)
+        return out
+
     return dataclasses.replace(
         first,
-        positions=first.positions @ r3 + rel[3, :3],
-        normals=first.normals @ turn,
-        face_normals=first.face_normals @ turn,
-        face_centroids=first.face_centroids @ r3 + rel[3, :3],
+        positions=rows(first.positions, r3, rel[3, :3]),
+        normals=rows(first.normals, turn),
+        face_normals=rows(first.face_normals, turn),
+        face_centroids=rows(first.face_centroids, r3, rel[3, :3]),
     )
 
 
