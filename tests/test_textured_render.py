@@ -656,3 +656,21 @@ def test_corpus_textured_stages_phong_matches_the_reference(
         # the legs' material reads `st1`, which the legs mesh does not author
         assert any("Sides_LP" in n and "'st1'" in n for n in report["texture_notes"])
         assert info["texture_notes"] == report["texture_notes"]
+
+
+@pytest.mark.render
+def test_one_texture_cache_serves_a_whole_run(renderer: PreviewRenderer, tmp_path: Path) -> None:
+    from usdlight.shading.texturing import TextureCache
+
+    rs = _phong_case(tmp_path, "srgb")
+    cache = TextureCache(rs.rendering_space)
+    ref, ref_cov, _ = render_reference(rs, texture_cache=cache)
+    for file in tmp_path.glob("*.png"):
+        file.unlink()  # read once: the previews must not need the file again
+    img, cov, info = renderer.render(rs, "phong", texture_cache=cache)
+    assert info["texture_notes"] == []
+    both = cov & ref_cov
+    assert float(np.mean(np.abs(to8(img) - to8(ref)).max(axis=2)[both] <= 1)) >= AGREE
+    # without the shared cache the file is gone: the fallback is drawn, and said
+    _, _, fresh = renderer.render(rs, "phong")
+    assert any("fallback" in n for n in fresh["texture_notes"])

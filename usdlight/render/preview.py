@@ -391,8 +391,16 @@ def _gouraud(
     return colours.reshape(-1, 3, 3)
 
 
-def _cache(rs: RenderScene, textures: bool) -> TextureCache | None:
-    return TextureCache(rs.rendering_space) if textures and rs.textured else None
+def _cache(
+    rs: RenderScene, textures: bool, given: TextureCache | None = None
+) -> TextureCache | None:
+    """The texture cache of one render: `given` (shared across renders) when it reads into
+    the scene's rendering space, else a fresh one; None without textures."""
+    if not (textures and rs.textured):
+        return None
+    if given is not None and given.rendering_space == rs.rendering_space:
+        return given
+    return TextureCache(rs.rendering_space)
 
 
 def flat_colours(
@@ -1140,6 +1148,7 @@ class PreviewRenderer:
         float_output: bool = False,
         phong_route: PhongRoute = "auto",
         textures: bool = True,
+        texture_cache: TextureCache | None = None,
     ) -> tuple[FloatArray, BoolArray, dict[str, Any]]:
         """See `render_preview`."""
         if mode not in MODES:
@@ -1171,7 +1180,7 @@ class PreviewRenderer:
         }
         if any(m.opacity < 1.0 for m in materials):
             info["losses"].append("opacity below 1 is drawn opaque")
-        cache = _cache(rs, textures)
+        cache = _cache(rs, textures, texture_cache)
         texture_notes: list[str] = []
         used = {int(i) for i in np.unique(tris.material)}
         textured = cache is not None and any(materials[i].textures for i in used)
@@ -1372,6 +1381,7 @@ def render_preview(
     float_output: bool = False,
     phong_route: PhongRoute = "auto",
     textures: bool = True,
+    texture_cache: TextureCache | None = None,
 ) -> tuple[FloatArray, BoolArray, dict[str, Any]]:
     """Draw `rs` off-screen with VTK at ``rs.width`` x ``rs.height`` in a fresh window.
 
@@ -1397,6 +1407,8 @@ def render_preview(
         Look textured terms up per fragment (phong), per vertex (gouraud) or per polygon
         (flat) with `usdlight.shading.texturing`; False draws every term at its texture's
         mean (what `normalize` reports).
+    texture_cache : TextureCache or None
+        Textures already read (e.g. by the reference of the same run); None reads them.
 
     Returns
     -------
@@ -1422,4 +1434,5 @@ def render_preview(
             float_output=float_output,
             phong_route=phong_route,
             textures=textures,
+            texture_cache=texture_cache,
         )

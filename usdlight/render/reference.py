@@ -84,6 +84,7 @@ def render_reference(
     textures: bool = True,
     measure_mean: bool = True,
     keep_mean_image: bool = False,
+    texture_cache: TextureCache | None = None,
 ) -> tuple[FloatArray, BoolArray, dict[str, Any]]:
     """Render `rs` with the reference evaluation.
 
@@ -97,6 +98,8 @@ def render_reference(
         texture's mean.
     measure_mean : on a textured scene (with `textures`), also shade the mean-colour image
         and put `mean_cost`'s figures in `report["texture_mean_cost"]`.
+    texture_cache : textures already read (shared by the renders of one run, when it reads
+        into `rs.rendering_space`); None reads them.
     keep_mean_image : also return that image as `report["mean_image"]` ((H, W, 3) float64,
         not JSON: pop it), to measure the cost again after an exposure.
 
@@ -134,7 +137,10 @@ def render_reference(
         names = np.array([m.path for m in rs.meshes], dtype=object)
         paths = names[mesh_idx]
     textured = textures and rs.textured
-    cache = TextureCache(rs.rendering_space) if textured else None
+    cache = None
+    if textured:
+        shared = texture_cache is not None and texture_cache.rendering_space == rs.rendering_space
+        cache = texture_cache if shared else TextureCache(rs.rendering_space)
     arrays, notes = material_arrays(
         rs.materials,
         mat_idx,
