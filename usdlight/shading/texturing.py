@@ -9,8 +9,10 @@ read with OpenImageIO through `usdlight.textures`), and the Phong preview's frag
   with exactly the linearization `texture_stats` applies for the mean: the source space from
   `sourceColorSpace` (`auto`: the file's tag, else sRGB for 8-bit, raw otherwise), converted
   by OpenColorIO to the rendering space; alpha as stored (unassociated). A grey image
-  repeats its channel, a missing alpha is 1. The texels of every tile of a texture are
-  stacked in one float32 atlas (`TextureAtlas`), rows top-down as OpenImageIO reads them.
+  repeats its channel, a missing alpha is 1. The texels of every tile of a texture are laid
+  out on a grid in one float32 atlas (`TextureAtlas`), rows top-down as OpenImageIO reads
+  them; above `MAX_ATLAS_TEXELS` every tile is box-reduced by one integer factor (linear
+  texels averaged band by band while reading, as the mean is; said in a note).
 * **Coordinates.** `st' = R(rotation) · (scale ⊙ st) + translation` (UsdTransform2d). A UDIM
   texture picks tile `1001 + floor(s') + 10 floor(t')` and looks up the fraction inside it;
   a point on a missing tile (or off the 10-column UDIM grid) gets the lookup's `fallback`.
@@ -30,7 +32,7 @@ read with OpenImageIO through `usdlight.textures`), and the Phong preview's frag
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Final
 
@@ -51,8 +53,10 @@ __all__ = [
     "TextureCache",
     "Tile",
     "load_atlas",
+    "lookup_primvar",
     "material_arrays",
     "reduced_note",
+    "reduction_factor",
     "resolve_wrap",
     "roughness_exponents",
     "sample",
@@ -97,10 +101,10 @@ class Tile:
 
 @dataclass(frozen=True, slots=True)
 class TextureAtlas:
-    """Linearized RGBA texels of a texture (every tile of a UDIM set stacked), float32."""
+    """Linearized RGBA texels of a texture (every tile of a UDIM set), float32."""
 
     texels: npt.NDArray[np.float32]
-    """(rows, columns, 4): the tiles one under another, each at the top-left of its band."""
+    """(rows, columns, 4): the tiles on a grid of equal cells, each at its cell's top-left."""
     tiles: tuple[Tile, ...]
     udim: bool
     wrap_s: str
@@ -535,8 +539,3 @@ def reduced_note(lookup: TextureLookup, atlas: TextureAtlas) -> str:
 
 def _atlas(value: TextureAtlas | str) -> TextureAtlas | None:
     return None if isinstance(value, str) else value
-
-
-def textured_primvars(materials: Sequence[ShadingMaterial]) -> Mapping[str, set[str]]:
-    """Material name -> the primvars its textures read."""
-    return {m.name: {lookup_primvar(t.lookup) for t in m.textures} for m in materials}
