@@ -193,6 +193,7 @@ def mesh_normals_count_mismatch(m: MeshChecks, ctx: RuleContext) -> Iterator[Fin
 
 @rule(code="GEO304", name="mesh-normals-flipped", target=MeshChecks, severity="error",
       fixable=True)  # fmt: skip
+@_instanced
 def mesh_normals_flipped(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     """Normals opposing the geometric normal given by the winding and `orientation`.
 
@@ -207,9 +208,9 @@ def mesh_normals_flipped(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     consistently wound edges). A few faces against their neighbours are the normals' fault
     (`data.likely_cause = "normals"`). A shell whose normals oppose its winding on at least
     80 % of its faces is consistently reversed, and its winding (or the mesh's
-    `orientation`) is the likely fault (`"winding"`; `"mixed"` when both occur). A closed
-    shell's signed volume decides instead: wound inwards with most normals outwards, the
-    winding is at fault; wound outwards, the normals (they point inwards). `data` carries
+    `orientation`) is the likely fault (`"winding"`; `"mixed"` when both occur): for a
+    closed shell the signed volume decides (a winding pointing inwards is the fault; normals
+    pointing inwards are), for an open one the consistency does. `data` carries
     `winding_faces` (flipped faces in such shells), `flipped_share` (of the judged faces),
     `shells`, `reversed_shells` and `whole_mesh` (flipping `orientation` would repair it).
 

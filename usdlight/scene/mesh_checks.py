@@ -1226,8 +1226,8 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
         assert some is not None
         return -some if left else some
 
-    thin = alive & ~sound
-    if bool(np.any(thin)):
+    # sound is a subset of alive: equal counts (no temporaries) mean there is no sliver
+    if int(np.count_nonzero(alive)) != int(np.count_nonzero(sound)):
         checks = replace(checks, folded_slivers=Elements.of(
             _folded_slivers(mesh, counts, safe_fvi, face_normal, alive, sound)))  # fmt: skip
     if normals is None:
@@ -1279,8 +1279,8 @@ def flipped_faces(mesh: MeshRecord) -> BoolArray:
 
 
 def flipped_by_cause(mesh: MeshRecord) -> tuple[BoolArray, BoolArray, FlipCauses]:
-    """(every face GEO304 counts as flipped, those whose winding is the likely fault, the
-    causes), as `check_mesh` judges them (see `flip_causes`)."""
+    """(every face GEO304 counts as flipped, the faces of the shells whose winding is the
+    likely fault, the causes), as `check_mesh` judges them (see `flip_causes`)."""
     flipped = flipped_faces(mesh)
     if not bool(np.any(flipped)):
         return flipped, flipped.copy(), FlipCauses()
@@ -1307,6 +1307,12 @@ WINDING_MIN_SHELL_FACES: Final = 2
 """An open shell separated from the rest of the mesh only by boundaries needs at least this
 many judged faces for its reversal to count as a winding fault: one face whose normal
 opposes its winding shows no consistency (in a triangle soup every face is a shell)."""
+
+WINDING_MAJORITY: Final = 0.5
+"""A closed shell wound inwards (negative signed volume) is wound against its normals when
+more than this share of its judged faces are flipped, i.e. when most of its normals point
+outwards; below it, the shell is an inside-out one on purpose (a room seen from inside) and
+its few flipped faces are the normals' fault."""
 
 CLOSED_VOLUME_REL: Final = 1e-6
 """A closed shell's signed volume decides which side is outside only when |volume| is at
@@ -1422,12 +1428,15 @@ def _shell_volumes(
 def flip_causes(
     mesh: MeshRecord, flipped: BoolArray, judged: BoolArray
 ) -> tuple[FlipCauses, BoolArray]:
-    """The causes of the `flipped` faces (among the `judged` ones) and the mask of those in
-    winding-fault shells. A shell is consistently reversed when at least WINDING_SHARE of its
-    judged faces are flipped; its winding (not its normals) is the likely fault when:
+    """The causes of the `flipped` faces (among the `judged` ones) and the mask of the faces
+    of winding-fault shells (flipped or not). A shell is consistently reversed when at least
+    WINDING_SHARE of its judged faces are flipped; its winding (not its normals) is the
+    likely fault when:
 
-    * it is closed and its signed volume with `orientation` is negative (the winding points
-      inwards; a positive one means the normals point inwards and are the fault), or
+    * it is closed and solid: its signed volume with `orientation` is negative (the winding
+      points inwards) and more than WINDING_MAJORITY of its judged faces are flipped (most
+      normals point outwards), whatever WINDING_SHARE says; a positive volume puts every
+      flipped face on the normals, or
     * it is open (or flat) and meets the rest of the mesh at same-direction edges, or has at
       least WINDING_MIN_SHELL_FACES judged faces, or the whole mesh is reversed.
 
@@ -1449,20 +1458,23 @@ def flip_causes(
     is_open = np.bincount(shell, weights=open_face, minlength=n_shells) > 0
     seamed = np.bincount(shell, weights=seam_face, minlength=n_shells) > 0
     winding = reversed_ & (seamed | (judged_in >= WINDING_MIN_SHELL_FACES) | whole)
-    closed = reversed_ & ~is_open
+    closed = (flipped_in > 0) & ~is_open
     if bool(np.any(closed)):
         with np.errstate(all="ignore"):
             volume, area = _shell_volumes(mesh.points, counts, fvi, shell, n_shells)
         if mesh.orientation == "leftHanded":
             volume = -volume
         solid = closed & (np.abs(volume) >= CLOSED_VOLUME_REL * area**1.5) & (area > 0)
-        winding = np.where(solid, volume < 0, winding)
-    mask = flipped & winding[shell]
-    in_winding = int(np.count_nonzero(judged & winding[shell]))
+        # a solid's inside is known: wound inwards with most normals outwards, the winding
+        # is at fault; wound outwards, the flipped faces' normals are
+        majority = flipped_in > WINDING_MAJORITY * judged_in
+        winding = np.where(solid, (volume < 0) & majority, winding)
+    mask = winding[shell]
+    in_winding = int(np.count_nonzero(judged & mask))
     causes = FlipCauses(
         flipped=n_flipped,
         judged=n_judged,
-        winding=int(np.count_nonzero(mask)),
+        winding=int(np.count_nonzero(flipped & mask)),
         shells=n_shells,
         reversed_shells=int(np.count_nonzero(winding)),
         whole_mesh=in_winding >= WINDING_SHARE * max(n_judged, 1) and in_winding > 0,

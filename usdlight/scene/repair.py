@@ -177,12 +177,16 @@ def _dominant(fn: FloatArray, areas: FloatArray, sound: BoolArray) -> FloatArray
     return np.array([0.0, 0.0, 1.0])
 
 
-def _geometry(mesh: MeshRecord) -> _Geometry:
+def _geometry(mesh: MeshRecord, against: BoolArray | None = None) -> _Geometry:
+    """The geometry of `mesh`, with the face normals of the `against` faces negated (shells
+    wound against their normals: the authored normals' side is the one to follow)."""
     counts = np.asarray(mesh.face_vertex_counts, dtype=np.int64)
     fvi = np.asarray(mesh.face_vertex_indices, dtype=np.int64)
     fn, areas = face_normals(mesh.points, counts, fvi)
     if mesh.orientation == "leftHanded":
         fn = -fn
+    if against is not None:
+        fn[against] *= -1.0
     _, sound = face_soundness(mesh)
     judged = fn * sound[:, None]
     smooth = vertex_average_normals(judged, areas, counts, fvi, mesh.points, mesh.n_points,
@@ -329,8 +333,10 @@ class _Partial:
     stretched: BoolArray
     faces_flipped: BoolArray
     """Flipped faces whose normals are the fault (repaired)."""
-    kept: BoolArray
-    """Flipped faces in winding-fault shells (left alone)."""
+    against: BoolArray
+    """The faces of winding-fault shells (their flipped faces are left alone)."""
+    broken_faces: BoolArray
+    """Faces with a broken (zero or non-finite) normal."""
 
 
 def _partial(mesh: MeshRecord, checks: MeshChecks) -> _Partial:
@@ -346,8 +352,15 @@ def _partial(mesh: MeshRecord, checks: MeshChecks) -> _Partial:
     stretched = ~broken & (np.abs(length - 1.0) > NORMAL_UNIT_TOLERANCE)
     values[stretched] /= length[stretched, None]
     none = np.zeros(mesh.n_faces, dtype=np.bool_)
-    flipped, winding = (flipped_by_cause(mesh)[:2] if checks.flipped_faces else (none, none))
-    return _Partial(values, broken, stretched, flipped & ~winding, winding)
+    flipped, against = (flipped_by_cause(mesh)[:2] if checks.flipped_faces else (none, none))
+    counts = np.asarray(mesh.face_vertex_counts, dtype=np.int64)
+    fvi = np.asarray(mesh.face_vertex_indices, dtype=np.int64)
+    at_corners = expand_to_corners(broken[:, None].astype(np.float64), n.interpolation, None,
+                                   counts, fvi, mesh.n_points)  # fmt: skip
+    broken_faces = none.copy()
+    if at_corners is not None:
+        broken_faces[face_ids(counts)[at_corners[:, 0] > 0.5]] = True
+    return _Partial(values, broken, stretched, flipped & ~against, against, broken_faces)
 
 
 def _candidates(mesh: MeshRecord, checks: MeshChecks) -> list[NormalsRepair]:
@@ -394,11 +407,15 @@ def _candidates(mesh: MeshRecord, checks: MeshChecks) -> list[NormalsRepair]:
     if not codes:
         return []
     out = []
-    values = p.values.copy()
-    if bool(np.any(redo)):
-        values[redo] = _replacement(n.interpolation, g, flat)[redo]
-    out.append(NormalsRepair(values.astype(np.float32), n.interpolation, tuple(base_actions),
-                             tuple(codes), indexed))  # fmt: skip
+    # broken normals in shells wound against their normals follow the authored side first;
+    # the winding's side is the fallback (it never adds a flipped face)
+    sides = [_geometry(mesh, p.against), g] if bool(np.any(p.against & p.broken_faces)) else [g]
+    for geo in sides:
+        values = p.values.copy()
+        if bool(np.any(redo)):
+            values[redo] = _replacement(n.interpolation, geo, flat)[redo]
+        out.append(NormalsRepair(values.astype(np.float32), n.interpolation,
+                                 tuple(base_actions), tuple(codes), indexed))  # fmt: skip
     if n.interpolation != "faceVarying" or not flat:
         # face-varying, each repaired corner guarded against its face (then flat)
         corners = expand_to_corners(p.values, n.interpolation, None, g.counts, g.fvi,
