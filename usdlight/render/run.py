@@ -207,6 +207,7 @@ def render_stage(
     from usdlight.render.reference import render_reference
     from usdlight.scene.extract import scene_from_stage
     from usdlight.shading.build import render_scene
+    from usdlight.shading.texturing import TextureCache
     from usdlight.stage import open_stage
 
     if exposure != "auto" and not (isinstance(exposure, int | float)
@@ -236,13 +237,14 @@ def render_stage(
             "(emissive meshes do not light others in local illumination)"
         )
     lobe: Any = specular
+    textures = TextureCache(rs.rendering_space) if rs.textured else None  # read once per run
     rendered: dict[str, tuple[Any, Any, float]] = {}
     ref_info: dict[str, Any] = {}
     covered_share = 0.0
     if "reference" in modes:
         start = _time.perf_counter()
         image, covered, ref_info = render_reference(
-            rs, specular=lobe, energy_normalized=energy_normalized
+            rs, specular=lobe, energy_normalized=energy_normalized, texture_cache=textures
         )
         rendered["reference"] = (image, covered, _time.perf_counter() - start)
         covered_share = float(np.count_nonzero(covered)) / covered.size
@@ -254,7 +256,7 @@ def render_stage(
             pw, ph = _probe_size(width, height)
             probe = dataclasses.replace(rs, width=pw, height=ph)
             p_image, p_covered, ref_info = render_reference(
-                probe, specular=lobe, energy_normalized=energy_normalized
+                probe, specular=lobe, energy_normalized=energy_normalized, texture_cache=textures
             )
             ev, note = auto_exposure(p_image, p_covered)
             covered_share = max(covered_share, float(np.count_nonzero(p_covered)) / p_covered.size)
@@ -274,7 +276,12 @@ def render_stage(
         start = _time.perf_counter()
         shading: Any = mode
         image, covered, info = render_preview(
-            rs, shading, specular=lobe, energy_normalized=energy_normalized, float_output=True
+            rs,
+            shading,
+            specular=lobe,
+            energy_normalized=energy_normalized,
+            float_output=True,
+            texture_cache=textures,
         )
         rendered[mode] = (image, covered, _time.perf_counter() - start)
         covered_share = max(covered_share, float(np.count_nonzero(covered)) / covered.size)
