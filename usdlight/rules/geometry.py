@@ -263,8 +263,6 @@ def mesh_normals_flipped(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     yield ctx.finding(m.location(_normals_prop(m)), message, data=data, fix=fix)
 
 
-
-
 @rule(code="GEO305", name="mesh-normals-ignored-on-subdiv", target=MeshChecks,
       severity="warning")  # fmt: skip
 @_instanced
@@ -572,6 +570,42 @@ def mesh_points_non_finite(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]
     )
 
 
+@rule(code="GEO315", name="mesh-folded-slivers", target=MeshChecks, severity="warning")
+@_instanced
+def mesh_folded_slivers(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
+    """Sliver faces folded back over their neighbours.
+
+    ## What it does
+    Among the slivers (faces thinner than about 500:1, which GEO304 and GEO307 do not
+    judge), counts those whose winding's normal makes more than 90° with the summed normals
+    of the judged faces around their corners: the sliver lies folded back over its
+    neighbour. The test uses the geometry only (not the authored normals).
+
+    ## Why it matters
+    A folded sliver's normal points into the surface: a renderer that computes normals (or
+    a repair that averages face normals) gets a dark streak or a dent along it, and
+    backface culling shows a crack. Its normal is no reference, so `usdlight fix` never
+    derives a normal from it: it uses the faces around it.
+
+    ## Example
+    A quad split into four triangles around a point nudged 0.0001 units across the
+    diagonal: the thin triangle along the diagonal faces down while its neighbours face up.
+
+    ## Fix
+    Collapse the sliver in the DCC (merge by distance, or dissolve the degenerate edge).
+    """
+    e = m.folded_slivers
+    if not e:
+        return
+    yield ctx.finding(
+        m.location("faceVertexIndices"),
+        f"{_of(e, 'faces')} are slivers folded back over their neighbours (their normal "
+        "points into the surface; it is no reference for smoothing or repairs)",
+        data=e.to_data("face"),
+        fix="Collapse the slivers in the DCC (merge by distance, dissolve degenerate edges).",
+    )
+
+
 @rule(code="GEO313", name="geometry-not-drawn", target=Scene, severity="info")
 def geometry_not_drawn(scene: Scene, ctx: RuleContext) -> Iterator[Finding]:
     """A geometry prim that usdlight neither checks nor draws.
@@ -668,39 +702,4 @@ def gprim_extent_mismatch(mesh: MeshRecord, ctx: RuleContext) -> Iterator[Findin
             "max_difference": off if np.isfinite(off) else None,
         },
         fix="Recompute the extent from the gprim's parameters, or delete it.",
-    )
-
-
-@rule(code="GEO315", name="mesh-folded-slivers", target=MeshChecks, severity="warning")
-def mesh_folded_slivers(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
-    """Sliver faces folded back over their neighbours.
-
-    ## What it does
-    Among the slivers (faces thinner than about 500:1, which GEO304 and GEO307 do not
-    judge), counts those whose winding's normal makes more than 90° with the summed normals
-    of the judged faces around their corners: the sliver lies folded back over its
-    neighbour. The test uses the geometry only (not the authored normals).
-
-    ## Why it matters
-    A folded sliver's normal points into the surface: a renderer that computes normals (or
-    a repair that averages face normals) gets a dark streak or a dent along it, and
-    backface culling shows a crack. Its normal is no reference, so `usdlight fix` never
-    derives a normal from it: it uses the faces around it.
-
-    ## Example
-    A quad split into four triangles around a point nudged 0.0001 units across the
-    diagonal: the thin triangle along the diagonal faces down while its neighbours face up.
-
-    ## Fix
-    Collapse the sliver in the DCC (merge by distance, or dissolve the degenerate edge).
-    """
-    e = m.folded_slivers
-    if not e:
-        return
-    yield ctx.finding(
-        m.location("faceVertexIndices"),
-        f"{_of(e, 'faces')} are slivers folded back over their neighbours (their normal "
-        "points into the surface; it is no reference for smoothing or repairs)",
-        data=e.to_data("face"),
-        fix="Collapse the slivers in the DCC (merge by distance, dissolve degenerate edges).",
     )
