@@ -1458,7 +1458,8 @@ def fix_bad_reversed_shell(out: Path) -> None:
 def fix_bad_folded_sliver(out: Path) -> None:
     """GEO315: a 4 x 4 grid of quads, one replaced by four triangles around a point nudged
     0.0001 across its diagonal, so the thin triangle along the diagonal folds back (faces
-    down); one of its corners has a zero normal, which a repair must not take from it."""
+    down); the nudged point's vertex normal is zero, and a repair must not take it from the
+    sliver (whose angle there, about 180 degrees, would outweigh the faces around it)."""
 
     def build(stage: Usd.Stage) -> None:
         points, counts, indices = _fix_grid(4, 4)
@@ -1467,9 +1468,9 @@ def fix_bad_folded_sliver(out: Path) -> None:
         m = len(points) - 1
         counts = counts[:5] + counts[6:] + [3, 3, 3, 3]
         indices = indices[:20] + indices[24:] + [a, b, c, a, c, m, a, m, d, m, c, d]
-        normals: list[Vec3] = [(0.0, 0.0, 1.0)] * len(indices)
-        normals[-8] = (0.0, 0.0, 0.0)  # the sliver (a, c, m): its corner at c
-        _geo_mesh(stage, "/World/Floor", points, counts, indices, normals)
+        normals: list[Vec3] = [(0.0, 0.0, 1.0)] * len(points)
+        normals[m] = (0.0, 0.0, 0.0)  # the sliver's widest corner (about 180 degrees)
+        _geo_mesh(stage, "/World/Floor", points, counts, indices, normals, "vertex")
 
     _geo_world(out, "bad_folded_sliver.usda", build)
 
