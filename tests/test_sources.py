@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import SAMPLES, validate
+from conftest import SAMPLES, corpus_entry_stages, corpus_or_skip, validate
 
 from usdlight.engine import lint_file
 from usdlight.scene.extract import scene_from_stage
@@ -631,3 +631,44 @@ def test_moved_instances_equal_instances_rebuilt_from_the_record() -> None:
     assert _moved(first, m[0], sheared) is None
     mirrored = m[1] @ np.diag([-1.0, 1.0, 1.0, 1.0])
     assert _moved(first, m[0], mirrored) is None
+
+
+@pytest.mark.render
+def test_every_gprim_is_seen_in_the_reference() -> None:
+    from usdlight.render.gbuffer import gbuffer
+    from usdlight.shading.build import render_scene
+
+    rs = render_scene(_scene(CLEAN / "gprims.usda"), 384, 128)
+    gb = gbuffer(rs)
+    seen = {rs.meshes[int(k)].path for k in np.unique(gb.mesh[gb.mesh >= 0])}
+    assert seen == {m.path for m in _scene(CLEAN / "gprims.usda").meshes}
+    assert rs.excluded == ()
+
+
+@pytest.mark.corpus
+def test_corpus_gprims_are_drawn_or_said() -> None:
+    """Every gprim of every corpus entry stage is a mesh record or a GEO313 finding, and the
+    corpus (valid published assets) has no broken instancer or wrong gprim extent."""
+    from pxr import Usd, UsdGeom
+
+    corpus = corpus_or_skip()
+    checked = 0
+    for rel in corpus_entry_stages():
+        path = str(corpus / rel)
+        stage = Usd.Stage.Open(path)
+        gprim_paths = {
+            str(p.GetPath())
+            for p in stage.Traverse(Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate))
+            if p.IsA(UsdGeom.Gprim) and not p.IsInstanceProxy()
+        }
+        del stage
+        scene = _scene(Path(path))
+        result = lint_file(path)
+        said = {f.location.prim for f in result.findings if f.code == "GEO313"}
+        drawn = {m.path for m in scene.meshes}
+        assert gprim_paths <= drawn | said, (rel, sorted(gprim_paths - drawn - said)[:5])
+        checked += len(gprim_paths)
+        bad = [(f.code, f.location.prim) for f in result.findings
+               if f.code == "GEO314" or (f.code == "GEO313" and str(f.severity) != "info")]
+        assert bad == [], rel
+    assert checked > 0
