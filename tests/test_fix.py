@@ -180,3 +180,66 @@ def test_time_sampled_normals_with_a_default_are_skipped(tmp_path: Path) -> None
     result = fix_stage(str(source), str(tmp_path / "fix.usda"))
     assert result.repaired == {}
     assert "default value and time samples" in result.skipped["/M"]
+
+
+def test_gprims_and_instances_are_never_a_crash(tmp_path: Path) -> None:
+    """Gprims (tessellated with analytic normals) and instanced meshes need no repair; the
+    override is empty and lints clean."""
+    for name in ("gprims.usda", "native_instances.usda", "chess_instancers.usda"):
+        source = tmp_path / name
+        shutil.copy(SAMPLES / "clean" / name, source)
+        result = fix_stage(str(source), str(tmp_path / f"fix_{name}"))
+        assert result.repaired == {}, name
+        assert lint_file(str(tmp_path / f"fix_{name}")).findings == (), name
+
+
+def test_flip_orientation_only_answers_geo304(tmp_path: Path) -> None:
+    source = tmp_path / "a.usda"
+    shutil.copy(SAMPLES / "geo/bad_winding_left_handed.usda", source)
+    out = tmp_path / "fix.usda"
+    result = fix_stage(str(source), str(out), codes=("GEO301",), flip_orientation=True)
+    assert result.repaired == {}
+    assert "orientation" not in out.read_text()
+
+
+_SAMPLED_LEFT = """#usda 1.0
+(
+    upAxis = "Z"
+    metersPerUnit = 1
+)
+def Mesh "M"
+{
+    uniform token subdivisionScheme = "none"
+    uniform token orientation = "leftHanded"
+    int[] faceVertexCounts = [4, 4]
+    int[] faceVertexIndices = [0, 1, 4, 3, 1, 2, 5, 4]
+    point3f[] points = [(0, 0, 0), (1, 0, 0), (2, 0, 0), (0, 1, 0), (1, 1, 0), (2, 1, 0)]
+    normal3f[] primvars:normals.timeSamples = {
+        1: [(0, 0, 1), (0, 0, 1), (0, 0, 1), (0, 0, 1), (0, 0, 1), (0, 0, 1)],
+        2: [(0, 0, 1), (0, 0, 1), (0, 0, 1), (0, 0, 1), (0, 0, 1), (0, 0, 0)]
+    }
+    normal3f[] primvars:normals (
+        interpolation = "vertex"
+    )
+}
+"""
+
+
+def test_time_sampled_normals_of_a_mesh_wound_against_them(tmp_path: Path) -> None:
+    """Both quads are wound counter-clockwise seen from their +Z normals under leftHanded
+    (the winding is at fault): the zero normal of sample 2 is repaired, in the authored
+    normals' side (+Z), the others are kept, and orientation is not flipped for sampled
+    normals (said in a note)."""
+    from pxr import Usd, UsdGeom
+
+    source = tmp_path / "a.usda"
+    source.write_text(_SAMPLED_LEFT)
+    out = tmp_path / "fix.usda"
+    result = fix_stage(str(source), str(out), flip_orientation=True)
+    assert result.repaired["/M"].codes == ("GEO302",)
+    assert any("time-sampled" in note for note in result.notes["/M"])
+    assert "orientation" not in out.read_text()
+    stage = Usd.Stage.Open(str(out))
+    attr = UsdGeom.PrimvarsAPI(stage.GetPrimAtPath("/M")).GetPrimvar("normals").GetAttr()
+    np.testing.assert_allclose(np.asarray(attr.Get(2.0), dtype=float), np.tile([0, 0, 1.0], (6, 1)),
+                               atol=1e-7)  # fmt: skip

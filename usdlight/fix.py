@@ -133,6 +133,14 @@ def fix_stage(
         made: RepairPlan | SampledRepair | None
         if attr and attr.ValueMightBeTimeVarying() and mesh.subdivision_scheme == "none":
             made, why = _sampled_repair(prim, attr, codes)
+            checks = check_mesh(mesh)  # at the fix's time: what to say about the winding
+            notes = plan_repair(mesh, checks).notes if "GEO304" in codes else ()
+            causes = checks.flip_causes
+            if flip and causes is not None and causes.whole_mesh:
+                notes = (*notes, "orientation not flipped: the normals are time-sampled "
+                         "(flip it in the source)")  # fmt: skip
+            if notes:
+                result.notes[mesh.path] = notes
             if why is not None:
                 result.skipped[mesh.path] = why
                 continue
