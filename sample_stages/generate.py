@@ -1066,7 +1066,7 @@ def geo_bad_curves_not_drawn(out: Path) -> None:
     curves = UsdGeom.BasisCurves.Define(stage, "/World/Hair")
     curves.CreateTypeAttr(UsdGeom.Tokens.linear)
     curves.CreateCurveVertexCountsAttr(Vt.IntArray([3]))
-    curves.CreatePointsAttr(Vt.Vec3fArray([Gf.Vec3f(0, 1, 0), Gf.Vec3f(0, 2, 0), Gf.Vec3f(0, 3, 0)]))
+    curves.CreatePointsAttr(Vt.Vec3fArray([Gf.Vec3f(0, y, 0) for y in (1, 2, 3)]))
     points = UsdGeom.Points.Define(stage, "/World/Dust")
     points.CreatePointsAttr(Vt.Vec3fArray([Gf.Vec3f(2, 0, 0), Gf.Vec3f(3, 0, 0)]))
     _save(stage)
