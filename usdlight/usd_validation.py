@@ -46,8 +46,11 @@ repairs (`usdlight.fix.FIXABLE`) carry a `RepairNormals` fixer for their error. 
 (normally `stage.GetEditTarget()`): `primvars:normals` (which wins over `normals`) with its
 interpolation, and a blocked `primvars:normals:indices` when the normals were indexed. One
 application repairs everything `repair_normals` finds on that mesh (as `usdlight fix`
-does). It refuses instance proxies, time-sampled normals, edit targets outside the stage's
-local layer stack and edit targets weaker than the layer holding the normals. Note that
+does, with the same convergence check). It never flips `orientation`: a GEO304 whose
+likely cause is the winding has no fixer that applies (`usdlight fix --flip-orientation`
+is the tool for it). It refuses instance proxies, time-sampled normals, edit targets
+outside the stage's local layer stack and edit targets weaker than the layer holding the
+normals. Note that
 `ValidationFixer.ApplyFix` in 26.11 **saves the edit target's layer** after a successful
 fix: target an override layer (a file that sublayers the asset, as `usdlight fix` writes)
 to keep the asset untouched; with an anonymous layer the edit is made and the save raises.
