@@ -672,3 +672,23 @@ def test_corpus_gprims_are_drawn_or_said() -> None:
                if f.code == "GEO314" or (f.code == "GEO313" and str(f.severity) != "info")]
         assert bad == [], rel
     assert checked > 0
+
+
+@pytest.mark.parametrize(
+    ("edit", "why"),
+    [
+        (("jointIndices = [0, 0, 0]", "jointIndices = [0, 7, 0]"), "could not skin"),
+        (("jointWeights = [1, 1, 1]", "jointWeights = [1]"), "could not skin"),
+        (('joints = ["A"]', "joints = []"), "joint transforms"),
+        (("skel:skeleton = </Root/Skel>", "skel:skeleton = </Root/Nope>"), "no skeleton"),
+    ],
+)
+def test_broken_skinning_keeps_the_bind_pose_and_says_why(
+    make_scene: Any, edit: tuple[str, str], why: str
+) -> None:
+    assert edit[0] in SKINNED
+    (box,) = make_scene(SKINNED.replace(*edit)).meshes
+    assert box.skinning is not None
+    assert box.skinning.startswith("unposed: ")
+    assert why in box.skinning
+    np.testing.assert_allclose(box.points, [(0, 0, 0), (1, 0, 0), (0, 1, 0)])

@@ -638,8 +638,17 @@ class _Skinning:
         cache = UsdSkel.Cache()
         for root in roots:
             skel_root = UsdSkel.Root(root)
-            cache.Populate(skel_root, predicate)
-            for binding in cache.ComputeSkelBindings(skel_root, predicate):
+            try:
+                cache.Populate(skel_root, predicate)
+                bindings = list(cache.ComputeSkelBindings(skel_root, predicate))
+            except Exception:  # Tf.ErrorException from a malformed skeleton
+                for p in Usd.PrimRange(root, predicate):
+                    if p.HasAPI(UsdSkel.BindingAPI) and p.IsA(UsdGeom.Mesh):
+                        self.targets[str(p.GetPath())] = (
+                            None, None, None, "UsdSkel could not read the skeleton binding"
+                        )
+                continue
+            for binding in bindings:
                 skel = binding.GetSkeleton()
                 query = cache.GetSkelQuery(skel)
                 xforms = query.ComputeSkinningTransforms(ctx.time) if query else None
@@ -657,8 +666,32 @@ class _Skinning:
         skeleton's space), or as it was with `skinning` saying why it stays unposed."""
         entry = self.targets.get(str(prim.GetPath()))
         if entry is None:
+            if prim.HasAPI(UsdSkel.BindingAPI) and (
+                UsdSkel.BindingAPI(prim).GetJointIndicesPrimvar().HasAuthoredValue()
+            ):
+                return dataclasses.replace(
+                    record,
+                    skinning="unposed: joint influences but no skeleton UsdSkel resolves "
+                    "(skel:skeleton, under a SkelRoot)",
+                )
             return record
         target, xforms, skel_world, why = entry
+        try:
+            return self._pose(record, prim, ctx, target, xforms, skel_world, why)
+        except Exception as exc:  # a Tf.ErrorException: keep the bind pose, say why
+            reason = " ".join(str(exc).split())[:160] or type(exc).__name__
+            return dataclasses.replace(record, skinning=f"unposed: UsdSkel failed ({reason})")
+
+    def _pose(
+        self,
+        record: MeshRecord,
+        prim: Usd.Prim,
+        ctx: _Context,
+        target: Any,
+        xforms: Any,
+        skel_world: np.ndarray[Any, Any] | None,
+        why: str | None,
+    ) -> MeshRecord:
         if why is None and target.HasBlendShapes():
             why = "blend shapes are not evaluated"
         if why is None and not target.HasJointInfluences():
@@ -1130,7 +1163,11 @@ def scene_from_stage(opened: OpenedStage, time: float | None = None) -> Scene:
             elif kind == "instancer":
                 path = str(prim.GetPath())
                 instancers.add(path)
-                _expand_instancer(prim, ctx.world(prim)[None], ctx, instanced, path, 0)
+                try:
+                    _expand_instancer(prim, ctx.world(prim)[None], ctx, instanced, path, 0)
+                except Exception as exc:  # a Tf.ErrorException from malformed data
+                    reason = " ".join(str(exc).split())[:160] or type(exc).__name__
+                    instanced.undrawn.append(_undrawn(prim, ctx, f"UsdGeom failed: {reason}"))
             elif kind == "undrawn":
                 undrawn.append(_undrawn(prim, ctx))
             elif prim.IsInstanceProxy():
