@@ -1357,9 +1357,17 @@ def _face_links(
     a = fvi.astype(np.int64)
     b = a[_next_corners(counts, np.int64)]
     key = np.minimum(a, b) * np.int64(max(n_points, 1)) + np.maximum(a, b)
-    order = np.argsort(key, kind="stable")
-    ks = key[order]
-    m = ks.shape[0]
+    m = key.shape[0]
+    bits = max(1, (m - 1).bit_length())
+    if max(n_points, 1) ** 2 < (1 << (_KEY_BITS - bits)):  # the half-edge in the low bits
+        packed = (key << np.int64(bits)) | np.arange(m, dtype=np.int64)
+        packed.sort()
+        order = packed & np.int64((1 << bits) - 1)
+        ks = packed >> np.int64(bits)
+        del packed
+    else:
+        order = np.argsort(key, kind="stable")
+        ks = key[order]
     start = np.ones(m, dtype=np.bool_)
     start[1:] = ks[1:] != ks[:-1]
     run = np.cumsum(start) - 1
