@@ -1359,7 +1359,8 @@ def _face_links(
     key = np.minimum(a, b) * np.int64(max(n_points, 1)) + np.maximum(a, b)
     m = key.shape[0]
     bits = max(1, (m - 1).bit_length())
-    if max(n_points, 1) ** 2 < (1 << (_KEY_BITS - bits)):  # the half-edge in the low bits
+    room = _KEY_BITS - bits
+    if room > 0 and max(n_points, 1) ** 2 < (1 << room):  # the half-edge in the low bits
         packed = (key << np.int64(bits)) | np.arange(m, dtype=np.int64)
         packed.sort()
         order = packed & np.int64((1 << bits) - 1)
