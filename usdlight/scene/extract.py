@@ -217,10 +217,14 @@ def _binding(prim: Usd.Prim) -> BindingRecord | None:
     )
 
 
-def _primvar_means(prim: Usd.Prim, t: Usd.TimeCode) -> dict[str, PrimvarMean]:
+def _primvar_means(
+    prim: Usd.Prim, t: Usd.TimeCode, authored: list[UsdGeom.Primvar] | None = None
+) -> dict[str, PrimvarMean]:
     """The mean of every authored numeric primvar (normals excluded): what readers average."""
     out: dict[str, PrimvarMean] = {}
-    for pv in UsdGeom.PrimvarsAPI(prim).GetAuthoredPrimvars():
+    if authored is None:
+        authored = UsdGeom.PrimvarsAPI(prim).GetAuthoredPrimvars()
+    for pv in authored:
         name = str(pv.GetPrimvarName())
         if name == "normals":
             continue
@@ -285,6 +289,7 @@ def mesh_from_prim(prim: Usd.Prim, ctx: _Context) -> MeshRecord:
             )
         )
     pv_api = UsdGeom.PrimvarsAPI(prim)
+    authored = pv_api.GetAuthoredPrimvars()  # read once: the means and the texcoords
     return MeshRecord(
         path=str(prim.GetPath()),
         layer=ctx.layer_of(prim),
@@ -302,8 +307,8 @@ def mesh_from_prim(prim: Usd.Prim, ctx: _Context) -> MeshRecord:
         display_opacity=_primvar(pv_api.GetPrimvar("displayOpacity"), t, None),
         visible=ctx.visible(prim),
         points_time_varying=bool(points_attr.ValueMightBeTimeVarying()),
-        primvar_means=_primvar_means(prim, t),
-        texcoords=_texcoords(prim, t),
+        primvar_means=_primvar_means(prim, t, authored),
+        texcoords=_texcoords(prim, t, authored),
         purpose=_purpose(prim),
     )
 
@@ -318,10 +323,14 @@ _TEXCOORD_SCALARS = frozenset(
 """Scalar types of the 2-component float primvars read as texture coordinates."""
 
 
-def _texcoords(prim: Usd.Prim, t: Usd.TimeCode) -> dict[str, PrimvarData]:
+def _texcoords(
+    prim: Usd.Prim, t: Usd.TimeCode, authored: list[UsdGeom.Primvar] | None = None
+) -> dict[str, PrimvarData]:
     """Every authored 2-component float array primvar by name without `primvars:`."""
     out: dict[str, PrimvarData] = {}
-    for pv in UsdGeom.PrimvarsAPI(prim).GetAuthoredPrimvars():
+    if authored is None:
+        authored = UsdGeom.PrimvarsAPI(prim).GetAuthoredPrimvars()
+    for pv in authored:
         type_name = pv.GetTypeName()
         if not type_name.isArray or str(type_name.scalarType) not in _TEXCOORD_SCALARS:
             continue
