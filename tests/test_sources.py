@@ -692,3 +692,27 @@ def test_broken_skinning_keeps_the_bind_pose_and_says_why(
     assert box.skinning.startswith("unposed: ")
     assert why in box.skinning
     np.testing.assert_allclose(box.points, [(0, 0, 0), (1, 0, 0), (0, 1, 0)])
+
+
+def test_a_prototype_outside_its_instancer_is_one_record_drawn_there_too(make_scene: Any) -> None:
+    (rock,) = make_scene(
+        """
+def Cube "Rock"
+{
+    double size = 0.5
+    double3 xformOp:translate = (0, 0, 5)
+    uniform token[] xformOpOrder = ["xformOp:translate"]
+    color3f[] primvars:displayColor = [(0.5, 0.5, 0.5)]
+}
+def PointInstancer "Scatter"
+{
+    rel prototypes = </Rock>
+    int[] protoIndices = [0, 0]
+    point3f[] positions = [(1, 0, 0), (2, 0, 0)]
+}
+"""
+    ).meshes
+    assert rock.instances == 3
+    origins = sorted(tuple(np.round(m[3, :3], 6)) for m in rock.instance_matrices)
+    # the instance transforms include the prototype root's own translate (0, 0, 5)
+    assert origins == [(0.0, 0.0, 5.0), (1.0, 0.0, 5.0), (2.0, 0.0, 5.0)]

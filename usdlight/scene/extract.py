@@ -603,6 +603,30 @@ def _instanced_records(out: _Instances, ctx: _Context) -> list[MeshRecord | Undr
     return records
 
 
+def _drawn_once_each(meshes: list[MeshRecord]) -> list[MeshRecord]:
+    """One record per path: a PointInstancer's prototype defined outside the instancer is
+    drawn at its own place too, and that place joins the instanced record's matrices (a
+    hidden prototype adds none) so the mesh is still checked once."""
+    by_path: dict[str, list[MeshRecord]] = {}
+    for m in meshes:
+        by_path.setdefault(m.path, []).append(m)
+    out: list[MeshRecord] = []
+    for group in by_path.values():
+        instanced = [m for m in group if m.instance_source is not None]
+        if len(group) == 1 or not instanced:
+            out.extend(group)
+            continue
+        base = instanced[0]
+        own = [m.world_matrix for m in group if m.instance_source is None and m.visible]
+        matrices = np.concatenate([base.placements, np.asarray(own).reshape(-1, 4, 4)])
+        out.append(dataclasses.replace(
+            base,
+            world_matrix=matrices[0] if matrices.shape[0] else base.world_matrix,
+            instance_matrices=matrices,
+        ))  # fmt: skip
+    return out
+
+
 def _native_key(prim: Usd.Prim, ctx: _Context) -> tuple[Any, ...]:
     """What instance proxies of one prototype prim must share to be checked and drawn as one
     record: the prototype prim, the bindings (of the prim and its subsets), visibility."""
@@ -1192,6 +1216,7 @@ def scene_from_stage(opened: OpenedStage, time: float | None = None) -> Scene:
         for made in _instanced_records(instanced, ctx) + _native_records(native, ctx):
             _file(made, meshes, undrawn)
         undrawn += instanced.undrawn
+        meshes = _drawn_once_each(meshes)
         meta = stage_meta(stage)
     record = StageRecord(
         path=opened.path,
