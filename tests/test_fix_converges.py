@@ -246,8 +246,8 @@ def plant(shape: Shape, interpolation: str, defects: frozenset[str], rng: np.ran
         values[rng.choice(values.shape[0], size=k, replace=False)] = 0.0
     if "nan" in defects:
         values[rng.choice(values.shape[0], size=k, replace=False), 0] = np.nan
+    picked: list[int] = []
     if "flip_few" in defects:  # whole faces, touching at most 10 % of the corners
-        picked: list[int] = []
         for f in rng.permutation(len(shape.counts))[: max(1, len(shape.counts) // 20)]:
             trial = np.array([*picked, int(f)])
             touched = np.isin(fid, trial) if interpolation != "vertex" else np.isin(
@@ -267,6 +267,18 @@ def plant(shape: Shape, interpolation: str, defects: frozenset[str], rng: np.ran
         if interpolation == "faceVarying":
             values = values[order]
         corner_out = corner_out[order]
+    if "reversed_faces" in defects:  # a few other faces wound the other way, normals kept
+        at = np.cumsum([0, *counts[:-1]])
+        others = np.setdiff1d(np.arange(len(shape.counts)), picked)
+        for f in rng.choice(others, size=min(others.size, max(1, len(shape.counts) // 25)),
+                            replace=False):  # fmt: skip
+            span = np.arange(at[f], at[f] + counts[f])
+            indices_arr = np.asarray(indices)
+            indices_arr[span] = indices_arr[span[::-1]]
+            indices = indices_arr.tolist()
+            corner_out[span] = corner_out[span[::-1]]
+            if interpolation == "faceVarying":
+                values[span] = values[span[::-1]]
     if "wrong_count" in defects:
         values = values[:-1]
     times = (1.0, 2.0) if "time_samples" in defects else None
@@ -358,11 +370,13 @@ SHAPES = st.one_of(
               st.sets(st.integers(0, 90), max_size=20)),
     st.builds(lambda n: ("cube", cube(n)), st.integers(1, 3)),
 )  # fmt: skip
-DEFECTS = ("scaled", "zero", "nan", "flip_few", "reversed_winding", "wrong_count", "zero_area",
-           "sliver", "left_handed", "mirrored", "time_samples")  # fmt: skip
+DEFECTS = (
+    "scaled", "zero", "nan", "flip_few", "reversed_winding", "reversed_faces", "wrong_count",
+    "zero_area", "sliver", "left_handed", "mirrored", "time_samples",
+)  # fmt: skip
 
 
-@settings(max_examples=300, derandomize=True, deadline=None,
+@settings(max_examples=400, derandomize=True, deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])  # fmt: skip
 @given(
     named=SHAPES,
@@ -389,8 +403,12 @@ def test_fix_never_reports_more_and_repairs_outward(
             assert not [f for f in before if f.code in ("INT000", "STG001", "STG002")]
             assert_converges(before, lint_file(str(out), time=t).findings)
             # outward, against the construction: every normal once the fault is not the
-            # winding's (a winding at fault keeps its normals: see the --flip-orientation run)
-            assert_unit_and_outward(out, planted, t, outward=not planted.wound_against)
+            # winding's (a winding at fault keeps its normals: see the --flip-orientation
+            # run); normals recomputed whole (no usable normals: wrong count) follow each
+            # face's winding, so faces wound against their neighbours (GEO309) keep it
+            blind = "reversed_faces" in defects and "wrong_count" in defects
+            assert_unit_and_outward(out, planted, t,
+                                    outward=not planted.wound_against and not blind)  # fmt: skip
         if planted.wound_against:
             fix_stage(str(src), str(flip), flip_orientation=True)
             for t in times:

@@ -407,9 +407,9 @@ def _candidates(mesh: MeshRecord, checks: MeshChecks) -> list[NormalsRepair]:
     if not codes:
         return []
     out = []
-    # broken normals in shells wound against their normals follow the authored side first;
-    # the winding's side is the fallback (it never adds a flipped face)
-    sides = [_geometry(mesh, p.against), g] if bool(np.any(p.against & p.broken_faces)) else [g]
+    # shells wound against their normals count with the authored side (in their own broken
+    # normals and in their neighbours' averages) first; the winding's side is the fallback
+    sides = [_geometry(mesh, p.against), g] if bool(np.any(p.against)) else [g]
     for geo in sides:
         values = p.values.copy()
         if bool(np.any(redo)):
