@@ -30,12 +30,17 @@ What is never done:
   whose smooth normal makes more than 90° with its (judged) face gets the face's normal,
   then flat face-varying normals. When none converges the mesh is left alone, with why.
 
+Normals recomputed whole (GEO303, GEO311: nothing authored to go by) follow each face's
+winding, so a face wound against its neighbours (GEO309) keeps that fault in its normals.
+
 Indexed normals are written expanded (one value per element, no indices): an index shared
 by a good and a bad element would otherwise carry the repair to both.
 """
 
 from __future__ import annotations
 
+import itertools
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, replace
 from typing import Final
 
@@ -363,21 +368,21 @@ def _partial(mesh: MeshRecord, checks: MeshChecks) -> _Partial:
     return _Partial(values, broken, stretched, flipped & ~against, against, broken_faces)
 
 
-def _candidates(mesh: MeshRecord, checks: MeshChecks) -> list[NormalsRepair]:
-    """Repairs to try, best first (see the module docstring)."""
+def _candidates(mesh: MeshRecord, checks: MeshChecks) -> Iterator[NormalsRepair]:
+    """Repairs to try, best first (see the module docstring), made one at a time (each is
+    a few corner-sized arrays; the first usually converges)."""
     n = mesh.normals
     assert n is not None
     indexed = n.indices is not None
     g = _geometry(mesh)
     if n.type_error is not None or checks.normals_count_error is not None:
         code = "GEO311" if n.type_error is not None else "GEO303"
-        out = []
         for style in ("vertex", "guarded", "flat"):
             values, interpolation, what = _recomputed(mesh, g, style)
             actions = (f"recomputed all normals ({what})",)
-            out.append(NormalsRepair(values.astype(np.float32), interpolation, actions,
-                                     (code,), indexed))  # fmt: skip
-        return out
+            yield NormalsRepair(values.astype(np.float32), interpolation, actions,
+                                (code,), indexed)  # fmt: skip
+        return
     p = _partial(mesh, checks)
     flipped = np.zeros(p.values.shape[0], dtype=np.bool_)
     if bool(np.any(p.faces_flipped)):
@@ -405,8 +410,7 @@ def _candidates(mesh: MeshRecord, checks: MeshChecks) -> list[NormalsRepair]:
                             f"{n_faces} flipped faces ({style})")  # fmt: skip
         codes.append("GEO304")
     if not codes:
-        return []
-    out = []
+        return
     # shells wound against their normals count with the authored side (in their own broken
     # normals and in their neighbours' averages) first; the winding's side is the fallback
     sides = [_geometry(mesh, p.against), g] if bool(np.any(p.against)) else [g]
@@ -414,8 +418,8 @@ def _candidates(mesh: MeshRecord, checks: MeshChecks) -> list[NormalsRepair]:
         values = p.values.copy()
         if bool(np.any(redo)):
             values[redo] = _replacement(n.interpolation, geo, flat)[redo]
-        out.append(NormalsRepair(values.astype(np.float32), n.interpolation,
-                                 tuple(base_actions), tuple(codes), indexed))  # fmt: skip
+        yield NormalsRepair(values.astype(np.float32), n.interpolation,
+                            tuple(base_actions), tuple(codes), indexed)  # fmt: skip
     if n.interpolation != "faceVarying" or not flat:
         # face-varying, each repaired corner guarded against its face (then flat)
         corners = expand_to_corners(p.values, n.interpolation, None, g.counts, g.fvi,
@@ -428,15 +432,14 @@ def _candidates(mesh: MeshRecord, checks: MeshChecks) -> list[NormalsRepair]:
                 c = np.array(corners, dtype=np.float64)
                 c[mask] = _corner_values(g, use_flat)[mask]
                 what = "face normals" if use_flat else "each within 90° of its face"
-                out.append(NormalsRepair(
+                yield NormalsRepair(
                     c.astype(np.float32), "faceVarying",
                     (*base_actions, f"wrote face-varying normals ({what}) so that lint converges"),
-                    tuple(codes), indexed))  # fmt: skip
-    return out
+                    tuple(codes), indexed)  # fmt: skip
 
 
 def _first_converging(
-    mesh: MeshRecord, before: dict[str, int], candidates: list[NormalsRepair]
+    mesh: MeshRecord, before: dict[str, int], candidates: Iterable[NormalsRepair]
 ) -> tuple[NormalsRepair | None, str | None]:
     why = None
     for candidate in candidates:
@@ -477,20 +480,22 @@ def plan_repair(
         action = (f"flipped orientation to {other} ({causes.flipped} of {causes.judged} faces "
                   "were wound against their normals)")  # fmt: skip
         inner = _candidates(flipped, flipped_checks)
-        if not inner:
+        first = next(inner, None)
+        if first is None:
             if grows(before, after):
                 return RepairPlan(notes=(*notes, "flipping orientation would make lint report "
                                          f"more {', '.join(grows(before, after))}"))  # fmt: skip
             return RepairPlan(orientation=other, actions=(action,), codes=("GEO304",))
-        repair, why = _first_converging(flipped, before, inner)
+        repair, why = _first_converging(flipped, before, itertools.chain([first], inner))
         if repair is None:
             return RepairPlan(notes=(*notes, f"flipping orientation: {why}"))
         codes = tuple(dict.fromkeys(("GEO304", *repair.codes)))
         return RepairPlan(repair, other, (action, *repair.actions), codes)
     candidates = _candidates(mesh, checks)
-    if not candidates:
+    best = next(candidates, None)
+    if best is None:
         return RepairPlan(notes=tuple(notes))
-    repair, why = _first_converging(mesh, before, candidates)
+    repair, why = _first_converging(mesh, before, itertools.chain([best], candidates))
     if repair is None:
         return RepairPlan(notes=(*notes, f"normals not repaired: {why}"))
     return RepairPlan(repair, None, repair.actions, repair.codes, tuple(notes))
