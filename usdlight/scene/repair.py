@@ -374,8 +374,8 @@ def _candidates(mesh: MeshRecord, checks: MeshChecks) -> Iterator[NormalsRepair]
     n = mesh.normals
     assert n is not None
     indexed = n.indices is not None
-    g = _geometry(mesh)
     if n.type_error is not None or checks.normals_count_error is not None:
+        g = _geometry(mesh)
         code = "GEO311" if n.type_error is not None else "GEO303"
         for style in ("vertex", "guarded", "flat"):
             values, interpolation, what = _recomputed(mesh, g, style)
@@ -384,6 +384,9 @@ def _candidates(mesh: MeshRecord, checks: MeshChecks) -> Iterator[NormalsRepair]
                                 (code,), indexed)  # fmt: skip
         return
     p = _partial(mesh, checks)
+    if not (bool(np.any(p.stretched)) or bool(np.any(p.broken)) or bool(np.any(p.faces_flipped))):
+        return  # nothing the normals are at fault for (a winding fault is left alone)
+    g = _geometry(mesh)
     flipped = np.zeros(p.values.shape[0], dtype=np.bool_)
     if bool(np.any(p.faces_flipped)):
         flipped = _elements_of_faces(n.interpolation, p.faces_flipped, g.counts, g.fvi,
