@@ -129,7 +129,7 @@ def finding_counts(checks: MeshChecks) -> dict[str, int]:
         "GEO311": int(checks.normals_type_error is not None),
         "GEO315": checks.folded_slivers.count,
     }
-    return {code: count for code, count in out.items() if count}
+    return {code: out[code] for code in CODES if out[code]}
 
 
 def grows(before: dict[str, int], after: dict[str, int]) -> list[str]:
