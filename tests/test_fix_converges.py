@@ -216,10 +216,14 @@ def plant(shape: Shape, interpolation: str, defects: frozenset[str], rng: np.ran
         points = np.vstack([points, m_point])
         m = points.shape[0] - 1
         counts.append(3)
-        indices += [b, a, m] if kind == "sliver" else [a, m, b]
-        corner_out = np.vstack([corner_out, np.repeat(corner_out[start][None], 3, axis=0)])
-        if point_normals is not None:
-            point_normals = np.vstack([point_normals, corner_out[start]])
+        face = [b, a, m] if kind == "sliver" else [a, m, b]
+        indices += face
+        parent = corner_out[start].copy()
+        if point_normals is not None:  # each point keeps its own (the new one its face's)
+            point_normals = np.vstack([point_normals, parent])
+            corner_out = np.vstack([corner_out, point_normals[face]])
+        else:
+            corner_out = np.vstack([corner_out, np.repeat(parent[None], 3, axis=0)])
     n_faces = len(counts)
     fid = _faces_of(counts)
     if interpolation == "vertex":
@@ -404,9 +408,10 @@ def test_fix_never_reports_more_and_repairs_outward(
             assert_converges(before, lint_file(str(out), time=t).findings)
             # outward, against the construction: every normal once the fault is not the
             # winding's (a winding at fault keeps its normals: see the --flip-orientation
-            # run); normals recomputed whole (no usable normals: wrong count) follow each
-            # face's winding, so faces wound against their neighbours (GEO309) keep it
-            blind = "reversed_faces" in defects and "wrong_count" in defects
+            # run). A face wound against its neighbours (GEO309) whose normals are broken or
+            # unusable (wrong count) has only its winding to go by: a normal on the
+            # neighbours' side would be a flipped face lint did not report before
+            blind = "reversed_faces" in defects and bool(defects & {"wrong_count", "zero", "nan"})
             assert_unit_and_outward(out, planted, t,
                                     outward=not planted.wound_against and not blind)  # fmt: skip
         if planted.wound_against:
@@ -414,8 +419,10 @@ def test_fix_never_reports_more_and_repairs_outward(
             for t in times:
                 before = lint_file(str(src), time=t).findings
                 assert_converges(before, lint_file(str(flip), time=t).findings)
-                # a time-sampled mesh is not flipped (see fix.py): only its samples repaired
-                assert_unit_and_outward(flip, planted, t, outward=planted.times is None
+                # a time-sampled mesh is not flipped (see fix.py): only its samples repaired;
+                # a flip lint would report more of is not made (the fix says why)
+                flipped = "orientation" in flip.read_text()
+                assert_unit_and_outward(flip, planted, t, outward=flipped and not blind
                                         and "wrong_count" not in defects)  # fmt: skip
 
 

@@ -303,8 +303,10 @@ def _elements_of_faces(
 
 def _is_flat(
     values: FloatArray, valid: BoolArray, interpolation: str, counts: IntArray,
-    fvi: IntArray, fn: FloatArray, n_points: int,
+    fvi: IntArray, fn: FloatArray, n_points: int, sound: BoolArray,
 ) -> bool:  # fmt: skip
+    """Whether most valid normals on judged faces (slivers and zero-area faces are no
+    reference) equal their face's normal: FLAT_SHARE."""
     corners = expand_to_corners(np.where(valid[:, None], values, 0.0), interpolation, None,
                                 counts, fvi, n_points)  # fmt: skip
     if corners is None:
@@ -313,6 +315,7 @@ def _is_flat(
     with np.errstate(all="ignore"):
         length = np.sqrt(np.einsum("ij,ij->i", corners, corners))
         ok = (length > NORMAL_ZERO_LENGTH) & (np.einsum("ij,ij->i", fn[fid], fn[fid]) > 0.5)
+        ok &= sound[fid]
         cos = np.einsum("ij,ij->i", corners, fn[fid]) / np.where(ok, length, 1.0)
     if not bool(np.any(ok)):
         return interpolation == "uniform"
@@ -387,13 +390,16 @@ def _candidates(mesh: MeshRecord, checks: MeshChecks) -> Iterator[NormalsRepair]
     if not (bool(np.any(p.stretched)) or bool(np.any(p.broken)) or bool(np.any(p.faces_flipped))):
         return  # nothing the normals are at fault for (a winding fault is left alone)
     g = _geometry(mesh)
+    # shells wound against their normals count with the authored side (in their own broken
+    # normals and in their neighbours' averages) first; the winding's side is the fallback
+    sides = [_geometry(mesh, p.against), g] if bool(np.any(p.against)) else [g]
     flipped = np.zeros(p.values.shape[0], dtype=np.bool_)
     if bool(np.any(p.faces_flipped)):
         flipped = _elements_of_faces(n.interpolation, p.faces_flipped, g.counts, g.fvi,
                                      mesh.n_points) & ~p.broken  # fmt: skip
     redo = p.broken | flipped
     flat = bool(np.any(redo)) and _is_flat(p.values, ~redo, n.interpolation, g.counts, g.fvi,
-                                           g.fn, mesh.n_points)  # fmt: skip
+                                           sides[0].fn, mesh.n_points, g.sound)  # fmt: skip
     if n.interpolation in ("vertex", "varying", "constant"):
         style = "averaged from the judged faces around them"
     else:
@@ -414,9 +420,6 @@ def _candidates(mesh: MeshRecord, checks: MeshChecks) -> Iterator[NormalsRepair]
         codes.append("GEO304")
     if not codes:
         return
-    # shells wound against their normals count with the authored side (in their own broken
-    # normals and in their neighbours' averages) first; the winding's side is the fallback
-    sides = [_geometry(mesh, p.against), g] if bool(np.any(p.against)) else [g]
     for geo in sides:
         values = p.values.copy()
         if bool(np.any(redo)):
@@ -431,9 +434,9 @@ def _candidates(mesh: MeshRecord, checks: MeshChecks) -> Iterator[NormalsRepair]
                                          None, g.counts, g.fvi, mesh.n_points)  # fmt: skip
         if corners is not None and redo_corners is not None:
             mask = redo_corners[:, 0] > 0.5
-            for use_flat in (False, True):
+            for use_flat, geo in itertools.product((False, True), sides):
                 c = np.array(corners, dtype=np.float64)
-                c[mask] = _corner_values(g, use_flat)[mask]
+                c[mask] = _corner_values(geo, use_flat)[mask]
                 what = "face normals" if use_flat else "each within 90° of its face"
                 yield NormalsRepair(
                     c.astype(np.float32), "faceVarying",
