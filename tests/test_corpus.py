@@ -68,13 +68,30 @@ def test_whole_corpus_through_the_cli_without_traceback() -> None:
     assert "INT000" not in codes
 
 
+def test_mtlx_document_is_read() -> None:
+    """mxLights.usda references a .mtlx document usd-core cannot read: usdlight reads it with
+    MaterialX, so no STG004, and the bound standard_surface (no inputs authored) normalizes to
+    its defaults: base 0.8 x (1 - F0 0.04) = 0.768, roughness 0.2 -> p = (2/0.04^2 - 2)/4 = 312."""
+    corpus = corpus_or_skip()
+    from usdlight.scene.normalize import normalized_materials
+
+    rel = "OpenUSD/pxr/usdImaging/usdImagingGL/testenv/testUsdImagingGLMaterialXBasic/mxLights.usda"
+    found = {f.code for f in lint_file(str(corpus / rel)).findings}
+    assert "STG004" not in found
+    assert "MAT208" not in found
+    scene = scene_from_stage(open_stage(str(corpus / rel)))
+    mats = normalized_materials(scene)
+    white = mats.materials["/Materials/MaterialX/Materials/Default_White"].material
+    assert white.kd == pytest.approx((0.768, 0.768, 0.768))
+    assert white.p == pytest.approx(312.0)
+    bound = {m.path: m.material for m in mats.meshes}
+    assert bound["/MaterialXSphere"] == "/Materials/MaterialX/Materials/Default_White"
+
+
 def test_known_corpus_findings() -> None:
     """Findings a TD would agree with, checked by reading the files (see MANIFEST.md)."""
     corpus = corpus_or_skip()
     expect = {
-        # references a .mtlx document; usd-core has no MaterialX file format
-        "OpenUSD/pxr/usdImaging/usdImagingGL/testenv/testUsdImagingGLMaterialXBasic/"
-        "mxLights.usda": ("STG004", "/Materials/MaterialX"),
         # usdc 0.7.0 crate: USD warns that future versions will not read it
         "tinyusdz/models/suzanne.usdc": ("STG005", None),
         # the root layer authors neither upAxis nor metersPerUnit
@@ -160,9 +177,10 @@ def test_every_corpus_material_normalizes() -> None:
             values = [*m.material.kd, *m.material.ks, *m.material.emission, m.material.p]
             assert all(math.isfinite(v) and v >= 0 for v in values), m.path
     assert sources["UsdPreviewSurface"] == 76
-    # 17 of the 18 MaterialX surfaces map; the 18th is a bare ND_surface over a procedural
-    # BSDF graph (ramplr, fractal3d), MAT202. The other 11 are Arnold, MDL and the empty one.
-    assert sources["MaterialX"] == 17
+    # 17 of the 18 MaterialX surfaces authored in USD map; the 18th is a bare ND_surface over a
+    # procedural BSDF graph (ramplr, fractal3d), MAT202. Three more come from mxLights' .mtlx
+    # document. The other 11 are Arnold, MDL and the empty one.
+    assert sources["MaterialX"] == 20
     assert sources["unsupported"] == 6 + 4 + 1 + 1
     # every texture the corpus uses is read, including those inside .usdz packages
     assert statuses == {"read": 79}

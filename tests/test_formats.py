@@ -30,6 +30,8 @@ from usdlight.rules import all_rules
 SARIF_LEVEL = {"error": "error", "warning": "warning", "info": "note"}
 GITHUB_COMMAND = {"error": "error", "warning": "warning", "info": "notice"}
 RANK = {"info": 0, "warning": 1, "error": 2}
+CLEAN_STAGES = sorted((SAMPLES / "clean").glob("*.usd*"))
+"""Every stage of sample_stages/clean/ (each lints with zero findings)."""
 
 # RFC 3986 URI-reference characters (jsonschema has no `uri-reference` checker installed).
 URI_REFERENCE = re.compile(r"^(?:[A-Za-z0-9\-._~!$&'()*+,;=:@/?#]|%[0-9A-Fa-f]{2})*$")
@@ -297,7 +299,7 @@ def test_sarif_empty_and_clean_reports_are_valid(clean: Report) -> None:
 
     run = _valid_sarif(clean)["runs"][0]
     assert run["results"] == []
-    assert len(run["artifacts"]) == len(clean.stages) == 3
+    assert len(run["artifacts"]) == len(clean.stages) == len(CLEAN_STAGES)
 
 
 def test_sarif_deterministic(samples: Report) -> None:
@@ -487,7 +489,7 @@ def test_junit_empty_and_clean_reports_are_valid(clean: Report) -> None:
 
     root = _valid_junit(render_junit(clean))
     _check_counts(root)
-    assert _int(root, "tests") == 3 * len(all_rules())
+    assert _int(root, "tests") == len(CLEAN_STAGES) * len(all_rules())
     assert _int(root, "failures") == _int(root, "errors") == 0
 
 

@@ -91,7 +91,8 @@ def test_stg003_flags_unusable_value(lint_text) -> None:
 
 
 def test_stg004_flags_mtlx_reference(tmp_path: Path) -> None:
-    (tmp_path / "look.mtlx").write_text('<?xml version="1.0"?>\n<materialx version="1.38"/>\n')
+    # a readable document is read with MaterialX (no finding); this one is not XML
+    (tmp_path / "look.mtlx").write_text("not xml at all\n")
     stage = tmp_path / "asset.usda"
     stage.write_text(
         '#usda 1.0\n(\n    upAxis = "Y"\n    metersPerUnit = 1\n)\n'
