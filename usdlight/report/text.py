@@ -78,9 +78,18 @@ def render_scene_text(doc: dict[str, Any]) -> str:
         lines.extend(f"      ~ {a}" for a in m["approximations"])
     for mesh in doc["meshes"]:
         n = mesh["normals"]
+        source = mesh.get("source_type", "Mesh")
+        kind = "mesh" if source == "Mesh" else f"{source} (tessellated)"
+        instances = mesh.get("instances", 1)
+        placed = f", drawn {instances} times ({mesh['instance_source']})" if instances != 1 else ""
         lines.append(
-            f"  mesh {mesh['path']}: {mesh['points']} points, {mesh['faces']} faces, "
+            f"  {kind} {mesh['path']}: {mesh['points']} points, {mesh['faces']} faces, "
             f"normals {n['kind']} ({n['source']}, {n['interpolation']}), "
-            f"material {mesh['material']}"
+            f"material {mesh['material']}{placed}"
         )
+        if "skinning" in mesh:
+            lines.append(f"      ~ skinning: {mesh['skinning']}")
+    lines.extend(
+        f"  not drawn {u['path']} ({u['type']}): {u['reason']}" for u in doc.get("undrawn", ())
+    )
     return "\n".join(lines) + "\n"

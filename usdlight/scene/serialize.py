@@ -100,4 +100,8 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
         "meshes": [
             mesh_to_dict(m, by_mesh.get(m.path)) for m in sorted(scene.meshes, key=lambda m: m.path)
         ],
+        "undrawn": [
+            {"path": u.path, "type": u.type_name, "kind": u.kind, "reason": u.reason}
+            for u in sorted(scene.undrawn, key=lambda u: u.path)
+        ],
     }
