@@ -409,3 +409,15 @@ def test_texture_inside_a_usdz_package(tmp_path: Path) -> None:
     assert use.resolved is not None
     assert "[" in use.resolved
     assert m.material.kd == pytest.approx((0.96,) * 3, rel=1e-6)
+
+
+def test_guide_meshes_need_no_material(lint_text) -> None:
+    """MAT201 is about what renderers shade: a guide (a collider) is never drawn, a default
+    purpose cube beside it is."""
+    text = (
+        '#usda 1.0\n(\n    upAxis = "Y"\n    metersPerUnit = 1\n)\n'
+        'def Xform "W"\n{\n'
+        '    def Cube "Collider"\n    {\n        uniform token purpose = "guide"\n    }\n'
+        '    def Cube "Visible"\n    {\n    }\n}\n'
+    )
+    assert [c for c in codes(lint_text(text)) if c[0] == "MAT201"] == [("MAT201", "/W/Visible")]

@@ -21,7 +21,8 @@ def material_missing(s: MeshShading, ctx: RuleContext) -> Iterator[Finding]:
     Reports meshes whose faces get neither a usable bound material (on the mesh, an
     ancestor, a collection or a `materialBind` GeomSubset) nor `primvars:displayColor`,
     and counts the faces concerned. Meshes bound to a material usdlight cannot map are
-    MAT202's.
+    MAT202's. Meshes of purpose `guide` (colliders, rig helpers) are not reported: no
+    renderer draws them.
 
     ## Why it matters
     Every renderer shows these faces in its own default (Storm: 0.18 grey, others pink
@@ -40,6 +41,8 @@ def material_missing(s: MeshShading, ctx: RuleContext) -> Iterator[Finding]:
     fb = s.fallback
     if fb is None or fb.source != "fallback" or s.binding is not None:
         return  # a binding that does not resolve is MAT208's, an unusable material MAT202's
+    if s.mesh.purpose == "guide":
+        return  # guides (colliders, helpers) are never rendered: no renderer shades them
     total = s.mesh.n_faces
     part = "" if s.uncovered_faces >= total else f" ({s.uncovered_faces} of {total} faces)"
     yield ctx.finding(
