@@ -541,6 +541,28 @@ def test_blend_shapes_keep_the_bind_pose_and_say_so(make_scene: Any) -> None:
     assert document["meshes"][0]["skinning"] == box.skinning
 
 
+
+@pytest.mark.render
+def test_render_says_a_skinned_mesh_is_drawn_unposed(tmp_path: Path) -> None:
+    from usdlight.render.run import render_stage
+
+    text = SKINNED.replace(
+        'rel skel:skeleton = </Root/Skel>',
+        'rel skel:skeleton = </Root/Skel>\n'
+        '        uniform token[] skel:blendShapes = ["Smile"]\n'
+        '        rel skel:blendShapeTargets = </Root/Box/Smile>\n'
+        '        def BlendShape "Smile"\n        {\n'
+        '            uniform vector3f[] offsets = [(0, 1, 0)]\n'
+        '            uniform int[] pointIndices = [0]\n        }',
+    )
+    stage = tmp_path / "blend.usda"
+    stage.write_text(text if text.startswith("#usda") else "#usda 1.0\n" + text)
+    result = render_stage(str(stage), str(tmp_path / "out"), ("reference",), width=32, height=32)
+    assert "/Root/Box: drawn in its bind pose (unposed: blend shapes are not evaluated)" in (
+        result.summary()
+    )
+
+
 # --------------------------------------------------------------------------- texcoords
 
 

@@ -218,11 +218,14 @@ def render_stage(
     if camera is None and scene.cameras:  # the stage's own camera, else a framing of bounds
         camera = sorted(c.path for c in scene.cameras)[0]
     rs = render_scene(scene, width, height, camera)
+    unposed = sorted(f"{m.path}: drawn in its bind pose ({m.skinning})"
+                     for m in scene.meshes if (m.skinning or "").startswith("unposed"))  # fmt: skip
     del scene, opened  # the scene first: USD copies any array still viewing a file it closes
     folder = Path(output)
     folder.mkdir(parents=True, exist_ok=True)
     stem = Path(stage_path).name.split(".")[0] or "stage"
     result = RenderResult(stage_path, width, height, rs.camera.source, excluded=rs.excluded)
+    result.notes.extend(unposed)
     if not rs.lights and default_light:
         rs = dataclasses.replace(rs, lights=(_camera_light(rs),))
         result.notes.append(
