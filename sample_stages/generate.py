@@ -1514,7 +1514,9 @@ def _ground(stage: Usd.Stage, path: str, half: float, up_axis: str) -> UsdGeom.M
         up = (0.0, 0.0, 1.0)
     mesh = _geo_mesh(stage, path, points, [4], [0, 1, 2, 3], [up] * 4)
     mesh.CreateOrientationAttr(UsdGeom.Tokens.rightHanded)
-    mesh.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(*points[0]), Gf.Vec3f(*points[2])]))
+    lo = tuple(min(p[i] for p in points) for i in range(3))
+    hi = tuple(max(p[i] for p in points) for i in range(3))
+    mesh.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(*lo), Gf.Vec3f(*hi)]))
     looks = path.rsplit("/", 1)[0] + "/Looks"
     UsdGeom.Scope.Define(stage, looks)
     _bind(mesh.GetPrim(), _preview_material(stage, f"{looks}/Ground", (0.3, 0.35, 0.4)))
