@@ -1591,11 +1591,27 @@ PREVIEW_GENERATORS: tuple[Callable[[Path], None], ...] = (
 )
 
 
+# --------------------------------------------------------------------------- day-one defects: counts, config paths, time samples of a deforming cache (issue 13)
+
+DAYONE_GENERATORS: tuple[Callable[[Path], None], ...] = ()
+
+
+# --------------------------------------------------------------------------- OpenUSD's own validators: wrong attribute types, prim encapsulation (usd/)
+
+USDVAL_GENERATORS: tuple[Callable[[Path], None], ...] = ()
+
+
+# --------------------------------------------------------------------------- every time sample: deforming caches whose defects appear at later frames
+
+TIMES_GENERATORS: tuple[Callable[[Path], None], ...] = ()
+
+
 def generate(out: Path = HERE) -> None:
     """Write every sample stage under `out`."""
     for make in (*GENERATORS, *LUX_GENERATORS, *MAT_GENERATORS, *GEO_GENERATORS,
                  *SOURCE_GENERATORS, *PROD_MAT_GENERATORS, *FIX_GENERATORS,
-                 *PREVIEW_GENERATORS):  # fmt: skip
+                 *PREVIEW_GENERATORS, *DAYONE_GENERATORS, *USDVAL_GENERATORS,
+                 *TIMES_GENERATORS):  # fmt: skip
         make(out)
 
 

@@ -98,6 +98,9 @@ EXPECTED: dict[str, tuple[str, str, str | None]] = {
     "geo/bad_reversed_shell.usda": ("GEO304", "error", "/World/Crates"),
     "geo/bad_folded_sliver.usda": ("GEO315", "warning", "/World/Floor"),
     # previews (exposure, framing, up axis)
+    # issue 13: day-one defects
+    # issue 13: OpenUSD's own validators (usd/ folder, USD4xx)
+    # issue 13: every time sample
     "stg/bad_up_axis.usda": ("STG006", "warning", None),
 }
 """Checked by hand against each stage: the finding its `bad_*` name promises."""
