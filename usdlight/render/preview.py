@@ -16,7 +16,7 @@ from the lecture's model, is in `spec/RENDERING.md`; this module sidesteps every
   VTK's own Phong shader draws it (route ``phong-vtk``). Otherwise (90° disk/rect spots, the
   falloff floor, Blinn, split diffuse/specular scales, exponents above 128, p = 0, light
   links, an orthographic camera with a glossy material, more than `VTK_STOCK_MAX_LIGHTS`
-  lights) a fragment-shader replacement at ``//VTK::Light::Impl`` evaluates MODEL.md §5
+  lights) a fragment-shader replacement at ``//VTK::Light::Impl`` evaluates docs/model.md §5
   with every guard of `usdlight.shading.model`, in float32 (route ``phong-shader``), the
   lights in a uniform table; above `SHADER_MAX_LIGHTS` lights it draws several passes
   into a Float32 buffer and sums them.
@@ -105,7 +105,7 @@ SHADER_MAX_LIGHTS = 256
 llvmpipe's default uniform block holds ~20k floats (1024 lights fail to link); more lights
 are drawn in passes of this many into a Float32 buffer and summed in float64."""
 FALLBACK_KD = 0.18
-"""MODEL.md §4: the material of a triangle whose material index is out of range."""
+"""docs/model.md §4: the material of a triangle whose material index is out of range."""
 
 _EGL_WINDOW = "vtkEGLRenderWindow"
 _KIND_DIRECTIONAL, _KIND_POINT, _KIND_SPOT = 0, 1, 2
@@ -631,7 +631,7 @@ _LOBE_BLINN = """\
 
 
 def _fragment_lighting(count: int, view: _View, lobe: SpecularLobe) -> tuple[str, str]:
-    """(declarations, body): the code replacing //VTK::Light::Impl, MODEL.md §5 per fragment.
+    """(declarations, body): the code replacing //VTK::Light::Impl, docs/model.md §5 per fragment.
 
     Inputs: the ``ulRel`` (position − eye) and ``ulNormal`` varyings; the uniforms ``ulBase``
     (emission + c_a k_a), ``ulKd``, ``ulKs`` (energy factor included), ``ulP`` and the light
@@ -933,7 +933,7 @@ def _texturing(
 
     A term whose primvar the mesh lacks stays at the texture's mean (noted); an unreadable
     texture gives its fallback (noted). `k_a` follows a textured `k_d` when the material's
-    `k_a` is its `k_d` (MODEL.md §4); the energy factor follows a textured roughness."""
+    `k_a` is its `k_d` (docs/model.md §4); the energy factor follows a textured roughness."""
     exponent = material.p_blinn if lobe == "blinn" else material.p
     exponent = 0.0 if not exponent > 0.0 else min(exponent, float(np.finfo(np.float32).max))
     lines = [
@@ -1399,7 +1399,7 @@ def render_preview(
         Read a Float32 framebuffer (unclamped, no 8-bit rounding) instead of RGBA8.
     phong_route : "auto" | "vtk" | "shader"
         ``auto`` draws with stock VTK lights only when `vtk_light_losses` is empty and there
-        are at most `VTK_STOCK_MAX_LIGHTS` lights, else with the MODEL.md §5 fragment
+        are at most `VTK_STOCK_MAX_LIGHTS` lights, else with the docs/model.md §5 fragment
         shader; ``vtk`` forces stock lights (what they cannot say is listed in
         ``info["losses"]``); ``shader`` forces the shader. A scene with a textured material
         always takes the shader under ``auto``.

@@ -1,4 +1,4 @@
-"""The reference image: MODEL.md §5 evaluated exactly, in float64, at every pixel centre.
+"""The reference image: docs/model.md §5 evaluated exactly, in float64, at every pixel centre.
 
 `render_reference` = the exact G-buffer (`render.gbuffer`: VTK decides which triangle each
 pixel sees, numpy intersects the pixel's ray with it) + `shading.model.shade` at the hit
@@ -92,7 +92,7 @@ def render_reference(
     ----------
     rs : the scene (its camera, width and height are used).
     specular : "phong" `(R·e)^p` or "blinn" `(n·h)^p_blinn`.
-    energy_normalized : MODEL.md §4's `(p+2)/2` / `(p_blinn+8)/8` on `k_s` (default), or the
+    energy_normalized : docs/model.md §4's `(p+2)/2` / `(p_blinn+8)/8` on `k_s` (default), or the
         lecture-exact evaluation.
     textures : look textured terms up per pixel (default); False draws every term at its
         texture's mean.

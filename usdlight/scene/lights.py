@@ -1,6 +1,6 @@
 """UsdLux lights -> the lecture's directional / point / spot lights and an ambient term.
 
-Pure Python and numpy over `RawLight` records: the formulas of MODEL.md §2-§3. Each light
+Pure Python and numpy over `RawLight` records: the formulas of docs/model.md §2-§3. Each light
 is emitted in the simplest form that represents it exactly, and everything the conversion
 loses is said in `approximations`, with the size of the error where it can be computed.
 """
@@ -24,7 +24,7 @@ RGB = tuple[float, float, float]
 Vec3 = tuple[float, float, float]
 
 EXPOSURE_LIMIT = 50.0
-"""MODEL.md §2: exposure is clamped to [-50, 50] (2^50 ~ 1e15 keeps every product finite)."""
+"""docs/model.md §2: exposure is clamped to [-50, 50] (2^50 ~ 1e15 keeps every product finite)."""
 BLACKBODY_RANGE = (1000.0, 10000.0)
 """The range `UsdLux.BlackbodyTemperatureAsRgb` clamps to."""
 SINGULAR_SCALE = 1e-12
@@ -430,7 +430,7 @@ class _Builder:
     notes: list[str] = field(default_factory=list)
 
     def base_radiance(self) -> RGB:
-        """L = intensity · 2^clamp(exposure) · color ⊙ B(T) (MODEL.md §2)."""
+        """L = intensity · 2^clamp(exposure) · color ⊙ B(T) (docs/model.md §2)."""
         i = self.inputs
         intensity = i.number("intensity")
         exposure = i.number("exposure")
@@ -520,7 +520,7 @@ def _shaped_parts(
     point_if_wide: bool,
     falloff: Falloff,
 ) -> list[NormalizedLight]:
-    """Spot (or point) parts of a shaped light, with the focusTint split of MODEL.md §3."""
+    """Spot (or point) parts of a shaped light, with the focusTint split of docs/model.md §3."""
     i, frame = b.inputs, b.frame
     focus = i.number("shaping:focus")
     softness = i.number("shaping:cone:softness")
@@ -620,7 +620,7 @@ def normalize_light(
     meshes: Mapping[str, MeshRecord] | None = None,
     texture_mean: Callable[[str, str], RGB | None] | None = None,
 ) -> LightNormalization:
-    """Convert one light prim with MODEL.md §3 (see module docs).
+    """Convert one light prim with docs/model.md §3 (see module docs).
 
     Parameters
     ----------

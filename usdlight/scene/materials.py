@@ -1,4 +1,4 @@
-"""Material networks -> the lecture's `k_a, k_d, k_s, p` (MODEL.md §4). Pure: no pxr, no I/O.
+"""Material networks -> the lecture's `k_a, k_d, k_s, p` (docs/model.md §4). Pure: no pxr, no I/O.
 
 A material's surface shader is found through its render-context outputs (`mtlx` first, then
 the universal one, the order Storm uses), its inputs are evaluated through connections,
@@ -41,9 +41,9 @@ RGB = tuple[float, float, float]
 Vec = tuple[float, ...]
 
 ROUGHNESS_FLOOR = 0.001
-"""MODEL.md §4: roughness is clamped to [0.001, 1] so a mirror keeps a finite exponent."""
+"""docs/model.md §4: roughness is clamped to [0.001, 1] so a mirror keeps a finite exponent."""
 MAX_BLINN_EXPONENT = 1e6
-"""MODEL.md §4: the Blinn exponent cap; 2/α² − 2 reaches 2e12 at the roughness floor."""
+"""docs/model.md §4: the Blinn exponent cap; 2/α² − 2 reaches 2e12 at the roughness floor."""
 DEFAULT_DIFFUSE = 0.18
 """UsdPreviewSurface's diffuseColor fallback, used when nothing at all is bound."""
 _IGNORED_INPUTS = ("normal", "displacement")
@@ -470,7 +470,7 @@ def fresnel_f0(ior: float) -> float:
 
 
 def blinn_exponent(roughness: float) -> float:
-    """MODEL.md §4: `p_blinn = min(2/α² − 2, 1e6)`, `α = r²`, `r = clamp(roughness, 0.001, 1)`.
+    """docs/model.md §4: `p_blinn = min(2/α² − 2, 1e6)`, `α = r²`, `r = clamp(roughness, 0.001, 1)`.
 
     Roughness 1 gives exactly 0; roughness 0 gives the cap. Never NaN for finite input."""
     r = _clamp(roughness, ROUGHNESS_FLOOR, 1.0)
@@ -508,7 +508,7 @@ class PhongTerms:
 
 
 def preview_to_phong(s: PreviewInputs) -> PhongTerms:
-    """MODEL.md §4, both workflows.
+    """docs/model.md §4, both workflows.
 
     Metallic: `F0 = mix(F0_ior, diffuseColor, metallic)`; specular: `F0 = specularColor`,
     metallic 0. `k_d = diffuse · (1 − metallic) · (1 − F0) · occlusion`, `k_s = F0 ·
@@ -541,7 +541,7 @@ def preview_to_phong(s: PreviewInputs) -> PhongTerms:
 def fallback_material(
     path: str, source: str, kd: RGB, opacity: float, approximations: Sequence[str] = ()
 ) -> NormalizedMaterial:
-    """MODEL.md §4 fallbacks: `k_d` given, `k_s = 0`, `p = p_blinn = 0`, emission 0."""
+    """docs/model.md §4 fallbacks: `k_d` given, `k_s = 0`, `p = p_blinn = 0`, emission 0."""
     return NormalizedMaterial(
         path=path,
         source=source,
@@ -1568,7 +1568,7 @@ def _term_textures(
 
 
 def normalize_material(raw: RawMaterial, env: MaterialEnv) -> MaterialNormalization:
-    """One Material -> its Phong terms (MODEL.md §4) with every approximation named."""
+    """One Material -> its Phong terms (docs/model.md §4) with every approximation named."""
     ev = _Evaluator(raw, env)
     shader, context, unsupported, connected = _find_surface(raw, ev)
     if shader is None:
@@ -1653,7 +1653,7 @@ class MeshShading:
     mesh: MeshRecord
     binding: BindingRecord | None
     material: str | None
-    """The `meshes[].material` of CONTRACT.md: the usable bound material, or None."""
+    """The `meshes[].material` of docs/contract.md: the usable bound material, or None."""
     bound_material: str | None
     """The bound Material (usable or not), None when nothing resolves."""
     subsets: tuple[SubsetShading, ...]
@@ -1674,7 +1674,7 @@ class MeshShading:
 
 
 def display_color_material(mesh: MeshRecord, to_rendering: ColorConverter) -> NormalizedMaterial:
-    """MODEL.md §4: `k_d = displayColor` (constant or mean), else 0.18; opacity likewise."""
+    """docs/model.md §4: `k_d = displayColor` (constant or mean), else 0.18; opacity likewise."""
     notes: list[str] = []
     dc = mesh.primvar_means.get("displayColor")
     opacity = 1.0
@@ -1719,7 +1719,7 @@ def mesh_shading(
     to_rendering: ColorConverter,
     empty_arcs: Sequence[str] = (),
 ) -> MeshShading:
-    """Resolve which material each face of `mesh` gets (CONTRACT.md `meshes[].material`).
+    """Resolve which material each face of `mesh` gets (docs/contract.md `meshes[].material`).
 
     `empty_arcs` are prims whose referenced file this USD cannot read (STG004): a binding
     into one of them is `explained`, not unresolved."""
@@ -1763,7 +1763,7 @@ class SceneMaterials:
     meshes: tuple[MeshShading, ...]
 
     def listed(self) -> list[NormalizedMaterial]:
-        """CONTRACT.md's `materials`: every material bound to a mesh or subset, and the
+        """docs/contract.md's `materials`: every material bound to a mesh or subset, and the
         fallback entries, sorted by path."""
         bound: set[str] = set()
         out: list[NormalizedMaterial] = []

@@ -55,7 +55,7 @@ def read_texture_mean(path: str, weighting: str) -> RGB | None:
 
 
 def normalized_lights(scene: Scene) -> tuple[LightNormalization, ...]:
-    """Every light prim of the scene normalized (MODEL.md §3), sorted by path."""
+    """Every light prim of the scene normalized (docs/model.md §3), sorted by path."""
     return _memoized("lights", scene, lambda s: normalize_scene_lights(s, read_texture_mean))
 
 
@@ -110,7 +110,7 @@ def _materials(scene: Scene) -> SceneMaterials:
 
 
 def normalized_materials(scene: Scene) -> SceneMaterials:
-    """Every material normalized (MODEL.md §4) and every mesh's material resolved."""
+    """Every material normalized (docs/model.md §4) and every mesh's material resolved."""
     return _memoized("materials", scene, _materials)
 
 

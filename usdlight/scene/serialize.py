@@ -1,4 +1,4 @@
-"""The `usdlight.scene/1` document of `usdlight normalize` (see CONTRACT.md)."""
+"""The `usdlight.scene/1` document of `usdlight normalize` (see docs/contract.md)."""
 
 from __future__ import annotations
 
@@ -77,7 +77,7 @@ def _binding_to_dict(b: BindingRecord | None) -> dict[str, Any] | None:
 
 
 def scene_to_dict(scene: Scene) -> dict[str, Any]:
-    """The normalized scene as CONTRACT.md's `usdlight.scene/1` JSON document."""
+    """The normalized scene as docs/contract.md's `usdlight.scene/1` JSON document."""
     meta = scene.stage.meta
     normalized = normalized_lights(scene)
     lights = sorted(

@@ -56,7 +56,7 @@ class TermTexture:
 
     term(pixel) = offset + gain ⊙ value(pixel), where value is the lookup's output (one channel
     broadcast to three). For `roughness`, only component 0 is used, and `p` / `p_blinn` follow
-    from the per-pixel roughness with MODEL.md §4's mapping.
+    from the per-pixel roughness with docs/model.md §4's mapping.
     """
 
     term: str

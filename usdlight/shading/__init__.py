@@ -1,1 +1,1 @@
-"""Pure numpy shading: the MODEL.md §5 equation and the data every renderer draws."""
+"""Pure numpy shading: the docs/model.md §5 equation and the data every renderer draws."""

@@ -1,4 +1,4 @@
-"""The reference shading equation of MODEL.md §5: pure numpy, float64, vectorized.
+"""The reference shading equation of docs/model.md §5: pure numpy, float64, vectorized.
 
     c = emission + c_a k_a + Σ_i [ c_i,diff k_d max(0, n·l_i) + c_i,spec k_s S_i ]
     S_i = max(0, R_i·e)^p  (Phong)   or   max(0, n·h_i)^p_blinn  (Blinn)
@@ -10,7 +10,7 @@ multiplies `k_s` by `(p + 2)/2` (Phong) or `(p_blinn + 8)/8` (Blinn); the lectur
 
 This is the one implementation of the equation: the reference renderer evaluates it per
 pixel, the previews per vertex or per face, and the benchmark compares them all against it.
-Every guard of MODEL.md §5 is here, each with a test in `tests/unit/test_shading_model.py`:
+Every guard of docs/model.md §5 is here, each with a test in `tests/unit/test_shading_model.py`:
 
 * `S_i = 0` wherever `n·l_i <= 0` or the base of the power is `<= 0`, so `0^0` (roughness 1)
   never lights the back side;
@@ -74,7 +74,7 @@ _FINITE_MAX: Final = float(np.finfo(np.float64).max)
 
 @dataclass(frozen=True, slots=True)
 class MaterialArrays:
-    """The material terms of N shading points (MODEL.md §4), float64.
+    """The material terms of N shading points (docs/model.md §4), float64.
 
     Attributes
     ----------
@@ -137,7 +137,7 @@ class MaterialArrays:
         p_blinn: float = 0.0,
         emission: Sequence[float] = (0.0, 0.0, 0.0),
     ) -> MaterialArrays:
-        """One material repeated over `n` points (`ka` defaults to `kd`, as MODEL.md §4)."""
+        """One material repeated over `n` points (`ka` defaults to `kd`, as docs/model.md §4)."""
 
         def rgb(v: Sequence[float]) -> FloatArray:
             return np.tile(np.asarray(v, dtype=np.float64).reshape(1, 3), (n, 1))
@@ -164,7 +164,7 @@ class MaterialArrays:
 
 
 def specular_normalization(exponent: FloatArray | float, specular: Specular) -> FloatArray:
-    """Energy-normalization factor of MODEL.md §4: `(p + 2)/2` Phong, `(p + 8)/8` Blinn.
+    """Energy-normalization factor of docs/model.md §4: `(p + 2)/2` Phong, `(p + 8)/8` Blinn.
 
     NaN or negative exponents count as 0, +inf as `EXPONENT_MAX` (as in `shade`)."""
     p = _exponent(np.asarray(exponent, dtype=np.float64))
@@ -456,7 +456,7 @@ def shade(
     mesh_paths: Sequence[str | None] | npt.ArrayLike | None = None,
     mesh_path: str | None = None,
 ) -> FloatArray:
-    """MODEL.md §5 at N shading points: linear RGB radiance, float64.
+    """docs/model.md §5 at N shading points: linear RGB radiance, float64.
 
     Parameters
     ----------

@@ -431,7 +431,7 @@ def texture_output(term: TermTexture, rgba: FloatArray) -> FloatArray:
 
 
 def roughness_exponents(roughness: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
-    """(p, p_blinn) of MODEL.md §4 for every roughness: `materials.blinn_exponent`
+    """(p, p_blinn) of docs/model.md §4 for every roughness: `materials.blinn_exponent`
     (`p_blinn = min(2/α² − 2, 1e6)`, `α = r²`, `r = clamp(roughness, 0.001, 1)`), `p = p_blinn/4`,
     vectorized. NaN roughness counts as 1 (p = 0)."""
     r = np.asarray(roughness, dtype=np.float64)
@@ -470,7 +470,7 @@ def material_arrays(
     Returns
     -------
     arrays : MaterialArrays
-        `kd` (and `ka` when the material's `k_a` is its `k_d`, MODEL.md §4), `ks` and, for a
+        `kd` (and `ka` when the material's `k_a` is its `k_d`, docs/model.md §4), `ks` and, for a
         textured roughness, `p` and `p_blinn` per point.
     notes : list[str]
         One line per fallback: a mesh without the primvar a texture needs (the term is the
