@@ -99,3 +99,21 @@ def test_udim_tiles_show_their_own_colours(tmp_path: Path) -> None:
         c = _colour_at(rgb, camera, (i + 0.5, 0.0, 0.5))
         assert int(np.argmax(c)) == channel, (i, c)
         assert c[channel] > 10 * max(np.delete(c, channel).max(), 1e-6), (i, c)
+
+
+def test_render_says_what_the_texture_means_cost(tmp_path: Path) -> None:
+    """The textured stage's texture runs from white through black, red and blue: its mean
+    colour cannot match most pixels, and the summary says how far it is. An untextured stage
+    says nothing about it."""
+    stage = str(SAMPLES / "prod/textured_transform.usda")
+    result = render_stage(stage, str(tmp_path / "t"), ("reference",), width=64, height=48)
+    cost = result.texture_mean_cost
+    assert cost is not None
+    assert cost["pixels"] == result.covered_pixels["reference"]
+    assert cost["within_1_lsb"] < 0.5
+    assert cost["worst_lsb"] >= 20
+    assert "textures read as their means" in result.summary()
+    plain = render_stage(str(SAMPLES / "clean/showcase.usda"), str(tmp_path / "p"),
+                         ("reference",), width=32, height=32)  # fmt: skip
+    assert plain.texture_mean_cost is None
+    assert "textures read as their means" not in plain.summary()

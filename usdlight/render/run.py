@@ -67,6 +67,10 @@ class RenderResult:
     """Share of each PNG's pixels that are white in all three channels (255, 255, 255)."""
     empty_reason: str | None = None
     """Why the image is (almost) empty, or None when enough is drawn."""
+    texture_mean_cost: dict[str, float] | None = None
+    """For a textured stage's reference: how far the image with every textured term at its
+    texture's mean (normalize's numbers) is from the textured one, both exposed
+    (`render.reference.mean_cost`); None when nothing is textured or no reference is drawn."""
 
     def summary(self) -> str:
         lines = [f"{self.stage}: {self.width}x{self.height}, camera {self.camera}, "
@@ -204,7 +208,7 @@ def render_stage(
         write_png,
     )
     from usdlight.render.preview import render_preview
-    from usdlight.render.reference import render_reference
+    from usdlight.render.reference import mean_cost, mean_cost_note, render_reference
     from usdlight.scene.extract import scene_from_stage
     from usdlight.shading.build import render_scene
     from usdlight.shading.texturing import TextureCache
@@ -247,7 +251,8 @@ def render_stage(
     if "reference" in modes:
         start = _time.perf_counter()
         image, covered, ref_info = render_reference(
-            rs, specular=lobe, energy_normalized=energy_normalized, texture_cache=textures
+            rs, specular=lobe, energy_normalized=energy_normalized, texture_cache=textures,
+            keep_mean_image=True,
         )
         rendered["reference"] = (image, covered, _time.perf_counter() - start)
         covered_share = float(np.count_nonzero(covered)) / covered.size
@@ -273,6 +278,14 @@ def render_stage(
     else:
         ev = float(exposure)
     result.exposure = ev
+    mean_image = ref_info.pop("mean_image", None) if "reference" in rendered else None
+    if mean_image is not None:  # what reading the textures as their means costs, as seen
+        ref_image, ref_covered, _ = rendered["reference"]
+        cost = mean_cost(apply_exposure(ref_image, ev), apply_exposure(mean_image, ev),
+                         ref_covered)  # fmt: skip
+        result.texture_mean_cost = cost
+        result.notes.append(mean_cost_note(cost, ev))
+        del mean_image
     for mode in modes:
         if mode == "reference" or mode in rendered:
             continue
