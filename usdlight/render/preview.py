@@ -72,8 +72,10 @@ from usdlight.shading.texturing import (
     UDIM_FIRST,
     TextureAtlas,
     TextureCache,
+    fallback_note,
     lookup_primvar,
     material_arrays,
+    missing_texcoords_note,
     reduced_note,
     sample,
     texture_output,
@@ -951,15 +953,11 @@ def _texturing(
         name = lookup_primvar(term.lookup)
         coords = mesh.texcoords.get(name)
         if coords is None:
-            why = mesh.texcoord_problems.get(name, "not authored")
-            notes.append(
-                f"{mesh.path}: texture coordinates {name!r} {why}: {material.name} "
-                f"{term.term} drawn with its texture's mean"
-            )
+            notes.append(missing_texcoords_note(mesh, name, material.name, term))
             continue
         atlas = cache.get(term.lookup)
         if isinstance(atlas, str):
-            notes.append(f"{term.lookup.node}: {atlas}: its fallback is drawn")
+            notes.append(fallback_note(term.lookup, atlas))
             value = texture_output(term, sample(term.lookup, None, np.zeros((1, 2))))[0]
             expr = _glsl_vec(value)
         else:

@@ -499,11 +499,7 @@ def material_arrays(
                 name = lookup_primvar(term.lookup)
                 coords = mesh.texcoords.get(name)
                 if coords is None:
-                    why = mesh.texcoord_problems.get(name, "not authored")
-                    notes.append(
-                        f"{mesh.path}: texture coordinates {name!r} {why}: {material.name} "
-                        f"{term.term} drawn with its texture's mean"
-                    )
+                    notes.append(missing_texcoords_note(mesh, name, material.name, term))
                     continue
                 if w is None:
                     st = coords.centroids[tri[sel]]
@@ -511,7 +507,7 @@ def material_arrays(
                     st = np.einsum("nc,nck->nk", w[sel], coords.corners[tri[sel]])
                 atlas = cache.get(term.lookup)
                 if isinstance(atlas, str):
-                    notes.append(f"{term.lookup.node}: {atlas}: its fallback is drawn")
+                    notes.append(fallback_note(term.lookup, atlas))
                 elif atlas.reduced > 1:
                     notes.append(reduced_note(term.lookup, atlas))
                 value = texture_output(term, sample(term.lookup, _atlas(atlas), st))
@@ -527,6 +523,19 @@ def material_arrays(
                     notes.append(f"{material.name}: unknown textured term {term.term!r} ignored")
     arrays = replace(base, kd=kd, ks=ks, ka=ka, p=p, p_blinn=p_blinn)
     return arrays, sorted(set(notes))
+
+
+def missing_texcoords_note(mesh: RenderMesh, name: str, material: str, term: TermTexture) -> str:
+    """The summary line for a textured term drawn with its mean because `mesh` lacks the
+    texture coordinates `name`."""
+    why = mesh.texcoord_problems.get(name, "not authored")
+    return (f"{mesh.path}: texture coordinates {name!r} {why}: {material} {term.term} drawn "
+            "with its texture's mean")  # fmt: skip
+
+
+def fallback_note(lookup: TextureLookup, error: str) -> str:
+    """The summary line for a texture that could not be read (its fallback is drawn)."""
+    return f"{lookup.node}: {error}: its fallback is drawn"
 
 
 def reduced_note(lookup: TextureLookup, atlas: TextureAtlas) -> str:
