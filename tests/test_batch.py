@@ -15,6 +15,8 @@ import io
 import os
 import pickle
 import shutil
+import signal
+import subprocess
 import sys
 import time
 from collections.abc import Iterator
@@ -297,3 +299,64 @@ def test_dask_bad_address_is_one_line_error(
     monkeypatch.setattr(batch, "CONNECT_TIMEOUT", 1.0)
     with pytest.raises(BatchError, match="cannot connect to the Dask scheduler"):
         lint_batch([str(stage)], scheduler="tcp://127.0.0.1:9")
+
+
+# --- issue 13, day-one defects: a worker whose parent has gone just exits ---------------
+
+_ORPHAN = """
+import os, sys
+sys.path[:0] = {path!r}
+from usdlight.batch import _Worker
+w = _Worker()
+{action}
+os._exit(0)  # the parent vanishes without stopping its worker
+"""
+
+
+@pytest.mark.parametrize(
+    "action",
+    [
+        "",  # gone before the worker's "ready"
+        "w.replies.recv()",  # gone after "ready", while the worker waits for a stage
+        "w.replies.recv()\nw.tasks.send(({stage!r}, None, None, ''))",  # gone mid-stage
+    ],
+)
+def test_orphaned_worker_exits_without_traceback(action: str) -> None:
+    stage = str(SAMPLES / "clean" / "minimal_triangle.usda")
+    script = _ORPHAN.format(path=[str(REPO)], action=action.format(stage=stage))
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=120
+    )
+    # communicate() returns when every holder of stderr (the worker too) has exited
+    assert done.returncode == 0
+    assert "Traceback" not in done.stderr, done.stderr
+    assert done.stderr == ""
+
+
+def test_ctrl_c_stops_the_batch_and_its_workers(tmp_path: Path, sleep_pids: Path) -> None:
+    """SIGINT to the whole process group (what a terminal's Ctrl-C does) while a worker is
+    mid-stage: exit 130, one line, no traceback from the parent or any worker, and the
+    worker is stopped."""
+    folder = tmp_path / "many"
+    folder.mkdir()
+    clean = (SAMPLES / "clean" / "minimal_triangle.usda").read_text()
+    for name in ("a", "b", "hook_sleep", "c"):
+        (folder / f"{name}.usda").write_text(clean)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "usdlight", "lint", str(folder), "--jobs", "2"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    deadline = time.monotonic() + 60
+    while not any(sleep_pids.iterdir()) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    (pid_file,) = sleep_pids.iterdir()  # the worker is inside the sleeping stage
+    os.killpg(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines() == ["usdlight: interrupted"]
+    with pytest.raises(ProcessLookupError):
+        os.kill(int(pid_file.name), 0)
+    pid_file.unlink()

@@ -75,15 +75,23 @@ class BatchError(Exception):
 # The worker side: what runs in the child process.
 
 _BOOTSTRAP = """\
-import sys
+import os, signal, sys
+signal.signal(signal.SIGINT, signal.SIG_IGN)
 from multiprocessing.connection import Connection
 tasks = Connection(int(sys.argv[1]), writable=False)
 replies = Connection(int(sys.argv[2]), readable=False)
-sys.path[:] = tasks.recv()
+try:
+    sys.path[:] = tasks.recv()
+except (EOFError, OSError):
+    os._exit(0)
 from usdlight.batch import _serve
 _serve(tasks, replies)
 """
-"""The child's `-c` program: take the parent's `sys.path`, then serve stages."""
+"""The child's `-c` program: take the parent's `sys.path`, then serve stages.
+
+Ctrl-C is ignored from the first line (the terminal sends SIGINT to the whole process
+group, workers too, possibly while they still import): the parent handles it and stops
+them. A parent that has gone (end of file, a broken pipe) makes the worker exit quietly."""
 
 
 def _serve(tasks: Connection, replies: Connection) -> None:
@@ -101,7 +109,10 @@ def _serve(tasks: Connection, replies: Connection) -> None:
     import usdlight.stage  # noqa: F401
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
-    replies.send(("ready",))
+    try:
+        replies.send(("ready",))
+    except OSError:  # BrokenPipeError: the parent went away while this worker started
+        os._exit(0)
     while True:
         try:
             task = tasks.recv()

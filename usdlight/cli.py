@@ -1,7 +1,7 @@
 """The command line: argument parsing and exit codes only; the work is done elsewhere.
 
 Exit codes: 0 nothing at or above --fail-on; 1 findings at or above it; 2 usage,
-configuration or I/O error (one line on stderr, never a traceback).
+configuration or I/O error (one line on stderr, never a traceback); 130 interrupted (Ctrl-C).
 """
 
 from __future__ import annotations
@@ -17,6 +17,8 @@ from typing import Any
 from usdlight import __version__
 
 EXIT_OK, EXIT_FINDINGS, EXIT_ERROR = 0, 1, 2
+EXIT_INTERRUPTED = 130
+"""Ctrl-C (SIGINT): 128 + 2, the shell's convention for a command stopped by signal 2."""
 
 
 class UsageError(Exception):
@@ -386,6 +388,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"usdlight: error: {name}: no such file or folder", file=sys.stderr)
     except KeyboardInterrupt:
         print("usdlight: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except BrokenPipeError:
         pass
     except Exception as exc:  # a usdlight bug: still one line, unless asked for more
