@@ -41,6 +41,11 @@ def _time(value: str) -> float:
     return t
 
 
+def _lint_time(value: str) -> float | str:
+    """`lint --time`: a time code, or `all` (every authored time sample)."""
+    return "all" if value == "all" else _time(value)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="usdlight", description="USD asset and shading validation.")
     parser.add_argument("--version", action="version", version=f"usdlight {__version__}")
@@ -71,7 +76,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="lowest severity that makes the exit code 1 (default: error)",
     )
     lint.add_argument("--config", metavar="FILE", help="pyproject.toml or usdlight.toml to use")
-    lint.add_argument("--time", type=_time, metavar="T", help="time code (default: earliest)")
+    lint.add_argument(
+        "--time",
+        type=_lint_time,
+        metavar="T|all",
+        help="time code, or all for every authored time sample (default: earliest)",
+    )
     lint.add_argument("--show-clean", action="store_true", help="list stages without findings")
     lint.add_argument(
         "--jobs",
@@ -153,6 +163,10 @@ def build_parser() -> argparse.ArgumentParser:
         "reference's log-average luminance); 0 = un-exposed",
     )
 
+    sub.add_parser(
+        "plugin-path",
+        help="print the UsdValidation plugin's folder (put it on PXR_PLUGINPATH_NAME)",
+    )
     sub.add_parser("rules", help="list every rule")
     one = sub.add_parser("rule", help="show one rule's documentation")
     one.add_argument("code", metavar="CODE")
@@ -326,7 +340,25 @@ def _exposure(text: str) -> float | str:
     return value
 
 
+RENDER_EXTRA = "usdlight render needs the render extra: pip install 'usdlight[render]'"
+"""The one line `render` prints (exit 2) when VTK is not installed."""
+
+
+def _cmd_plugin_path(args: argparse.Namespace) -> int:
+    from usdlight._resources import ResourceError, plugin_dir
+
+    try:
+        sys.stdout.write(f"{plugin_dir()}\n")
+    except ResourceError as exc:
+        raise UsageError(str(exc)) from None
+    return EXIT_OK
+
+
 def _cmd_render(args: argparse.Namespace) -> int:
+    try:
+        import vtkmodules.vtkRenderingCore  # noqa: F401  (the render extra)
+    except ImportError:
+        raise UsageError(RENDER_EXTRA) from None
     from usdlight.render.run import MODES, render_stage
     from usdlight.stage import StageOpenError
 
@@ -367,6 +399,7 @@ _COMMANDS = {
     "fix": _cmd_fix,
     "rules": _cmd_rules,
     "rule": _cmd_rule,
+    "plugin-path": _cmd_plugin_path,
 }
 
 

@@ -4,8 +4,10 @@ Two ways in, one set of validators per process:
 
 * **Explicit** (no environment setup): `usdlight.usd_validation.register()` registers one
   validator per rule, named `usdlight:<PascalName>` (`usdlight:MeshNormalsNotUnit`).
-* **Lazy plugin**: put `validators/usdlightValidators` on `PXR_PLUGINPATH_NAME` and
-  `validators/` (and usdlight) on `PYTHONPATH`. The registry reads `plugInfo.json` at
+* **Lazy plugin**: put the folder `usdlight plugin-path` prints on `PXR_PLUGINPATH_NAME`
+  (nothing else: the plugin is installed with usdlight as the top-level package
+  `usdlightValidators`, from `validators/usdlightValidators` in the repository, see
+  `usdlight._resources`). The registry reads `plugInfo.json` at
   startup and imports the `usdlightValidators` module the first time one of its validators
   is asked for. UsdValidation names plugin validators `<plugin name>:<key>`, so these are
   `usdlightValidators:<PascalName>`. When the plugin is on the path, `register()` registers
@@ -55,8 +57,8 @@ normals. Note that
 fix: target an override layer (a file that sublayers the asset, as `usdlight fix` writes)
 to keep the asset untouched; with an anonymous layer the edit is made and the save raises.
 
-`python -m usdlight.usd_validation` rewrites `validators/usdlightValidators/plugInfo.json`
-(`--check` only compares).
+`python -m usdlight.usd_validation` rewrites the plugin's `plugInfo.json` (in a checkout,
+`validators/usdlightValidators/plugInfo.json`; `--check` only compares).
 """
 
 from __future__ import annotations
@@ -75,6 +77,7 @@ from typing import Any
 
 from pxr import Sdf, Tf, Usd, UsdGeom, UsdValidation, Vt
 
+from usdlight._resources import plugin_dir
 from usdlight.config import Config, ConfigError, load_config
 from usdlight.engine import lint_scene, selected_rules
 from usdlight.findings import Finding, Location, Severity
@@ -93,7 +96,7 @@ KEYWORD = "usdlight"
 FIXER_NAME = "RepairNormals"
 CONFIG_ERROR = "ConfigError"
 """The error name for an invalid `[tool.usdlight]` (the rules did not run)."""
-PLUGIN_INFO = Path(__file__).resolve().parent.parent / "validators" / PLUGIN_NAME / "plugInfo.json"
+PLUGIN_INFO_FILE = "plugInfo.json"
 
 _NOT_VALIDATED = (StageFailure, RuleCrash)
 """Record types UsdValidation never produces: a stage that did not open, a rule crash."""
@@ -155,6 +158,11 @@ def plugin_info() -> dict[str, Any]:
 def plugin_info_text() -> str:
     """plugInfo.json as written: sorted keys, 4-space indent, final newline."""
     return json.dumps(plugin_info(), indent=4, sort_keys=True, ensure_ascii=False) + "\n"
+
+
+def plugin_info_path() -> Path:
+    """The installed plugin's plugInfo.json (`validators/usdlightValidators/` in a checkout)."""
+    return plugin_dir() / PLUGIN_INFO_FILE
 
 
 # --------------------------------------------------------------------------------------
@@ -578,13 +586,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         prog="python -m usdlight.usd_validation",
         description="Regenerate the usdlightValidators UsdValidation plugin's plugInfo.json.",
     )
-    parser.add_argument("--output", type=Path, default=PLUGIN_INFO, help="file to write")
+    parser.add_argument("--output", type=Path, help="file to write (default: the plugin's)")
     parser.add_argument(
         "--check", action="store_true", help="only compare; exit 1 if the file is out of date"
     )
     args = parser.parse_args(argv)
     text = plugin_info_text()
-    output: Path = args.output
+    output: Path = args.output or plugin_info_path()
     current = output.read_text(encoding="utf-8") if output.is_file() else None
     if args.check:
         if current != text:
