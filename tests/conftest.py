@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import pytest
-from jsonschema import Draft202012Validator
-from referencing import Registry, Resource
 
+from usdlight import schemas
 from usdlight.config import Config
 from usdlight.engine import lint_scene
 from usdlight.findings import StageResult
@@ -42,21 +40,10 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     )
 
 
-def _registry() -> Registry:
-    resources = []
-    for file in SCHEMAS.glob("*.schema.json"):
-        doc = json.loads(file.read_text())
-        resources.append((doc["$id"], Resource.from_contents(doc)))
-    return Registry().with_resources(resources)
-
-
-_REGISTRY = _registry()
-
-
 def validate(document: Any, schema: str) -> None:
-    """Validate `document` against schemas/<schema>.schema.json (raises on the first error)."""
-    doc = json.loads((SCHEMAS / f"{schema}.schema.json").read_text())
-    Draft202012Validator(doc, registry=_REGISTRY).validate(document)
+    """Validate `document` against schemas/<schema>.schema.json (raises on the first error),
+    offline, through the installed schemas (`usdlight.schemas.validator`)."""
+    schemas.validator(schema).validate(document)
 
 
 @pytest.fixture
