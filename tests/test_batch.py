@@ -354,7 +354,7 @@ def test_ctrl_c_stops_the_batch_and_its_workers(tmp_path: Path, sleep_pids: Path
         time.sleep(0.05)
     (pid_file,) = sleep_pids.iterdir()  # the worker is inside the sleeping stage
     os.killpg(proc.pid, signal.SIGINT)
-    out, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert err.strip().splitlines() == ["usdlight: interrupted"]
     with pytest.raises(ProcessLookupError):

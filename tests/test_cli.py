@@ -187,3 +187,151 @@ def test_python_dash_m_entry_point(stages: Path) -> None:
     )
     assert proc.returncode == 0, proc.stderr
     assert "in 1 stage" in proc.stdout
+
+
+# --- issue 13, day-one defects ----------------------------------------------------------
+
+
+def _one_error_line(err: str) -> str:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("usdlight: "), err
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    ("argv", "wanted"),
+    [
+        (["lint", ".", "--format", "bogus"],
+         "usdlight: error: --format: 'bogus' is not one of text, json, sarif, junit, github"),
+        (["lint", ".", "--fail-on", "fatal"],
+         "usdlight: error: --fail-on: 'fatal' is not one of error, warning, info"),
+        (["render", "x.usda", "--output", "o", "--mode", "toon"],
+         "usdlight: error: --mode: 'toon' is not one of flat, gouraud, phong, reference, all"),
+        (["lint", ".", "--jobs", "many"], "usdlight: error: --jobs: 'many' is not a whole number"),
+        (["frobnicate"], "usdlight: error: COMMAND: 'frobnicate' is not one of "),
+    ],
+)  # fmt: skip
+def test_argument_errors_are_one_line_naming_flag_and_values(
+    capsys, argv: list[str], wanted: str
+) -> None:
+    code, out, err = run(capsys, *argv)
+    assert code == 2
+    assert out == ""
+    assert _one_error_line(err).startswith(wanted)
+
+
+def test_time_error_is_one_line_naming_the_flag(capsys) -> None:
+    code, _, err = run(capsys, "lint", ".", "--time", "abc")
+    assert code == 2
+    line = _one_error_line(err)
+    assert line.startswith("usdlight: error: --time: ")
+    assert "'abc'" in line
+
+
+def test_size_with_a_leading_minus_is_read_as_the_size(capsys, stages: Path, tmp_path) -> None:
+    out_dir = tmp_path / "img"
+    code, _, err = run(capsys, "render", str(stages / "clean.usda"), "--output", str(out_dir),
+                       "--size", "-5x10")  # fmt: skip
+    assert code == 2
+    line = _one_error_line(err)
+    assert "expected one argument" not in line
+    assert line == "usdlight: error: --size -5x10: each side must be between 1 and 16384"
+    assert not out_dir.exists()
+
+
+def test_render_output_naming_a_file_is_a_usage_error(capsys, stages: Path, tmp_path) -> None:
+    existing = tmp_path / "taken.png"
+    existing.write_bytes(b"x")
+    code, _, err = run(capsys, "render", str(stages / "clean.usda"), "--output", str(existing))
+    assert code == 2
+    line = _one_error_line(err)
+    assert str(existing) in line
+    assert "internal error" not in line
+    assert existing.read_bytes() == b"x"
+
+
+def test_a_folder_without_stages_is_exit_2(capsys, tmp_path: Path) -> None:
+    empty = tmp_path / "empty_dir"
+    empty.mkdir()
+    (empty / "notes.txt").write_text("not a stage")
+    code, out, err = run(capsys, "lint", str(empty))
+    assert code == 2
+    assert out == ""
+    assert _one_error_line(err) == f"usdlight: error: no stage found under {empty}"
+    code, _, err = run(capsys, "lint", str(empty), "--jobs", "2")
+    assert code == 2
+
+
+@pytest.mark.parametrize(
+    "flags", [["--ignore", "STG001"], ["--ignore", "STG"], ["--select", "GEO"],
+              ["--select", "GEO", "--ignore", "ALL"]],
+)  # fmt: skip
+def test_an_unreadable_stage_cannot_be_switched_off(capsys, tmp_path: Path, flags) -> None:
+    bad = tmp_path / "garbage.usda"
+    bad.write_text("this is not USD")
+    code, out, _ = run(capsys, "lint", str(bad), *flags)
+    assert code == 1
+    assert "error   STG001" in out
+
+
+def test_an_unreadable_stage_cannot_be_switched_off_by_config(capsys, tmp_path: Path) -> None:
+    bad = tmp_path / "garbage.usda"
+    bad.write_text("this is not USD")
+    cfg = tmp_path / "usdlight.toml"
+    cfg.write_text('select = ["MAT"]\nignore = ["STG001"]\n'
+                   '[per-path-ignores]\n"*.usda" = ["STG"]\n')  # fmt: skip
+    code, out, _ = run(capsys, "lint", str(bad), "--config", str(cfg))
+    assert code == 1
+    assert "STG001" in out
+
+
+@pytest.mark.parametrize(
+    ("command", "patched"),
+    [
+        ("lint", "usdlight.engine.lint_file"),
+        ("normalize", "usdlight.stage.open_stage"),
+        ("fix", "usdlight.fix.fix_stage"),
+    ],
+)
+def test_outputs_are_checked_before_any_work(
+    capsys, monkeypatch, stages: Path, tmp_path: Path, command: str, patched: str
+) -> None:
+    def forbidden(*args, **kwargs):
+        raise AssertionError(f"{patched} ran before --output was checked")
+
+    monkeypatch.setattr(patched, forbidden)
+    missing = tmp_path / "no" / "such" / "dir" / "r.usda"
+    code, _, err = run(capsys, command, str(stages / "clean.usda"), "--output", str(missing))
+    assert code == 2
+    line = _one_error_line(err)
+    assert line.startswith(f"usdlight: error: cannot write {missing}: ")
+    a_folder = tmp_path / "a_folder"
+    a_folder.mkdir()
+    code, _, err = run(capsys, command, str(stages / "clean.usda"), "--output", str(a_folder))
+    assert code == 2
+    assert _one_error_line(err) == f"usdlight: error: cannot write {a_folder}: it is a folder"
+
+
+def test_render_output_is_checked_before_any_work(capsys, monkeypatch, stages, tmp_path) -> None:
+    def forbidden(*args, **kwargs):
+        raise AssertionError("rendered before --output was checked")
+
+    monkeypatch.setattr("usdlight.render.run.render_stage", forbidden)
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    code, _, err = run(capsys, "render", str(stages / "clean.usda"), "--output",
+                       str(blocker / "sub"))  # fmt: skip
+    assert code == 2
+    assert _one_error_line(err).startswith(f"usdlight: error: cannot write {blocker / 'sub'}: ")
+
+
+def test_rule_accepts_its_name(capsys) -> None:
+    code, by_name, _ = run(capsys, "rule", "stage-unreadable")
+    assert code == 0
+    assert by_name.startswith("# STG001 stage-unreadable")
+    _, by_code, _ = run(capsys, "rule", "STG001")
+    assert by_name == by_code
+    code, _, err = run(capsys, "rule", "no-such-rule")
+    assert code == 2
+    assert "unknown rule code or name 'no-such-rule'" in _one_error_line(err)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -25,10 +26,39 @@ class UsageError(Exception):
     """A one-line problem with what the user asked for (exit code 2)."""
 
 
+_CHOICE_ERROR = re.compile(
+    r"argument (?P<flag>\S+): invalid choice: (?P<value>.+?) \(choose from (?P<choices>.*)\)$"
+)
+_TYPE_ERROR = re.compile(
+    r"argument (?P<flag>\S+): invalid (?P<type>int|float) value: (?P<value>.+)$"
+)
+_ARGUMENT = re.compile(r"^argument (?P<flag>[^:\s]+): ")
+_TYPE_NAMES = {"int": "a whole number", "float": "a number"}
+
+
+def _one_line_usage(message: str) -> str:
+    """argparse's message, reworded to name the flag first and the values it accepts:
+    `--format: 'bogus' is not one of text, json, ...`."""
+    if m := _CHOICE_ERROR.match(message):
+        choices = ", ".join(c.strip().strip("'") for c in m["choices"].split(","))
+        return f"{m['flag']}: {m['value']} is not one of {choices}"
+    if m := _TYPE_ERROR.match(message):
+        return f"{m['flag']}: {m['value']} is not {_TYPE_NAMES[m['type']]}"
+    return _ARGUMENT.sub(r"\g<flag>: ", message)
+
+
 class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage block) and values that start with a minus
+    (`--size -5x10`, `--exposure -1e1`) read as values, so that their own check answers."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        # No usdlight option looks like a negative number, so anything of the form "-<digit>"
+        # is a value; argparse's own pattern takes only plain numbers.
+        self._negative_number_matcher = re.compile(r"^-\d")
+
     def error(self, message: str) -> None:  # type: ignore[override]
-        self.print_usage(sys.stderr)
-        raise UsageError(message)
+        raise UsageError(_one_line_usage(message))
 
 
 def _time(value: str) -> float:
@@ -169,13 +199,25 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub.add_parser("rules", help="list every rule")
     one = sub.add_parser("rule", help="show one rule's documentation")
-    one.add_argument("code", metavar="CODE")
+    one.add_argument(
+        "code", metavar="CODE|NAME", help="a code (GEO304) or a name (mesh-normals-flipped)"
+    )
     return parser
 
 
-def _write(text: str, output: str | None, inputs: Sequence[str] = ()) -> None:
+def _nearest_existing(path: Path) -> Path:
+    for folder in (path, *path.parents):
+        if folder.exists():
+            return folder
+    return Path.cwd()
+
+
+def _check_output_file(output: str | None, inputs: Sequence[str] = ()) -> None:
+    """Before any work: `output` can be written as a file and is none of the inputs.
+
+    Raises UsageError naming the path (a missing or non-folder parent, a folder in its
+    place, no write permission, an input it would overwrite)."""
     if output is None:
-        sys.stdout.write(text)
         return
     target = Path(output)
     resolved = target.resolve()
@@ -187,6 +229,36 @@ def _write(text: str, output: str | None, inputs: Sequence[str] = ()) -> None:
             and resolved.suffix.lower() in (".usd", ".usda", ".usdc", ".usdz")
         ):
             raise UsageError(f"--output {output} would overwrite an input")
+    if target.is_dir():
+        raise UsageError(f"cannot write {output}: it is a folder")
+    parent = resolved.parent
+    if not parent.is_dir():
+        where = _nearest_existing(parent)
+        if where.exists() and not where.is_dir():
+            raise UsageError(f"cannot write {output}: {where} is a file, not a folder")
+        raise UsageError(f"cannot write {output}: folder {parent} does not exist")
+    if not os.access(target if target.exists() else parent, os.W_OK):
+        raise UsageError(f"cannot write {output}: permission denied")
+
+
+def _check_output_folder(output: str) -> None:
+    """Before any work: `output` is a folder, or can be created as one."""
+    target = Path(output)
+    if target.exists() and not target.is_dir():
+        raise UsageError(f"cannot write {output}: it is a file, and --output names a folder")
+    where = _nearest_existing(target.resolve())
+    if not where.is_dir():
+        raise UsageError(f"cannot write {output}: {where} is a file")
+    if not os.access(where, os.W_OK):
+        raise UsageError(f"cannot write {output}: permission denied in {where}")
+
+
+def _write(text: str, output: str | None, inputs: Sequence[str] = ()) -> None:
+    if output is None:
+        sys.stdout.write(text)
+        return
+    _check_output_file(output, inputs)
+    target = Path(output)
     try:
         target.write_text(text, encoding="utf-8")
     except OSError as exc:
@@ -198,6 +270,7 @@ def _cmd_lint(args: argparse.Namespace) -> int:
     from usdlight.report.json import dumps
     from usdlight.report.text import render_text
 
+    _check_output_file(args.output, args.paths)
     config = load_config(args.config).with_overrides(args.select, args.ignore, args.fail_on)
     report = _lint(args, config)
     if args.format == "json":
@@ -233,6 +306,8 @@ def _lint(args: argparse.Namespace, config: Any) -> Any:
     if args.timeout is not None and not (args.timeout > 0 and math.isfinite(args.timeout)):
         raise UsageError("--timeout must be a positive number of seconds")
     stages = discover(args.paths)  # once: the files given are then taken as they are
+    if not stages:  # a mistyped folder must not turn CI green
+        raise UsageError(f"no stage found under {', '.join(args.paths)}")
     here = args.scheduler is None and args.timeout is None  # no reason for worker processes
     if here and (args.jobs == 1 or len(stages) < 2):
         return lint_paths(stages, config, args.time)
@@ -263,6 +338,7 @@ def _cmd_normalize(args: argparse.Namespace) -> int:
     from usdlight.scene.serialize import scene_to_dict
     from usdlight.stage import StageOpenError, open_stage
 
+    _check_output_file(args.output, [args.stage])
     try:
         opened = open_stage(args.stage)
     except StageOpenError as exc:
@@ -284,11 +360,11 @@ def _cmd_rules(args: argparse.Namespace) -> int:
 
 
 def _cmd_rule(args: argparse.Namespace) -> int:
-    from usdlight.rules import get
+    from usdlight.rules import by_name, get
 
-    rule = get(args.code)
+    rule = get(args.code) or by_name(args.code.strip().lower())
     if rule is None:
-        raise UsageError(f"unknown rule code {args.code!r} (see `usdlight rules`)")
+        raise UsageError(f"unknown rule code or name {args.code!r} (see `usdlight rules`)")
     print(f"# {rule.code} {rule.name}\n")
     print(f"Default severity: {rule.severity.value}. Applies to: {rule.target.__name__}.\n")
     print(rule.doc)
@@ -306,6 +382,7 @@ def _cmd_fix(args: argparse.Namespace) -> int:
         if unknown:
             raise UsageError(f"fix repairs {', '.join(FIXABLE)}; not {', '.join(unknown)}")
         codes = tuple(c for c in FIXABLE if c in wanted)
+    _check_output_file(args.output, [args.stage])
     try:
         result = fix_stage(args.stage, args.output, args.time, codes, args.flip_orientation)
     except StageOpenError as exc:
@@ -368,6 +445,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
     out = Path(args.output).resolve()
     if out == Path(args.stage).resolve():
         raise UsageError(f"--output {args.output} is the stage itself")
+    _check_output_folder(args.output)
     try:
         result = render_stage(
             args.stage,
