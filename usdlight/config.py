@@ -16,8 +16,11 @@ from typing import Any
 from usdlight.findings import Severity
 from usdlight.rules import Rule, all_rules, by_name
 
-UNIGNORABLE = ("INT000",)
-"""Codes that selection cannot turn off: a crashed check is never silent."""
+UNIGNORABLE = ("INT000", "STG001")
+"""Codes that selection cannot turn off (`--ignore`, `--select`, the config file, per-path
+ignores): a crashed check (INT000) is never silent, and neither is a stage that cannot be
+read at all (STG001), else `--select GEO` would make a garbage file pass. Their severity
+can still be overridden."""
 
 
 class ConfigError(Exception):
