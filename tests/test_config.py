@@ -88,3 +88,56 @@ def test_broken_toml_is_one_line_error(tmp_path: Path) -> None:
         load_config(file)
     with pytest.raises(ConfigError, match="config file not found"):
         load_config(tmp_path / "missing.toml")
+
+
+# --- issue 13, day-one defects: per-path-ignores are relative to their config file ------
+
+NO_META = '#usda 1.0\ndef Xform "World"\n{\n}\n'
+"""A stage whose only finding is STG003 (upAxis and metersPerUnit not authored)."""
+
+
+def _repo(root: Path) -> Path:
+    legacy = root / "assets" / "legacy"
+    legacy.mkdir(parents=True)
+    write(legacy / "old.usda", NO_META)
+    write(root / "assets" / "new.usda", NO_META)
+    write(
+        root / "pyproject.toml",
+        '[tool.usdlight]\nfail-on = "info"\n'
+        '[tool.usdlight.per-path-ignores]\n"assets/legacy/**" = ["STG003"]\n',
+    )
+    return root
+
+
+@pytest.mark.parametrize("cwd", [".", "assets", "assets/legacy"])
+def test_per_path_ignores_are_relative_to_the_config_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, cwd: str
+) -> None:
+    """The same repo, linted from its root, from `assets/` and from `assets/legacy/`
+    (found by walking up from the working directory): the ignore applies to `old.usda`
+    only, every time."""
+    from usdlight.engine import lint_paths
+
+    root = _repo(tmp_path)
+    monkeypatch.chdir(root / cwd)
+    old_path = {"." : "assets/legacy/old.usda", "assets": "legacy/old.usda",
+                "assets/legacy": "old.usda"}[cwd]  # fmt: skip
+    new_path = {".": "assets/new.usda", "assets": "new.usda", "assets/legacy": "../new.usda"}[cwd]
+    report = lint_paths([old_path, new_path], load_config())
+    codes = {r.stage: [f.code for f in r.findings] for r in report.stages}
+    assert codes == {old_path: [], new_path: ["STG003"]}
+
+
+def test_config_flag_patterns_are_relative_to_that_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from usdlight.engine import lint_paths
+
+    root = _repo(tmp_path / "repo")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    old, new = root / "assets" / "legacy" / "old.usda", root / "assets" / "new.usda"
+    report = lint_paths([str(old), str(new)], load_config(root / "pyproject.toml"))
+    codes = {r.stage: [f.code for f in r.findings] for r in report.stages}
+    assert codes == {str(old): [], str(new): ["STG003"]}

@@ -47,6 +47,10 @@ class Config:
     """Rule name -> option overrides."""
     source: str | None = None
     """The file the configuration came from (None: defaults only)."""
+    root: str | None = None
+    """The folder `per_path_ignores` globs are relative to: that of the file that declares
+    them (as ruff does), so a config means the same from any working directory. None (a
+    table given in code): the working directory."""
 
     def selects(self, code: str, ignore: Iterable[str] = ()) -> bool:
         """Whether the rule `code` runs under this configuration (plus extra `ignore`)."""
@@ -252,7 +256,8 @@ def load_config(path: str | Path | None = None, start: str | Path | None = None)
         found = find_config(Path(start) if start is not None else Path.cwd())
         if found is None:
             return Config()
-        return config_from_table(_tool_table(_read_toml(found)) or {}, str(found))
+        found_config = config_from_table(_tool_table(_read_toml(found)) or {}, str(found))
+        return dataclasses.replace(found_config, root=str(found.resolve().parent))
     file = Path(path)
     if not file.is_file():
         raise ConfigError(f"{file}: config file not found")
@@ -262,7 +267,7 @@ def load_config(path: str | Path | None = None, start: str | Path | None = None)
         if file.name == "pyproject.toml":
             raise ConfigError(f"{file}: has no [tool.usdlight] table")
         table = data
-    return config_from_table(table, str(file))
+    return dataclasses.replace(config_from_table(table, str(file)), root=str(file.resolve().parent))
 
 
 def _json_type(value: Any) -> dict[str, Any]:

@@ -122,10 +122,19 @@ def selected_rules(config: Config, stage_path: str | None = None) -> tuple[Rule,
 
 
 def _path_ignores(config: Config, stage_path: str) -> tuple[str, ...]:
-    posix = Path(stage_path).as_posix()
-    candidates = {posix, posix.removeprefix("./")}
-    with contextlib.suppress(ValueError):
-        candidates.add(Path(os.path.relpath(Path(stage_path).resolve(), Path.cwd())).as_posix())
+    """The per-path-ignores codes for `stage_path`. Globs are matched against the path
+    relative to `config.root` (the config file's folder) and against the absolute path;
+    without a root, against the path as given and relative to the working directory."""
+    absolute = Path(stage_path).resolve()
+    candidates = {absolute.as_posix()}
+    if config.root is not None:
+        with contextlib.suppress(ValueError):
+            candidates.add(Path(os.path.relpath(absolute, config.root)).as_posix())
+    else:
+        posix = Path(stage_path).as_posix()
+        candidates |= {posix, posix.removeprefix("./")}
+        with contextlib.suppress(ValueError):
+            candidates.add(Path(os.path.relpath(absolute, Path.cwd())).as_posix())
     out: list[str] = []
     for glob, codes in config.per_path_ignores.items():
         if any(fnmatch.fnmatchcase(c, glob) for c in candidates):
