@@ -1598,12 +1598,157 @@ DAYONE_GENERATORS: tuple[Callable[[Path], None], ...] = ()
 
 # --------------------------------------------------------------------------- OpenUSD's own validators: wrong attribute types, prim encapsulation (usd/)
 
-USDVAL_GENERATORS: tuple[Callable[[Path], None], ...] = ()
+
+def _usd_world(
+    out: Path, name: str, build: Callable[[Usd.Stage], object], folder: str = "usd"
+) -> None:
+    """`<folder>/<name>`: a lit cube with a Clay material, plus what `build` adds."""
+    stage = _new_stage(out / folder / name)
+    _set_metadata(stage)
+    _world(stage)
+    cube = _cube_mesh(stage, "/World/Cube")
+    UsdGeom.Scope.Define(stage, "/World/Looks")
+    _bind(cube.GetPrim(), _preview_material(stage, "/World/Looks/Clay", (0.8, 0.35, 0.2)))
+    key = UsdLux.DistantLight.Define(stage, "/World/Sun")
+    key.CreateIntensityAttr(3.0)
+    UsdGeom.Xformable(key).AddRotateXOp().Set(-45.0)
+    build(stage)
+    _save(stage)
+
+
+def usd_bad_light_under_mesh(out: Path) -> None:
+    """USD401: a sphere light parented under the cube Mesh (a gprim inside a gprim)."""
+
+    def build(stage: Usd.Stage) -> None:
+        bulb = UsdLux.SphereLight.Define(stage, "/World/Cube/Bulb")
+        bulb.CreateIntensityAttr(5.0)
+        UsdGeom.Xformable(bulb).AddTranslateOp().Set(Gf.Vec3d(0.0, 2.0, 0.0))
+
+    _usd_world(out, "bad_light_under_mesh.usda", build)
+
+
+def usd_bad_light_in_material(out: Path) -> None:
+    """USD404 (and USD411): a rect light defined inside the Clay Material."""
+
+    def build(stage: Usd.Stage) -> None:
+        panel = UsdLux.RectLight.Define(stage, "/World/Looks/Clay/Panel")
+        panel.CreateIntensityAttr(5.0)
+        UsdGeom.Xformable(panel).AddTranslateOp().Set(Gf.Vec3d(0.0, 0.0, 3.0))
+
+    _usd_world(out, "bad_light_in_material.usda", build)
+
+
+def usd_bad_exposure_double(out: Path) -> None:
+    """USD423: the sun's `inputs:exposure` authored as double (the schema says float)."""
+
+    def build(stage: Usd.Stage) -> None:
+        # Usd's CreateAttribute would take the schema's float: author the spec with Sdf
+        spec = stage.GetRootLayer().GetPrimAtPath("/World/Sun")
+        Sdf.AttributeSpec(spec, "inputs:exposure", Sdf.ValueTypeNames.Double).default = 1.0
+
+    _usd_world(out, "bad_exposure_double.usda", build)
+
+
+def usd_bad_roughness_color(out: Path) -> None:
+    """USD415: a UsdPreviewSurface whose `inputs:roughness` is a color3f (Sdr says float)."""
+
+    def build(stage: Usd.Stage) -> None:
+        shader = stage.GetPrimAtPath("/World/Looks/Clay/PreviewSurface")
+        shader.RemoveProperty("inputs:roughness")
+        shader.CreateAttribute("inputs:roughness", Sdf.ValueTypeNames.Color3f).Set(
+            Gf.Vec3f(0.4, 0.4, 0.4)
+        )
+
+    _usd_world(out, "bad_roughness_color.usda", build)
+
+
+def usd_bad_shaping_light_off(out: Path) -> None:
+    """LUX106 (with LUX102): a DistantLight at intensity 0 with ShapingAPI, still ignored."""
+
+    def build(stage: Usd.Stage) -> None:
+        lamp = UsdLux.DistantLight.Define(stage, "/World/Lamp")
+        lamp.CreateIntensityAttr(0.0)
+        UsdLux.ShapingAPI.Apply(lamp.GetPrim()).CreateShapingConeAngleAttr(20.0)
+
+    stage = _new_stage(out / "lux" / "bad_shaping_light_off.usda")
+    _set_metadata(stage)
+    _simple_world(stage)
+    build(stage)
+    _save(stage)
+
+
+def usd_clean_world(out: Path) -> None:
+    """The stage the USD4xx samples start from, clean: OpenUSD's validators find nothing."""
+    _usd_world(out, "usd_validators_clean.usda", lambda stage: None, folder="clean")
+
+
+USDVAL_GENERATORS: tuple[Callable[[Path], None], ...] = (
+    usd_bad_light_under_mesh,
+    usd_bad_light_in_material,
+    usd_bad_exposure_double,
+    usd_bad_roughness_color,
+    usd_bad_shaping_light_off,
+    usd_clean_world,
+)
 
 
 # --------------------------------------------------------------------------- every time sample: deforming caches whose defects appear at later frames
 
-TIMES_GENERATORS: tuple[Callable[[Path], None], ...] = ()
+_FRAMES = range(1, 13)
+"""The frames (1 to 12) the deforming samples author."""
+
+
+def times_flip_at_frame_10(out: Path) -> None:
+    """A breathing UV sphere cache: points and faceVarying normals sampled at frames 1-12,
+    the normals outward at every frame but frame 10, where they all point inward (GEO304
+    with `--time all` only: the default lint reads frame 1)."""
+    stage = _new_stage(out / "prod" / "flip_at_frame_10.usda")
+    _set_metadata(stage)
+    _world(stage)
+    stage.SetStartTimeCode(_FRAMES[0])
+    stage.SetEndTimeCode(_FRAMES[-1])
+    points, counts, indices = _uv_sphere(12, 24)
+    up: list[Vec3] = [(0.0, 0.0, 1.0)] * len(indices)
+    mesh = _geo_mesh(stage, "/World/Ball", points, counts, indices, up)
+    normals_pv = UsdGeom.PrimvarsAPI(mesh).GetPrimvar("normals")
+    normals_pv.GetAttr().Clear()  # time samples only, no default
+    normals_pv.SetInterpolation(UsdGeom.Tokens.faceVarying)
+    points_attr = mesh.GetPointsAttr()
+    points_attr.Clear()
+    for frame in _FRAMES:
+        radius = 1.0 + 0.05 * frame
+        points_attr.Set(
+            Vt.Vec3fArray([Gf.Vec3f(radius * x, radius * y, radius * z) for x, y, z in points]),
+            frame,
+        )
+        sign = -1.0 if frame == 10 else 1.0
+        normals_pv.Set(
+            Vt.Vec3fArray([Gf.Vec3f(*(sign * c for c in points[i])) for i in indices]), frame
+        )
+    _save(stage)
+
+
+def times_light_nan_at_frame_5(out: Path) -> None:
+    """A sphere light over a cube whose `inputs:intensity` is sampled at frames 1-12 and is
+    NaN at frame 5 only (LUX104 with `--time all` only)."""
+    stage = _new_stage(out / "prod" / "light_nan_at_frame_5.usda")
+    _set_metadata(stage)
+    _simple_world(stage)
+    stage.SetStartTimeCode(_FRAMES[0])
+    stage.SetEndTimeCode(_FRAMES[-1])
+    light = UsdLux.SphereLight.Define(stage, "/World/Key")
+    light.CreateRadiusAttr(0.5)
+    UsdGeom.Xformable(light).AddTranslateOp().Set(Gf.Vec3d(0.0, 3.0, 3.0))
+    intensity = light.CreateIntensityAttr()
+    for frame in _FRAMES:
+        intensity.Set(float("nan") if frame == 5 else 10.0 + frame, frame)
+    _save(stage)
+
+
+TIMES_GENERATORS: tuple[Callable[[Path], None], ...] = (
+    times_flip_at_frame_10,
+    times_light_nan_at_frame_5,
+)
 
 
 def generate(out: Path = HERE) -> None:

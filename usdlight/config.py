@@ -7,6 +7,7 @@ keys and unknown rule options are errors that name the exact key.
 from __future__ import annotations
 
 import dataclasses
+import math
 import tomllib
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -45,6 +46,9 @@ class Config:
     """Glob on the stage path -> codes or prefixes ignored for matching stages."""
     rules: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     """Rule name -> option overrides."""
+    time: float | str | None = None
+    """`time`: a time code, "all" (every authored time sample) or None (USD's EarliestTime);
+    `--time` wins over it."""
     source: str | None = None
     """The file the configuration came from (None: defaults only)."""
     root: str | None = None
@@ -89,7 +93,7 @@ class Config:
             "severity": {k: str(v) for k, v in self.severity.items()},
             "per-path-ignores": {k: list(v) for k, v in self.per_path_ignores.items()},
             "rules": {k: dict(v) for k, v in self.rules.items()},
-        }
+        } | ({"time": self.time} if self.time is not None else {})
 
 
 def _matches(code: str, pattern: str) -> bool:
@@ -152,8 +156,18 @@ def _same_type(value: Any, default: Any) -> bool:
     return isinstance(value, type(default))
 
 
-_KEYS = ("select", "ignore", "fail-on", "max-findings", "severity", "per-path-ignores", "rules")
+_KEYS = ("select", "ignore", "fail-on", "max-findings", "severity", "per-path-ignores", "rules",
+         "time")  # fmt: skip
 """Keys accepted in `[tool.usdlight]`; `render` is reserved for the preview settings."""
+
+
+def _time_key(value: Any, key: str) -> float | str:
+    """`time = "all"` or a finite number."""
+    if value == "all":
+        return "all"
+    if isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value):
+        return float(value)
+    raise ConfigError(f'{key}: expected a time code (a number) or "all", got {value!r}')
 
 
 def config_from_table(table: Mapping[str, Any], source: str = "[tool.usdlight]") -> Config:
@@ -181,6 +195,8 @@ def config_from_table(table: Mapping[str, Any], source: str = "[tool.usdlight]")
         if not isinstance(value, int) or isinstance(value, bool) or value < 0:
             raise ConfigError(f"{prefix}.max-findings: expected a whole number >= 0")
         kwargs["max_findings"] = value
+    if "time" in table:
+        kwargs["time"] = _time_key(table["time"], f"{prefix}.time")
     if "severity" in table:
         sev = table["severity"]
         if not isinstance(sev, dict):
@@ -325,6 +341,11 @@ def config_schema() -> dict[str, Any]:
                 "type": "object",
                 "properties": rules,
                 "additionalProperties": False,
+            },
+            "time": {
+                "description": 'the time code to lint at, or "all" for every authored time '
+                "sample (default: USD's EarliestTime)",
+                "anyOf": [{"type": "number"}, {"const": "all"}],
             },
             "render": {"type": "object", "description": "reserved for `usdlight render`"},
         },

@@ -33,6 +33,7 @@ from usdlight.scene.model import (
     StageFailure,
     StageRecord,
 )
+from usdlight.timesamples import ALL_TIMES, TimeSpec, merge_over_times, under_any
 
 RecordSource = Callable[[Scene], Iterable[Any]]
 
@@ -200,19 +201,74 @@ def lint_failure(failure: StageFailure, config: Config | None = None) -> StageRe
     )
 
 
-def lint_file(path: str, config: Config | None = None, time: float | None = None) -> StageResult:
+_TIME_DEPENDENT: tuple[type, ...] = (
+    MeshRecord, MeshChecks, RawLight, LightNormalization, RawMaterial, MaterialNormalization,
+    MeshShading,
+)  # fmt: skip
+"""Record types whose rules `--time all` runs again at every later time sample (on the
+records that vary); stage-wide rules run once, at the first sample."""
+
+
+def _lint_all_times(opened: Any, path: str, config: Config) -> StageResult:
+    """Lint `opened` at every authored time sample (`usdlight.timesamples` says how the
+    findings merge). The whole stage is read once, at its first sample; at each later
+    sample only the varying records are re-read and only their time-dependent rules run."""
+    from usdlight.scene.extract import TimeSampler, scene_from_stage
+
+    sampler = TimeSampler(opened)
+    if not sampler.times:
+        return lint_scene(scene_from_stage(opened, None), config)
+    base = scene_from_stage(opened, sampler.times[0])
+    rules = selected_rules(config, base.stage.path)
+    timed = tuple(r for r in rules if r.target in _TIME_DEPENDENT)
+    timed_codes = frozenset(r.code for r in timed)
+    # a mesh bound to a varying material is re-checked with it
+    roots = sampler.paths | {m.path for m in base.meshes if m.material in sampler.materials}
+    per_time = [(sampler.times[0], run_rules(base, rules, config))]
+    for t in sampler.times[1:]:
+        scene = sampler.at(base, t)
+        part = dataclasses.replace(
+            scene,
+            meshes=tuple(m for m in scene.meshes if m.path in roots),
+            lights=tuple(light for light in scene.lights if light.path in roots),
+            cameras=(),
+            undrawn=(),
+        )
+        found = run_rules(part, timed, config)
+        per_time.append((t, [f for f in found if under_any(f.location.prim, roots)]))
+        del scene, part
+
+    def varies(f: Finding) -> bool:
+        return f.code in timed_codes and under_any(f.location.prim, roots)
+
+    merged = merge_over_times(per_time, varies)
+    del base
+    return finalize_result(path, merged, config)
+
+
+def lint_file(path: str, config: Config | None = None, time: TimeSpec = None) -> StageResult:
     """Open, extract and lint one stage file. Never raises for a bad stage.
 
+    `time` is a time code, `"all"` (every authored sample) or None: the config's `time`
+    (whose default is USD's EarliestTime).
     A path that does not exist raises FileNotFoundError (a usage error, not a finding).
     """
     from usdlight.scene.extract import scene_from_stage
     from usdlight.stage import StageOpenError, open_stage
 
     config = config or Config()
+    if time is None:
+        time = config.time
     try:
         opened = open_stage(path)
     except StageOpenError as exc:
         return lint_failure(StageFailure(path=path, reason=exc.reason), config)
+    if time == ALL_TIMES:
+        try:
+            return _lint_all_times(opened, path, config)
+        except Exception as exc:
+            return finalize_result(path, [_crash("extract", exc, Location(layer=path))], config)
+    assert not isinstance(time, str)
     try:
         scene = scene_from_stage(opened, time)
     except Exception as exc:
@@ -243,9 +299,7 @@ def discover(paths: Iterable[str]) -> list[str]:
     return list(dict.fromkeys(out))
 
 
-def lint_paths(
-    paths: Iterable[str], config: Config | None = None, time: float | None = None
-) -> Report:
+def lint_paths(paths: Iterable[str], config: Config | None = None, time: TimeSpec = None) -> Report:
     """Lint every stage under `paths`, in a stable order."""
     config = config or Config()
     results = [lint_file(p, config, time) for p in discover(paths)]

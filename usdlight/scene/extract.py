@@ -46,6 +46,7 @@ from usdlight.stage import (
     time_code,
     trapped_diagnostics,
 )
+from usdlight.usd_checks import validation_records
 
 _GF_VECTORS = (
     Gf.Vec2f, Gf.Vec2d, Gf.Vec2h, Gf.Vec2i,
@@ -254,25 +255,34 @@ def _primvar_means(
     return dict(sorted(out.items()))
 
 
-def mesh_from_prim(prim: Usd.Prim, ctx: _Context) -> MeshRecord:
-    """Read a UsdGeomMesh (points, topology, normals, binding, subsets) at `ctx.time`."""
-    mesh = UsdGeom.Mesh(prim)
-    t = ctx.time
-    points_attr = mesh.GetPointsAttr()
-    points = _vectors(points_attr.Get(t), 3)
+def _mesh_points(mesh: UsdGeom.Mesh, t: Usd.TimeCode) -> np.ndarray[Any, Any]:
+    """The mesh's points at `t` as (n, 3) floats (empty when unreadable)."""
+    points = _vectors(mesh.GetPointsAttr().Get(t), 3)
     if points is None:
-        points = np.zeros((0, 3), dtype=np.float32)
-    elif points.dtype.kind != "f":
-        points = points.astype(np.float64)
-    counts = _ints(mesh.GetFaceVertexCountsAttr().Get(t))
-    indices = _ints(mesh.GetFaceVertexIndicesAttr().Get(t))
+        return np.zeros((0, 3), dtype=np.float32)
+    return points if points.dtype.kind == "f" else points.astype(np.float64)
 
-    normals = _primvar(UsdGeom.PrimvarsAPI(prim).GetPrimvar("normals"), t, 3)
+
+def _mesh_normals(mesh: UsdGeom.Mesh, t: Usd.TimeCode) -> PrimvarData | None:
+    """`primvars:normals` (which wins) else the `normals` attribute, at `t`."""
+    normals = _primvar(UsdGeom.PrimvarsAPI(mesh.GetPrim()).GetPrimvar("normals"), t, 3)
     if normals is None:
         attr = mesh.GetNormalsAttr()
         if attr.HasAuthoredValue():
             interp = str(mesh.GetNormalsInterpolation())
             normals = _array_data(attr, t, 3, interp, "attribute")
+    return normals
+
+
+def mesh_from_prim(prim: Usd.Prim, ctx: _Context) -> MeshRecord:
+    """Read a UsdGeomMesh (points, topology, normals, binding, subsets) at `ctx.time`."""
+    mesh = UsdGeom.Mesh(prim)
+    t = ctx.time
+    points_attr = mesh.GetPointsAttr()
+    points = _mesh_points(mesh, t)
+    counts = _ints(mesh.GetFaceVertexCountsAttr().Get(t))
+    indices = _ints(mesh.GetFaceVertexIndicesAttr().Get(t))
+    normals = _mesh_normals(mesh, t)
 
     binding = _binding(prim)
     subsets = []
@@ -1070,6 +1080,121 @@ def mesh_at(prim: Usd.Prim, time: float | None = None) -> MeshRecord:
     return mesh_from_prim(prim, _Context(stage, time, stage_folder(stage)))
 
 
+# --- every time sample (`lint --time all`) -------------------------------------------------
+
+_MESH_READS = frozenset({
+    "points", "faceVertexCounts", "faceVertexIndices", "normals", "orientation",
+    "subdivisionScheme", "visibility", "purpose", "extent",
+})  # fmt: skip
+"""Mesh attributes a MeshRecord reads (besides `primvars:*`): their samples are the mesh's."""
+
+_MESH_ARRAYS = frozenset({"points", "normals", "primvars:normals", "primvars:normals:indices"})
+"""Varying attributes re-read on their own: anything else re-reads the whole mesh record."""
+
+
+def _mesh_reads(name: str) -> bool:
+    return name in _MESH_READS or name.startswith("primvars:")
+
+
+def _sample_times(attrs: Iterable[Usd.Attribute]) -> tuple[set[str], set[float]]:
+    """The names of the attributes with time samples, and the union of their sample times
+    (times only: no value is read here)."""
+    names: set[str] = set()
+    times: set[float] = set()
+    for attr in attrs:
+        samples = attr.GetTimeSamples()
+        if samples:
+            names.add(str(attr.GetName()))
+            times.update(float(t) for t in samples)
+    return names, times
+
+
+class TimeSampler:
+    """Which records of an opened stage vary over time, at which authored samples, and the
+    scene at one of those samples with only the varying records re-read.
+
+    Covered: Mesh prims (not skinned, not instance proxies), lights (their attributes and
+    their own transform ops) and materials (the inputs of the shaders under them). A mesh
+    whose only varying attributes are `points` and its normals has just those arrays re-read.
+    """
+
+    def __init__(self, opened: OpenedStage) -> None:
+        stage = opened.stage
+        self._stage = stage
+        self._dir = stage_folder(stage)
+        meshes: dict[str, frozenset[str]] = {}
+        lights: set[str] = set()
+        materials: set[str] = set()
+        times: set[float] = set()
+        with trapped_diagnostics():
+            for prim in _prims(stage):
+                if prim.IsInstanceProxy():
+                    continue
+                path = str(prim.GetPath())
+                if prim.IsA(UsdGeom.Mesh) and not prim.HasAPI(UsdSkel.BindingAPI):
+                    attrs = [a for a in prim.GetAttributes() if _mesh_reads(a.GetName())]
+                    names, found = _sample_times(attrs)
+                    if names:
+                        meshes[path] = frozenset(names)
+                        times |= found
+                elif prim.IsA(UsdShade.Material):
+                    attrs = [a for p in Usd.PrimRange(prim) for a in p.GetAttributes()
+                             if a.GetName().startswith("inputs:")]  # fmt: skip
+                    names, found = _sample_times(attrs)
+                    if names:
+                        materials.add(path)
+                        times |= found
+                if _is_light_prim(prim):
+                    names, found = _sample_times(prim.GetAttributes())
+                    if names:
+                        lights.add(path)
+                        times |= found
+        self.meshes = meshes
+        """Mesh path -> its time-sampled attributes."""
+        self.lights = frozenset(lights)
+        self.materials = frozenset(materials)
+        self.paths = frozenset(meshes) | self.lights | self.materials
+        """Every prim whose record varies."""
+        self.times = tuple(sorted(times))
+        """The union of the authored sample times of every covered attribute, ascending."""
+
+    def at(self, base: Scene, time: float) -> Scene:
+        """`base` with each varying record re-read at `time` (the others are `base`'s)."""
+        stage = self._stage
+        ctx = _Context(stage, time, self._dir)
+        with trapped_diagnostics():  # the base read reported the stage's diagnostics
+            meshes = tuple(
+                self._mesh(stage.GetPrimAtPath(m.path), m, ctx) if m.path in self.meshes else m
+                for m in base.meshes
+            )
+            lights = tuple(
+                light_from_prim(stage.GetPrimAtPath(light.path), ctx)
+                if light.path in self.lights else light
+                for light in base.lights
+            )  # fmt: skip
+            materials = tuple(
+                material_from_prim(stage.GetPrimAtPath(m.path), ctx)
+                if m.path in self.materials else m
+                for m in base.materials
+            )  # fmt: skip
+        return dataclasses.replace(
+            base, time=time, meshes=meshes, lights=lights, materials=materials
+        )
+
+    def _mesh(self, prim: Usd.Prim, base: MeshRecord, ctx: _Context) -> MeshRecord:
+        names = self.meshes[base.path]
+        mesh = UsdGeom.Mesh(prim)
+        if names == {"points"}:
+            return dataclasses.replace(base, points=_mesh_points(mesh, ctx.time))
+        if names <= _MESH_ARRAYS:
+            return dataclasses.replace(
+                base, points=_mesh_points(mesh, ctx.time), normals=_mesh_normals(mesh, ctx.time)
+            )
+        record = mesh_from_prim(prim, ctx)
+        return dataclasses.replace(record, material=base.material, binding=base.binding,
+                                   subsets=base.subsets)  # fmt: skip
+
+
 _MTLX_SUFFIX = ".mtlx"
 
 
@@ -1233,4 +1358,5 @@ def scene_from_stage(opened: OpenedStage, time: float | None = None) -> Scene:
         materials=tuple(materials),
         cameras=tuple(cameras),
         undrawn=tuple(sorted(undrawn, key=lambda u: (u.path, u.reason))),
+        usd_validation=validation_records(stage, ctx.stage_dir),
     )
