@@ -335,3 +335,39 @@ def test_rule_accepts_its_name(capsys) -> None:
     code, _, err = run(capsys, "rule", "no-such-rule")
     assert code == 2
     assert "unknown rule code or name 'no-such-rule'" in _one_error_line(err)
+
+
+GRID_ONE_BAD_POINT = """#usda 1.0
+(
+    upAxis = "Z"
+    metersPerUnit = 1
+)
+def Mesh "Grid"
+{
+    int[] faceVertexCounts = [4, 4, 4, 4]
+    int[] faceVertexIndices = [0, 1, 4, 3, 1, 2, 5, 4, 3, 4, 7, 6, 4, 5, 8, 7]
+    point3f[] points = [(0,0,0), (1,0,0), (2,0,0), (0,1,0), (1,1,0), (2,1,0), (0,2,0), (1,2,0),
+        (2,2,0)]
+    normal3f[] normals = [(0,0,1), (0,0,1), (0,0,1), (0,0,1), (1,0,0), (0,0,1), (0,0,1),
+        (0,0,1), (0,0,1)] (
+        interpolation = "vertex"
+    )
+    float3[] extent = [(0, 0, 0), (2, 2, 0)]
+    uniform token subdivisionScheme = "none"
+}
+"""
+"""A flat 2x2-quad grid facing +Z whose centre point (index 4, a corner of all four quads)
+has a normal along +X: one bad point of 9, i.e. 4 bad face-vertices of 16."""
+
+
+def test_geo307_counts_the_points_of_vertex_normals(capsys, tmp_path: Path) -> None:
+    stage = tmp_path / "grid.usda"
+    stage.write_text(GRID_ONE_BAD_POINT)
+    code, out, _ = run(capsys, "lint", str(stage), "--format", "json", "--select", "GEO307")
+    assert code == 0
+    (finding,) = json.loads(out)["stages"][0]["findings"]
+    assert finding["code"] == "GEO307"
+    data = finding["data"]
+    assert (data["count"], data["total"], data["element"]) == (1, 9, "point")
+    assert data["first_indices"] == [4]
+    assert finding["message"].startswith("1 of 9 points has a normal more than 45°")

@@ -338,9 +338,11 @@ def mesh_normals_inconsistent_smoothing(m: MeshChecks, ctx: RuleContext) -> Iter
     """Normals neither flat nor averaged where the topology says they should be.
 
     ## What it does
-    Counts the face-vertices whose normal is more than 45° from its face's normal and from
+    Finds the face-vertices whose normal is more than 45° from its face's normal and from
     every standard average (unweighted, area- and angle-weighted) of the normals of the
-    faces around its point: no smoothing, hard-edged or not, produces them.
+    faces around its point: no smoothing, hard-edged or not, produces them. `data.count`
+    counts the elements the normals' interpolation names: points for vertex normals, faces
+    for uniform ones, face-vertices for faceVarying ones.
 
     ## Why it matters
     These corners shade as if the surface were turned: dark or bright streaks that follow
@@ -356,12 +358,14 @@ def mesh_normals_inconsistent_smoothing(m: MeshChecks, ctx: RuleContext) -> Iter
     e = m.smoothing_outliers
     if not e or not _shaded_normals(m):
         return
+    what = m.smoothing_element if e.total == 1 else _plural(m.smoothing_element)
+    has = "has a normal" if e.count == 1 else "have normals"
     yield ctx.finding(
         m.location(_normals_prop(m)),
-        f"{_of(e, 'face-vertices')} have normals more than {SMOOTHING_MAX_ANGLE_DEG:g}° "
-        f"from their face and from every average around their point (up to "
+        f"{e.count} of {e.total} {what} {has} more than {SMOOTHING_MAX_ANGLE_DEG:g}° from "
+        f"the faces and from every average around the point (up to "
         f"{m.max_smoothing_deg:.0f}°)",
-        data={**e.to_data("face-vertex"), "max_angle_deg": m.max_smoothing_deg},
+        data={**e.to_data(m.smoothing_element), "max_angle_deg": m.max_smoothing_deg},
         fix="Recompute the normals from the faces.",
     )
 

@@ -168,8 +168,11 @@ class MeshChecks:
     folded_slivers: Elements = field(default_factory=Elements)
     """Slivers folded back over the judged faces around them (GEO315)."""
     smoothing_outliers: Elements = field(default_factory=Elements)
-    """Face-vertices whose normal is far from its face's normal and from every standard
-    average of the normals of the faces around its point."""
+    """The normals' elements (`smoothing_element`: points, faces or face-vertices, as the
+    interpolation names them) with a face-vertex whose normal is far from its face's normal
+    and from every standard average of the normals of the faces around its point."""
+    smoothing_element: str = "face-vertex"
+    """What `smoothing_outliers` counts (ELEMENT_OF the normals' interpolation)."""
     max_smoothing_deg: float = 0.0
 
     @property
@@ -1255,7 +1258,33 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
     outliers, worst = _smoothing_outliers(
         mesh, counts, safe_fvi, pts, face_normal, sound, candidate, n.values.reshape(-1, 3)
     )
-    return replace(checks, smoothing_outliers=Elements.of(outliers), max_smoothing_deg=worst)
+    by_element = _corners_to_elements(n.interpolation, outliers, counts, safe_fvi, n_points)
+    return replace(
+        checks,
+        smoothing_outliers=Elements.of(by_element),
+        smoothing_element=ELEMENT_OF.get(n.interpolation, "face-vertex"),
+        max_smoothing_deg=worst,
+    )
+
+
+def _corners_to_elements(
+    interpolation: str, corners: BoolArray, counts: IntArray, fvi: IntArray, n_points: int
+) -> BoolArray:
+    """A mask over the elements the interpolation names (points for vertex and varying,
+    faces for uniform, the one value for constant) true where any of `corners` is."""
+    if interpolation == "faceVarying":
+        return corners
+    picked = np.flatnonzero(corners)  # the outliers only: a handful on a real mesh
+    if interpolation in ("vertex", "varying"):
+        mask = np.zeros(n_points, dtype=np.bool_)
+        mask[fvi[picked]] = True
+        return mask
+    if interpolation == "uniform":
+        ends = np.cumsum(np.maximum(counts, 0))
+        mask = np.zeros(counts.shape[0], dtype=np.bool_)
+        mask[np.searchsorted(ends, picked, side="right")] = True
+        return mask
+    return np.array([picked.size > 0], dtype=np.bool_)  # constant: one value
 
 
 def flipped_faces(mesh: MeshRecord) -> BoolArray:
