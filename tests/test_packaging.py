@@ -191,20 +191,35 @@ for name in list(sys.modules):
 """
 
 SLIM_SCRIPT = """
-import contextlib, io, json
+import contextlib, io, json, sys
+from sitecustomize import BLOCKED
+try:
+    import vtkmodules  # installed here: the blocker must refuse it
+    blocking = False
+except ModuleNotFoundError:
+    blocking = True
 from usdlight.cli import main
-codes = {{}}
+codes = {}
 for name, argv in {runs!r}:
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         codes[name] = (main(argv), err.getvalue())
 loaded = sorted(n for n in sys.modules if n.split(".")[0] in BLOCKED)
-print(json.dumps({{"codes": codes, "loaded": loaded}}))
+print(json.dumps({"codes": codes, "loaded": loaded, "blocking": blocking}))
 """
 
 
 def _run_blocked(runs: list[tuple[str, list[str]]], cwd: Path) -> dict[str, Any]:
-    script = BLOCKER.format(blocked=RENDERERS) + SLIM_SCRIPT.format(runs=runs)
+    """Run usdlight's CLI on `runs` in a process where the renderers cannot be imported.
+
+    The blocker is a `sitecustomize` on PYTHONPATH, so worker processes a batch starts
+    are blocked too."""
+    blocker = cwd / "blocker"
+    blocker.mkdir()
+    (blocker / "sitecustomize.py").write_text(BLOCKER.format(blocked=RENDERERS))
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(blocker), env.get("PYTHONPATH", "")])
+    script = SLIM_SCRIPT.replace("{runs!r}", repr(runs))
     proc = subprocess.run(
         [sys.executable, "-c", script],
         capture_output=True,
@@ -212,9 +227,11 @@ def _run_blocked(runs: list[tuple[str, list[str]]], cwd: Path) -> dict[str, Any]
         check=False,
         timeout=300,
         cwd=cwd,
+        env=env,
     )
     assert proc.returncode == 0, proc.stderr
     result: dict[str, Any] = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert result["blocking"] is True
     return result
 
 
@@ -223,7 +240,7 @@ def test_lint_normalize_fix_and_the_plugin_import_no_renderer(tmp_path: Path) ->
     stage = str(BAD_STAGE)
     runs = [
         ("lint", ["lint", stage, "--format", "json", "--jobs", "1"]),
-        ("lint-folder", ["lint", str(SAMPLES / "clean"), "--jobs", "1"]),
+        ("lint-folder", ["lint", str(SAMPLES / "clean"), "--jobs", "2"]),  # workers too
         ("normalize", ["normalize", stage, "--format", "json"]),
         ("fix", ["fix", stage, "--output", str(tmp_path / "fixed.usda")]),
         ("rules", ["rules"]),
