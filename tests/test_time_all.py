@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from conftest import SAMPLES
+from conftest import SAMPLES, validate
 from pxr import Gf, Sdf, Usd, UsdGeom, Vt
 
 from usdlight.cli import main
@@ -82,6 +82,7 @@ def test_cli_time_all(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.Mo
     monkeypatch.chdir(SAMPLES)
     code = main(["lint", "prod/flip_at_frame_10.usda", "--time", "all", "--format", "json"])
     document = json.loads(capsys.readouterr().out)
+    validate(document, "report")
     assert code == 1
     (finding,) = document["stages"][0]["findings"]
     assert (finding["code"], finding["data"]["times"]) == ("GEO304", [10.0])
@@ -131,7 +132,8 @@ def test_sampler_names_the_varying_attributes() -> None:
     sampler = extract.TimeSampler(opened)
     assert list(sampler.times) == FRAMES
     assert sampler.meshes == {"/World/Ball": frozenset({"points", "primvars:normals"})}
-    assert sampler.lights == frozenset() and sampler.materials == frozenset()
+    assert sampler.lights == frozenset()
+    assert sampler.materials == frozenset()
     light = extract.TimeSampler(open_stage(str(LIGHT_NAN)))
     assert (light.lights, dict(light.meshes)) == (frozenset({"/World/Key"}), {})
 
@@ -205,7 +207,8 @@ def test_a_points_only_mesh_rereads_its_points_only(
     result = lint_file(str(path), time="all")
     assert _codes(result) == [("GEO304", "/World/Grid")]
     # Wave's normals: read once (the base read); Grid's: once per sample (1-6)
-    assert read.count("/World/Wave") == 1 and read.count("/World/Grid") == 6
+    assert read.count("/World/Wave") == 1
+    assert read.count("/World/Grid") == 6
 
 
 # --------------------------------------------------------------------------- the merge rule
