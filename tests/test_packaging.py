@@ -295,6 +295,30 @@ print(json.dumps({"file": usdlight.__file__, "keywords": keywords, "errors": err
 """
 
 
+def test_the_plugin_needs_only_pxr_pluginpath_name(tmp_path: Path) -> None:
+    """From this (editable) install, as the README says: no PYTHONPATH."""
+    report = tmp_path / "report.json"
+    report.write_text(json.dumps(_report_with_a_finding()), encoding="utf-8")
+    script = tmp_path / "installed.py"
+    script.write_text(INSTALLED_SCRIPT, encoding="utf-8")
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "PXR_"))}
+    env["PXR_PLUGINPATH_NAME"] = str(_resources.plugin_dir())
+    proc = subprocess.run(
+        [sys.executable, str(script), str(BAD_STAGE), str(report)],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=120,
+        cwd=tmp_path,
+        env=env,
+    )
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert out["keywords"] == ["usdlight", "usdlight:GEO"]
+    assert out["errors"] == ["GEO301"]
+    assert Path(out["plugin"]).parent == _resources.plugin_dir()
+
+
 def _copy_sources(dest: Path) -> None:
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info", "build")
     for name in SOURCES:
