@@ -395,3 +395,25 @@ def test_wheel_in_a_fresh_venv_lints_finds_its_plugin_and_validates_offline(
     assert Path(out["plugin"]).is_relative_to(site)
     assert out["keywords"] == ["usdlight", "usdlight:GEO"]  # from the installed plugInfo.json
     assert out["errors"] == ["GEO301"]
+
+
+def test_plugin_path_of_a_broken_install_is_one_line(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import importlib.util
+
+    from usdlight.cli import main
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util,
+        "find_spec",
+        lambda name, *a: None if name == "usdlightValidators" else real(name, *a),
+    )
+    assert main(["plugin-path"]) == 2
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert err == (
+        "usdlight: error: the usdlightValidators plugin is not installed with usdlight "
+        "(reinstall usdlight)\n"
+    )
