@@ -100,6 +100,11 @@ EXPECTED: dict[str, tuple[str, str, str | None]] = {
     # previews (exposure, framing, up axis)
     # issue 13: day-one defects
     # issue 13: OpenUSD's own validators (usd/ folder, USD4xx)
+    "usd/bad_light_under_mesh.usda": ("USD401", "error", "/World/Cube/Bulb"),
+    "usd/bad_light_in_material.usda": ("USD404", "error", "/World/Looks/Clay/Panel"),
+    "usd/bad_exposure_double.usda": ("USD423", "error", "/World/Sun"),
+    "usd/bad_roughness_color.usda": ("USD415", "error", "/World/Looks/Clay/PreviewSurface"),
+    "lux/bad_shaping_light_off.usda": ("LUX106", "info", "/World/Lamp"),
     # issue 13: every time sample
     "stg/bad_up_axis.usda": ("STG006", "warning", None),
 }

@@ -112,9 +112,16 @@ _ERROR_TYPES = {
 # names and metadata
 
 
+_NOT_REEXPORTED = "USD"
+"""The USD4xx family reports OpenUSD's own validators: re-exported, they would run twice."""
+
+
 def validated_rules() -> tuple[Rule, ...]:
-    """The rules that get a validator (every rule but STG001 and INT000), sorted by code."""
-    return tuple(r for r in all_rules() if r.target not in _NOT_VALIDATED)
+    """The rules that get a validator (every rule but STG001, INT000 and the USD4xx family,
+    which is OpenUSD's own validators), sorted by code."""
+    return tuple(
+        r for r in all_rules() if r.target not in _NOT_VALIDATED and r.family != _NOT_REEXPORTED
+    )
 
 
 def validator_name(rule: Rule) -> str:

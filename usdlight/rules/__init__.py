@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from usdlight.rules import geometry, internal, lights, materials, stage  # noqa: F401  (registration by import)
+from usdlight.rules import geometry, internal, lights, materials, stage, usd  # noqa: F401  (registration by import)
 from usdlight.rules.base import CODE_PATTERN, Rule, registered
 
 __all__ = ["CODE_PATTERN", "Rule", "all_rules", "get"]

@@ -277,6 +277,9 @@ def light_shaping_ignored(n: LightNormalization, ctx: RuleContext) -> Iterator[F
 
     ## What it does
     Reports ShapingAPI (cone, focus, IES) on a DistantLight, DomeLight or CylinderLight.
+    A light switched off by its intensity or colour (intensity <= 0, reported by LUX102 /
+    LUX104) is reported too, and the message says the light is off: its shaping would still
+    do nothing once it is turned on.
 
     ## Why it matters
     The author expected a shaped light; renderers ignore the shaping on these types, so the
@@ -295,13 +298,36 @@ def light_shaping_ignored(n: LightNormalization, ctx: RuleContext) -> Iterator[F
     ## Fix
     Remove ShapingAPI, or use a SphereLight, DiskLight or RectLight for a shaped light.
     """
+    fix = "Remove ShapingAPI, or use a sphere, disk or rect light for a shaped light."
     if n.shaping_ignored and n.dropped is None:
         yield ctx.finding(
             n.location(),
             f"ShapingAPI has no effect on a {n.raw.type_name}",
             data={"type": n.raw.type_name},
-            fix="Remove ShapingAPI, or use a sphere, disk or rect light for a shaped light.",
+            fix=fix,
         )
+    elif n.dropped in _OFF_BY_VALUE and n.raw.type_name in _UNSHAPED_TYPES and _shaped(n):
+        yield ctx.finding(
+            n.location(),
+            f"ShapingAPI has no effect on a {n.raw.type_name} (the light is off now, "
+            f"{n.dropped}; the shaping is still ignored once it is turned on)",
+            data={"type": n.raw.type_name, "off": n.dropped},
+            fix=fix,
+        )
+
+
+_OFF_BY_VALUE = ("zero intensity", "zero colour")
+"""Drop reasons of a light switched off by its values (intensity <= 0, black colour): the
+normalizer stops before its shaping check, so LUX106 looks at the raw light itself."""
+_UNSHAPED_TYPES = ("DistantLight", "DomeLight", "DomeLight_1", "CylinderLight")
+"""Light types on which renderers ignore ShapingAPI (as the light normalizer has them)."""
+
+
+def _shaped(n: LightNormalization) -> bool:
+    """ShapingAPI applied, or a shaping input authored (with or without `inputs:`)."""
+    return "ShapingAPI" in n.raw.applied_schemas or any(
+        k.startswith(("inputs:shaping:", "shaping:")) for k in n.raw.authored
+    )
 
 
 @rule(code="LUX107", name="light-transform-singular", target=LightNormalization, severity="error")

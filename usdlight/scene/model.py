@@ -390,6 +390,30 @@ class UndrawnGeometry:
         return Location(prim=self.path, property=prop, layer=self.layer)
 
 
+@dataclass(frozen=True, slots=True)
+class UsdValidationRecord:
+    """One error of one of OpenUSD's own validators (`UsdValidation`), pxr-free (USD4xx)."""
+
+    validator: str
+    """The validator's registered name, e.g. `usdGeomValidators:EncapsulationChecker`."""
+    error_name: str
+    """The error's name within the validator, e.g. `InvalidNestedGprims` (may be empty)."""
+    severity: str
+    """`error`, `warning` or `info` (UsdValidation's Error / Warn / Info)."""
+    message: str
+    prim: str | None = None
+    """The most specific prim site (the deepest path), or None for a stage or layer site."""
+    property: str | None = None
+    """The property site's name, e.g. `inputs:exposure`, or None."""
+    layer: str | None = None
+    """The site's layer (relative to the stage's folder), when the site names one."""
+    sites: tuple[str, ...] = ()
+    """Every site's path (prims, properties, or specs in layers), in the validator's order."""
+
+    def location(self, prop: str | None = None) -> Location:
+        return Location(prim=self.prim, property=prop or self.property, layer=self.layer)
+
+
 @dataclass(frozen=True, slots=True, weakref_slot=True)
 class Scene:
     """Everything extracted from one stage at one time code."""
@@ -403,3 +427,5 @@ class Scene:
     cameras: tuple[CameraRecord, ...] = ()
     undrawn: tuple[UndrawnGeometry, ...] = ()
     """Geometry prims neither linted nor drawn (curves, points, broken instancers, ...)."""
+    usd_validation: tuple[UsdValidationRecord, ...] = ()
+    """The errors OpenUSD's own validators report on the stage (`usdlight.usd_checks`)."""
