@@ -18,7 +18,7 @@ from usdlight.findings import Finding, Location, Severity
 from usdlight.fix import fix_stage
 from usdlight.scene import extract
 from usdlight.stage import open_stage
-from usdlight.timesamples import MAX_LISTED_TIMES, merge_over_times
+from usdlight.timesamples import MAX_LISTED_TIMES, merge_over_times, message_shape
 
 FLIP = SAMPLES / "prod" / "flip_at_frame_10.usda"
 LIGHT_NAN = SAMPLES / "prod" / "light_nan_at_frame_5.usda"
@@ -46,6 +46,8 @@ def test_time_all_finds_the_flip_at_frame_10_once() -> None:
     assert flip.data["times"] == [10.0]
     assert flip.data["time_count"] == 1
     assert flip.data["count"] == BALL_FACES  # every face at frame 10
+    assert flip.message.startswith(f"{BALL_FACES} of {BALL_FACES} faces")
+    assert flip.message.endswith(" (at time 10)")
 
 
 def test_time_all_finds_the_nan_intensity_at_frame_5() -> None:
@@ -187,6 +189,7 @@ def test_counts_merge_to_the_worst_time(tmp_path: Path) -> None:
     assert flips[0].data["count"] == 3
     assert (flips[0].data["times"], flips[0].data["time_count"]) == ([2.0, 4.0, 5.0], 3)
     assert "3 of 16" in flips[0].message
+    assert flips[0].message.endswith(" (at times 2, 4, 5)")
 
 
 def test_a_points_only_mesh_rereads_its_points_only(
@@ -234,9 +237,10 @@ def test_merge_rule_by_hand() -> None:
     merged = merge_over_times(per_time, lambda f: f.location.prim == "/A")
     by = {(f.code, f.location.prim, f.message): f for f in merged}
     assert len(merged) == 3
-    flip = by[("GEO304", "/A", "5 of 9 faces flipped")]  # worst count 5; tie: earliest (1.0)
+    # worst count 5; tie: earliest (1.0)
+    flip = by[("GEO304", "/A", "5 of 9 faces flipped (at times 1, 2, 3)")]
     assert dict(flip.data) == {"count": 5, "times": [1.0, 2.0, 3.0], "time_count": 3}
-    assert dict(by[("GEO304", "/A", "other")].data) == {
+    assert dict(by[("GEO304", "/A", "other (at time 2)")].data) == {
         "count": 1, "times": [2.0], "time_count": 1
     }  # fmt: skip
     assert dict(by[("GEO301", "/S", "x")].data) == {"count": 1}  # static: no times
@@ -251,4 +255,14 @@ def test_times_lists_the_first_few() -> None:
     (merged,) = merge_over_times(per_time, lambda f: True)
     assert merged.data["times"] == [float(t) for t in range(MAX_LISTED_TIMES)]
     assert merged.data["time_count"] == 20
-    assert merged.message == "value 0 bad"  # equal counts: the earliest time's message
+    # equal counts: the earliest time's message
+    assert merged.message == "value 0 bad (at 20 times: 0, 1, 2, 3, 4, 5, 6, 7, ...)"
+
+
+def test_message_shape_ignores_counts_and_grammatical_number() -> None:
+    one = "1 face has normals opposing its winding (rightHanded)"
+    many = "288 faces have normals opposing their winding (rightHanded)"
+    assert message_shape(one) == message_shape(many)
+    assert message_shape("2 vertices are unused") == message_shape("1 vertex is unused")
+    assert message_shape("1 face is degenerate") != message_shape("1 point is degenerate")
+    assert message_shape("intensity = nan") != message_shape("intensity = 3.5")

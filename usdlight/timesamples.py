@@ -6,11 +6,13 @@ time's findings here.
 
 The merge rule: two findings are the same defect when they have the same code, the same
 location (prim, property, layer) and the same message once every number in it is replaced
-by `#` (so "12 normals point inward" at frame 3 and "40 normals point inward" at frame 9
-are one defect). Each defect is reported once: the finding of the time with the largest
-`data.count` (ties: the earliest such time) is kept, and a finding on a time-varying prim
+by `#` and singular and plural forms are made one (`message_shape`: "1 face has ..." at
+frame 3 and "40 faces have ..." at frame 9 are one defect). Each defect is reported once:
+the finding of the time with the largest `data.count` (ties: the earliest such time) is
+kept, and a finding on a time-varying prim
 gains `data.times` (the first `MAX_LISTED_TIMES` times it occurs at, ascending) and
-`data.time_count` (at how many samples it occurs). Findings on prims that do not vary are
+`data.time_count` (at how many samples it occurs), and its message ends with those times
+(`times_suffix`) so that the text report shows them. Findings on prims that do not vary are
 read once and keep their data as it is. The result does not depend on the order in which
 times or findings are given.
 """
@@ -36,7 +38,29 @@ range) in a text report line; `data.time_count` says how many there are in all."
 _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 """A number in a message: counts and values differ between samples of one defect."""
 
+_WORD = re.compile(r"[A-Za-z]+")
+
+_SINGULAR = {"have": "has", "are": "is", "their": "its", "were": "was", "do": "does",
+             "they": "it", "vertices": "vertex", "indices": "index"}  # fmt: skip
+"""Plural words whose singular is not the word less a final `s` (checked before that rule)."""
+
 MergeKey = tuple[str, str, str, str, str]
+
+
+def _singular(match: re.Match[str]) -> str:
+    word = match.group(0)
+    lower = word.lower()
+    if lower in _SINGULAR:
+        return _SINGULAR[lower]
+    if lower in _SINGULAR.values():
+        return lower
+    return lower[:-1] if lower.endswith("s") and len(lower) > 3 else lower
+
+
+def message_shape(message: str) -> str:
+    """`message` with every number replaced by `#` and every word in one grammatical
+    number: "1 face has" and "3 faces have" are the same defect counted differently."""
+    return _WORD.sub(_singular, _NUMBER.sub("#", message))
 
 
 def merge_key(finding: Finding) -> MergeKey:
@@ -47,7 +71,7 @@ def merge_key(finding: Finding) -> MergeKey:
         loc.prim or "",
         loc.property or "",
         loc.layer or "",
-        _NUMBER.sub("#", finding.message),
+        message_shape(finding.message),
     )
 
 
@@ -82,9 +106,21 @@ def merge_over_times(
             data = dict(worst.data)
             data["times"] = times[:MAX_LISTED_TIMES]
             data["time_count"] = len(times)
-            worst = dataclasses.replace(worst, data=data)
+            message = worst.message + times_suffix(times)
+            worst = dataclasses.replace(worst, message=message, data=data)
         out.append(worst)
     return out
+
+
+def times_suffix(times: Sequence[float]) -> str:
+    """What a merged finding's message gains: " (at time 10)", " (at times 2, 4, 5)", or
+    " (at 40 times: 1, 2, 3, 4, 5, 6, 7, 8, ...)" (the first `MAX_LISTED_TIMES`)."""
+    listed = ", ".join(f"{t:g}" for t in times[:MAX_LISTED_TIMES])
+    if len(times) == 1:
+        return f" (at time {listed})"
+    if len(times) <= MAX_LISTED_TIMES:
+        return f" (at times {listed})"
+    return f" (at {len(times)} times: {listed}, ...)"
 
 
 def under_any(prim: str | None, roots: frozenset[str]) -> bool:
