@@ -371,3 +371,51 @@ def test_geo307_counts_the_points_of_vertex_normals(capsys, tmp_path: Path) -> N
     assert (data["count"], data["total"], data["element"]) == (1, 9, "point")
     assert data["first_indices"] == [4]
     assert finding["message"].startswith("1 of 9 points has a normal more than 45°")
+
+
+NORMALIZE_TEXT_STAGE = """#usda 1.0
+(
+    upAxis = "Y"
+    metersPerUnit = 1
+)
+def Xform "World"
+{
+    def SphereLight "Off"
+    {
+        float inputs:intensity = 0
+    }
+    def Mesh "Red"
+    {
+        int[] faceVertexCounts = [3]
+        int[] faceVertexIndices = [0, 1, 2]
+        point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]
+        color3f[] primvars:displayColor = [(1, 0, 0)] (interpolation = "constant")
+        uniform token subdivisionScheme = "none"
+    }
+    def Mesh "Plain"
+    {
+        int[] faceVertexCounts = [3, 3]
+        int[] faceVertexIndices = [0, 1, 2, 0, 2, 3]
+        point3f[] points = [(0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)]
+        uniform token subdivisionScheme = "none"
+    }
+}
+"""
+
+
+def test_normalize_text_names_fallbacks_and_dropped_lights(capsys, tmp_path: Path) -> None:
+    stage = tmp_path / "n.usda"
+    stage.write_text(NORMALIZE_TEXT_STAGE)
+    code, out, _ = run(capsys, "normalize", str(stage), "--format", "text")
+    assert code == 0
+    lines = out.splitlines()
+    light = lines.index(next(line for line in lines if line.startswith("  light /World/Off")))
+    assert "none" in lines[light]
+    assert lines[light + 1] == "      ~ zero intensity"  # why the light has form none
+    red = next(line for line in lines if line.startswith("  mesh /World/Red"))
+    assert red.startswith("  mesh /World/Red: 3 points, 1 face, ")
+    assert red.endswith("material displayColor")
+    plain = next(line for line in lines if line.startswith("  mesh /World/Plain"))
+    assert plain.startswith("  mesh /World/Plain: 4 points, 2 faces, ")
+    assert plain.endswith("material fallback grey")
+    assert "None" not in out

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from usdlight import wording
 from usdlight.findings import Finding, Report, Severity
 
 _COLOURS = {Severity.ERROR: "31", Severity.WARNING: "33", Severity.INFO: "36"}
@@ -20,16 +21,13 @@ def _where(f: Finding) -> str:
     return f"{loc.prim}.{loc.property}" if loc.property else loc.prim
 
 
-def _plural(n: int, word: str) -> str:
-    return f"{n} {word}" if n == 1 else f"{n} {word}s"
-
-
 def summary_line(report: Report) -> str:
     """`2 errors, 1 warning, 0 info in 3 stages`."""
     c = report.counts()
     return (
-        f"{_plural(c[Severity.ERROR], 'error')}, {_plural(c[Severity.WARNING], 'warning')}, "
-        f"{c[Severity.INFO]} info in {_plural(len(report.stages), 'stage')}"
+        f"{wording.count(c[Severity.ERROR], 'error')}, "
+        f"{wording.count(c[Severity.WARNING], 'warning')}, "
+        f"{c[Severity.INFO]} info in {wording.count(len(report.stages), 'stage')}"
     )
 
 
@@ -56,6 +54,25 @@ def _vec(values: list[float]) -> str:
     return "(" + ", ".join(f"{v:.4g}" for v in values) + ")"
 
 
+_FALLBACK_WORDS = {"displayColor": "displayColor", "fallback": "fallback grey"}
+"""How a mesh without a material is shaded, by its fallback entry's `source`."""
+
+
+def _material_of(mesh: dict[str, Any], fallbacks: dict[str, str]) -> str:
+    """The bound material's path, else the fallback the mesh is shaded with (listed under
+    `material <mesh path>` above it), else "none"."""
+    if mesh["material"] is not None:
+        return str(mesh["material"])
+    source = fallbacks.get(mesh["path"])
+    return _FALLBACK_WORDS[source] if source is not None else "none"
+
+
+def _normals(n: dict[str, Any]) -> str:
+    if n["interpolation"] is None:
+        return "none"
+    return f"{n['kind']} ({n['source']}, {n['interpolation']})"
+
+
 def render_scene_text(doc: dict[str, Any]) -> str:
     """A `usdlight.scene/1` document as lines a TD can read: lights, materials, meshes."""
     lines = [
@@ -66,9 +83,12 @@ def render_scene_text(doc: dict[str, Any]) -> str:
     for light in doc["lights"]:
         where = light.get("position") or light.get("direction")
         at = f" at {_vec(where)}" if where else ""
+        dropped = " (not drawn)" if light["form"] == "none" else ""
         lines.append(
-            f"  light {light['path']} [{light['part']}]: {light['form']} {_vec(light['color'])}{at}"
+            f"  light {light['path']} [{light['part']}]: {light['form']}{dropped} "
+            f"{_vec(light['color'])}{at}"
         )
+        lines.extend(f"      ~ {a}" for a in light.get("approximations", ()))
     for m in doc["materials"]:
         lines.append(
             f"  material {m['path']} ({m['source']}): kd {_vec(m['kd'])} ks {_vec(m['ks'])} "
@@ -76,6 +96,7 @@ def render_scene_text(doc: dict[str, Any]) -> str:
             f"opacity {m['opacity']:.3g}"
         )
         lines.extend(f"      ~ {a}" for a in m["approximations"])
+    fallbacks = {m["path"]: m["source"] for m in doc["materials"] if m["source"] in _FALLBACK_WORDS}
     for mesh in doc["meshes"]:
         n = mesh["normals"]
         source = mesh.get("source_type", "Mesh")
@@ -83,9 +104,10 @@ def render_scene_text(doc: dict[str, Any]) -> str:
         instances = mesh.get("instances", 1)
         placed = f", drawn {instances} times ({mesh['instance_source']})" if instances != 1 else ""
         lines.append(
-            f"  {kind} {mesh['path']}: {mesh['points']} points, {mesh['faces']} faces, "
-            f"normals {n['kind']} ({n['source']}, {n['interpolation']}), "
-            f"material {mesh['material']}{placed}"
+            f"  {kind} {mesh['path']}: {wording.count(mesh['points'], 'point')}, "
+            f"{wording.count(mesh['faces'], 'face')}, "
+            f"normals {_normals(n)}, "
+            f"material {_material_of(mesh, fallbacks)}{placed}"
         )
         if "skinning" in mesh:
             lines.append(f"      ~ skinning: {mesh['skinning']}")

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from usdlight import wording
 from usdlight.findings import Finding, Severity
 from usdlight.rules.base import RuleContext, rule
 from usdlight.scene.gprims import EXTENT_TOLERANCE
@@ -59,15 +60,15 @@ def _shaded_normals(m: MeshChecks) -> bool:
     return n is not None and n.type_error is None and m.mesh.subdivision_scheme == "none"
 
 
-_PLURAL = {"face-vertex": "face-vertices", "mesh": "meshes"}
+_FOLDED = ("is a sliver folded back over its", "are slivers folded back over their")
 
 
-def _plural(element: str) -> str:
-    return _PLURAL.get(element, element + "s")
-
-
-def _of(e: Elements, what: str) -> str:
-    return f"{e.count} of {e.total} {what}"
+def _of(e: Elements, element: str, verb: tuple[str, str] = ("", "")) -> str:
+    """`1 of 4 faces has ...`: the count, the noun (by the total) and the verb (by the count)
+    as `wording` forms them."""
+    head = wording.count_of(e.count, e.total, element)
+    words = wording.agree(e.count, *verb)
+    return f"{head} {words}" if words else head
 
 
 def _edge_data(e: EdgeSet) -> dict[str, Any]:
@@ -102,7 +103,8 @@ def mesh_normals_not_unit(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
         return
     yield ctx.finding(
         m.location(_normals_prop(m)),
-        f"{_of(e, _plural(m.normals_element))} normals are not unit length (off by up to "
+        f"{_of(e, m.normals_element, ('has a normal', 'have normals'))} not of unit length "
+        f"(off by up to "
         f"{m.max_unit_error:.3g}; tolerance {NORMAL_UNIT_TOLERANCE:g})",
         data={**e.to_data(m.normals_element), "max_error": m.max_unit_error},
         fix=_FIX,
@@ -144,7 +146,8 @@ def mesh_normals_degenerate(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding
     first = sorted(set(zero.first) | set(bad.first))[: max(len(zero.first), len(bad.first))]
     yield ctx.finding(
         m.location(_normals_prop(m)),
-        f"{' and '.join(parts)} normals of {total} {_plural(m.normals_element)}",
+        f"{' and '.join(parts)} {wording.agree(zero.count + bad.count, 'normal', 'normals')} "
+        f"of {wording.count(total, m.normals_element)}",
         data={
             "count": zero.count + bad.count,
             "total": total,
@@ -234,7 +237,8 @@ def mesh_normals_flipped(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
         return
     causes = m.flip_causes
     side = "orientation leftHanded" if m.mesh.orientation == "leftHanded" else "rightHanded"
-    message = f"{_of(e, 'faces')} have normals opposing their winding ({side})"
+    verb = ("has normals opposing its", "have normals opposing their")
+    message = f"{_of(e, 'face', verb)} winding ({side})"
     data: dict[str, Any] = dict(e.to_data("face"))
     fix = _FIX
     if causes is not None:
@@ -358,11 +362,10 @@ def mesh_normals_inconsistent_smoothing(m: MeshChecks, ctx: RuleContext) -> Iter
     e = m.smoothing_outliers
     if not e or not _shaded_normals(m):
         return
-    what = m.smoothing_element if e.total == 1 else _plural(m.smoothing_element)
-    has = "has a normal" if e.count == 1 else "have normals"
     yield ctx.finding(
         m.location(_normals_prop(m)),
-        f"{e.count} of {e.total} {what} {has} more than {SMOOTHING_MAX_ANGLE_DEG:g}° from "
+        f"{_of(e, m.smoothing_element, ('has a normal', 'have normals'))} more than "
+        f"{SMOOTHING_MAX_ANGLE_DEG:g}° from "
         f"the faces and from every average around the point (up to "
         f"{m.max_smoothing_deg:.0f}°)",
         data={**e.to_data(m.smoothing_element), "max_angle_deg": m.max_smoothing_deg},
@@ -405,13 +408,14 @@ def mesh_degenerate_faces(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
         return
     parts, data = [], {}
     for e, what, key in (
-        (m.small_faces, "faces with fewer than 3 vertices", "small_faces"),
-        (m.bad_index_faces, "faces with an out-of-range point index", "bad_index_faces"),
-        (m.repeated_vertex, "faces with a repeated vertex", "repeated_vertex_faces"),
-        (m.zero_area, "zero-area faces", "zero_area_faces"),
+        (m.small_faces, "with fewer than 3 vertices", "small_faces"),
+        (m.bad_index_faces, "with an out-of-range point index", "bad_index_faces"),
+        (m.repeated_vertex, "with a repeated vertex", "repeated_vertex_faces"),
+        (m.zero_area, "", "zero_area_faces"),
     ):
         if e:
-            parts.append(f"{e.count} {what}")
+            noun = "face" if what else "zero-area face"
+            parts.append(f"{wording.count(e.count, noun)} {what}".rstrip())
             data[key] = e.to_data("face")
     if not parts:
         return
@@ -423,7 +427,7 @@ def mesh_degenerate_faces(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     count = m.small_faces.count + m.bad_index_faces.count + m.repeated_vertex.count
     yield ctx.finding(
         m.location("faceVertexIndices"),
-        f"{'; '.join(parts)} (of {m.mesh.n_faces} faces)",
+        f"{'; '.join(parts)} (of {wording.count(m.mesh.n_faces, 'face')})",
         data={
             "count": count + m.zero_area.count,
             "total": m.mesh.n_faces,
@@ -505,7 +509,7 @@ def mesh_unused_points(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
         return
     yield ctx.finding(
         m.location("points"),
-        f"{_of(e, 'points')} are used by no face",
+        f"{_of(e, 'point', ('is', 'are'))} used by no face",
         data=e.to_data("point"),
         fix="Delete loose vertices before exporting.",
     )
@@ -568,7 +572,7 @@ def mesh_points_non_finite(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]
         return
     yield ctx.finding(
         m.location("points"),
-        f"{_of(e, 'points')} have a NaN or infinite coordinate",
+        f"{_of(e, 'point', ('has', 'have'))} a NaN or infinite coordinate",
         data=e.to_data("point"),
         fix="Re-export the mesh with finite point positions.",
     )
@@ -603,8 +607,10 @@ def mesh_folded_slivers(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
         return
     yield ctx.finding(
         m.location("faceVertexIndices"),
-        f"{_of(e, 'faces')} are slivers folded back over their neighbours (their normal "
-        "points into the surface; it is no reference for smoothing or repairs)",
+        f"{_of(e, 'face', _FOLDED)} neighbours ("
+        f"{wording.agree(e.count, 'its normal points', 'their normals point')} into the "
+        f"surface; {wording.agree(e.count, 'it is', 'they are')} no reference for smoothing "
+        "or repairs)",
         data=e.to_data("face"),
         fix="Collapse the slivers in the DCC (merge by distance, dissolve degenerate edges).",
     )
