@@ -169,7 +169,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="shading mode (repeatable; default: all)",
     )
     ren.add_argument("--size", default="512x512", metavar="WxH", help="image size (512x512)")
-    ren.add_argument("--camera", metavar="PATH", help="a UsdGeomCamera (default: frame bounds)")
+    ren.add_argument(
+        "--camera",
+        metavar="PATH",
+        help="a UsdGeomCamera (default: the stage's own camera, the first by path; with none, "
+        "a framing of the bounds)",
+    )
     ren.add_argument("--time", type=_time, metavar="T", help="time code (default: earliest)")
     ren.add_argument("--specular", choices=["phong", "blinn"], default="phong")
     ren.add_argument(
