@@ -253,16 +253,25 @@ def lint_file(path: str, config: Config | None = None, time: TimeSpec = None) ->
     (whose default is USD's EarliestTime).
     A path that does not exist raises FileNotFoundError (a usage error, not a finding).
     """
-    from usdlight.scene.extract import scene_from_stage
     from usdlight.stage import StageOpenError, open_stage
 
     config = config or Config()
-    if time is None:
-        time = config.time
     try:
         opened = open_stage(path)
     except StageOpenError as exc:
         return lint_failure(StageFailure(path=path, reason=exc.reason), config)
+    return lint_opened(opened, config, time)
+
+
+def lint_opened(opened: Any, config: Config | None = None, time: TimeSpec = None) -> StageResult:
+    """Extract and lint an opened stage (`usdlight.stage.OpenedStage`), as `lint_file` does
+    after opening it: `time` None is the config's `time`, `"all"` every authored sample."""
+    from usdlight.scene.extract import scene_from_stage
+
+    config = config or Config()
+    path: str = opened.path
+    if time is None:
+        time = config.time
     if time == ALL_TIMES:
         try:
             return _lint_all_times(opened, path, config)
