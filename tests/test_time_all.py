@@ -9,7 +9,7 @@ from typing import Any
 
 import pytest
 from conftest import SAMPLES, validate
-from pxr import Gf, Sdf, Usd, UsdGeom, Vt
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, Vt
 
 from usdlight.cli import main
 from usdlight.config import Config, ConfigError, config_from_table
@@ -18,7 +18,13 @@ from usdlight.findings import Finding, Location, Severity
 from usdlight.fix import fix_stage
 from usdlight.scene import extract
 from usdlight.stage import open_stage
-from usdlight.timesamples import MAX_LISTED_TIMES, merge_over_times, message_shape
+from usdlight.timesamples import (
+    MAX_LISTED_TIMES,
+    due_records,
+    merge_over_times,
+    message_shape,
+    record_times,
+)
 
 FLIP = SAMPLES / "prod" / "flip_at_frame_10.usda"
 LIGHT_NAN = SAMPLES / "prod" / "light_nan_at_frame_5.usda"
@@ -266,3 +272,76 @@ def test_message_shape_ignores_counts_and_grammatical_number() -> None:
     assert message_shape("2 vertices are unused") == message_shape("1 vertex is unused")
     assert message_shape("1 face is degenerate") != message_shape("1 point is degenerate")
     assert message_shape("intensity = nan") != message_shape("intensity = 3.5")
+
+
+def test_each_record_is_checked_at_its_own_samples(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A grid sampled at frames 1-6 and a light sampled at 10 (NaN) and 20: the light's
+    defect is at 10 (its first sample, although the stage's first is 1), and the grid is
+    not read again at 10 or 20 (its last sample holds)."""
+    path = tmp_path / "lit.usda"
+    _grid_stage(path, {})
+    stage = Usd.Stage.Open(str(path))
+    light = UsdLux.SphereLight.Define(stage, "/World/Key")
+    UsdGeom.Xformable(light).AddTranslateOp().Set(Gf.Vec3d(0, 0, 3))
+    light.CreateIntensityAttr().Set(float("nan"), 10)
+    light.GetIntensityAttr().Set(5.0, 20)
+    stage.GetRootLayer().Save()
+    del stage
+    calls: list[float] = []
+    real = extract._mesh_points
+
+    def points(mesh: Any, t: Any) -> Any:
+        calls.append(t.GetValue() if not t.IsEarliestTime() else -1.0)
+        return real(mesh, t)
+
+    monkeypatch.setattr(extract, "_mesh_points", points)
+    result = lint_file(str(path), time="all")
+    assert _codes(result) == [("LUX104", "/World/Key")]
+    assert (result.findings[0].data["times"], result.findings[0].data["time_count"]) == (
+        [10.0], 1
+    )  # fmt: skip
+    assert sorted(calls) == FRAMES[:6]
+
+
+def test_a_material_input_that_goes_nan_at_one_sample(tmp_path: Path) -> None:
+    path = tmp_path / "shaded.usda"
+    _grid_stage(path, {})
+    stage = Usd.Stage.Open(str(path))
+    material = UsdShade.Material.Define(stage, "/World/Looks/Paint")
+    shader = UsdShade.Shader.Define(stage, "/World/Looks/Paint/Surface")
+    shader.CreateIdAttr("UsdPreviewSurface")
+    rough = shader.CreateInput("roughness", Sdf.ValueTypeNames.Float)
+    for frame, value in ((1, 0.5), (2, 0.4), (3, float("nan")), (4, 0.3)):
+        rough.Set(value, frame)
+    material.CreateSurfaceOutput().ConnectToSource(shader.ConnectableAPI(), "surface")
+    grid = stage.GetPrimAtPath("/World/Grid")
+    UsdShade.MaterialBindingAPI.Apply(grid).Bind(material)
+    stage.GetRootLayer().Save()
+    del stage
+    assert [f.code for f in lint_file(str(path)).findings if f.severity is Severity.ERROR] == []
+    result = lint_file(str(path), time="all")
+    nan = [f for f in result.findings if f.code == "MAT204"]
+    assert len(nan) == 1, [(f.code, f.message) for f in result.findings]
+    assert nan[0].location.prim.startswith("/World/Looks/Paint")
+    assert (nan[0].data["times"], nan[0].data["time_count"]) == ([3.0], 1)
+
+
+class _Mesh:
+    def __init__(self, path: str, material: str | None) -> None:
+        self.path, self.material = path, material
+
+
+def test_record_times_and_due_records_by_hand() -> None:
+    own = {"/M": (3.0, 1.0), "/Looks/A": (2.0, 5.0), "/L": (10.0,)}
+    meshes = [_Mesh("/M", "/Looks/A"), _Mesh("/N", "/Looks/A"), _Mesh("/O", None)]
+    times = record_times(own, meshes, ["/Looks/A"])
+    assert times == {
+        "/L": (10.0,), "/Looks/A": (2.0, 5.0), "/M": (1.0, 2.0, 3.0, 5.0), "/N": (2.0, 5.0)
+    }  # fmt: skip
+    assert due_records(times) == [
+        (2.0, frozenset({"/M"})),
+        (3.0, frozenset({"/M"})),
+        (5.0, frozenset({"/M", "/N", "/Looks/A"})),
+    ]

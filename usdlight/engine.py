@@ -33,7 +33,14 @@ from usdlight.scene.model import (
     StageFailure,
     StageRecord,
 )
-from usdlight.timesamples import ALL_TIMES, TimeSpec, merge_over_times, under_any
+from usdlight.timesamples import (
+    ALL_TIMES,
+    TimeSpec,
+    due_records,
+    merge_over_times,
+    owner,
+    record_times,
+)
 
 RecordSource = Callable[[Scene], Iterable[Any]]
 
@@ -212,7 +219,8 @@ records that vary); stage-wide rules run once, at the first sample."""
 def _lint_all_times(opened: Any, path: str, config: Config) -> StageResult:
     """Lint `opened` at every authored time sample (`usdlight.timesamples` says how the
     findings merge). The whole stage is read once, at its first sample; at each later
-    sample only the varying records are re-read and only their time-dependent rules run."""
+    sample only the records whose own attributes are sampled there are re-read, and only
+    their time-dependent rules run."""
     from usdlight.scene.extract import TimeSampler, scene_from_stage
 
     sampler = TimeSampler(opened)
@@ -222,26 +230,31 @@ def _lint_all_times(opened: Any, path: str, config: Config) -> StageResult:
     rules = selected_rules(config, base.stage.path)
     timed = tuple(r for r in rules if r.target in _TIME_DEPENDENT)
     timed_codes = frozenset(r.code for r in timed)
-    # a mesh bound to a varying material is re-checked with it
-    roots = sampler.paths | {m.path for m in base.meshes if m.material in sampler.materials}
-    per_time = [(sampler.times[0], run_rules(base, rules, config))]
-    for t in sampler.times[1:]:
-        scene = sampler.at(base, t)
+    own = record_times(sampler.record_times, base.meshes, sampler.materials)
+    roots = frozenset(own)
+
+    def varies(f: Finding) -> bool:
+        return f.code in timed_codes and owner(f.location.prim, roots) is not None
+
+    # the base read is each record's first sample (USD holds it before then)
+    per_time: dict[float, list[Finding]] = {}
+    for f in run_rules(base, rules, config):
+        root = owner(f.location.prim, roots) if f.code in timed_codes else None
+        per_time.setdefault(own[root][0] if root else sampler.times[0], []).append(f)
+    for t, due in due_records(own):
+        scene = sampler.at(base, t, due)
         part = dataclasses.replace(
             scene,
-            meshes=tuple(m for m in scene.meshes if m.path in roots),
-            lights=tuple(light for light in scene.lights if light.path in roots),
+            meshes=tuple(m for m in scene.meshes if m.path in due),
+            lights=tuple(light for light in scene.lights if light.path in due),
             cameras=(),
             undrawn=(),
         )
         found = run_rules(part, timed, config)
-        per_time.append((t, [f for f in found if under_any(f.location.prim, roots)]))
+        per_time.setdefault(t, []).extend(f for f in found if owner(f.location.prim, due))
         del scene, part
 
-    def varies(f: Finding) -> bool:
-        return f.code in timed_codes and under_any(f.location.prim, roots)
-
-    merged = merge_over_times(per_time, varies)
+    merged = merge_over_times(per_time.items(), varies)
     del base
     return finalize_result(path, merged, config)
 

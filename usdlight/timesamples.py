@@ -21,7 +21,8 @@ from __future__ import annotations
 
 import dataclasses
 import re
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import Any
 
 from usdlight.findings import Finding
 
@@ -123,13 +124,38 @@ def times_suffix(times: Sequence[float]) -> str:
     return f" (at {len(times)} times: {listed}, ...)"
 
 
-def under_any(prim: str | None, roots: frozenset[str]) -> bool:
-    """Whether the Sdf path `prim` is one of `roots` or below one (a material's shader)."""
-    if prim is None or not roots:
-        return False
+def owner(prim: str | None, roots: Iterable[str]) -> str | None:
+    """The one of `roots` that the Sdf path `prim` is or is below (a material's shader
+    belongs to the material), or None."""
+    if prim is None:
+        return None
     path = prim
     while path:
         if path in roots:
-            return True
+            return path
         path = path.rpartition("/")[0]
-    return False
+    return None
+
+
+def record_times(
+    own: Mapping[str, Sequence[float]], meshes: Iterable[Any], varying_materials: Iterable[str]
+) -> dict[str, tuple[float, ...]]:
+    """Varying prim -> the times its checks run at: its own samples, and for a mesh bound to
+    a varying material (`mesh.material`) the material's samples too."""
+    out = {path: tuple(sorted(set(times))) for path, times in own.items()}
+    materials = frozenset(varying_materials)
+    for mesh in meshes:
+        if mesh.material in materials:
+            union = set(out.get(mesh.path, ())) | set(own[mesh.material])
+            out[mesh.path] = tuple(sorted(union))
+    return dict(sorted(out.items()))
+
+
+def due_records(times: Mapping[str, Sequence[float]]) -> list[tuple[float, frozenset[str]]]:
+    """(time, the prims to re-read then) for every sample after each prim's first (the
+    first is the whole stage's read), ascending."""
+    due: dict[float, set[str]] = {}
+    for path, ts in times.items():
+        for t in ts[1:]:
+            due.setdefault(t, set()).add(path)
+    return [(t, frozenset(due[t])) for t in sorted(due)]

@@ -1126,6 +1126,7 @@ class TimeSampler:
         lights: set[str] = set()
         materials: set[str] = set()
         times: set[float] = set()
+        own: dict[str, set[float]] = {}
         with trapped_diagnostics():
             for prim in _prims(stage):
                 if prim.IsInstanceProxy():
@@ -1136,45 +1137,49 @@ class TimeSampler:
                     names, found = _sample_times(attrs)
                     if names:
                         meshes[path] = frozenset(names)
-                        times |= found
+                        own.setdefault(path, set()).update(found)
                 elif prim.IsA(UsdShade.Material):
                     attrs = [a for p in Usd.PrimRange(prim) for a in p.GetAttributes()
                              if a.GetName().startswith("inputs:")]  # fmt: skip
                     names, found = _sample_times(attrs)
                     if names:
                         materials.add(path)
-                        times |= found
+                        own.setdefault(path, set()).update(found)
                 if _is_light_prim(prim):
                     names, found = _sample_times(prim.GetAttributes())
                     if names:
                         lights.add(path)
-                        times |= found
+                        own.setdefault(path, set()).update(found)
         self.meshes = meshes
         """Mesh path -> its time-sampled attributes."""
         self.lights = frozenset(lights)
         self.materials = frozenset(materials)
         self.paths = frozenset(meshes) | self.lights | self.materials
         """Every prim whose record varies."""
-        self.times = tuple(sorted(times))
+        self.record_times = {path: tuple(sorted(ts)) for path, ts in sorted(own.items())}
+        """Varying prim -> the authored sample times of the attributes its record reads."""
+        self.times = tuple(sorted(times.union(*own.values())))
         """The union of the authored sample times of every covered attribute, ascending."""
 
-    def at(self, base: Scene, time: float) -> Scene:
-        """`base` with each varying record re-read at `time` (the others are `base`'s)."""
+    def at(self, base: Scene, time: float, only: Iterable[str] | None = None) -> Scene:
+        """`base` with each varying record (of `only`, when given) re-read at `time`; the
+        other records are `base`'s."""
         stage = self._stage
         ctx = _Context(stage, time, self._dir)
+        due = self.paths if only is None else self.paths.intersection(only)
         with trapped_diagnostics():  # the base read reported the stage's diagnostics
             meshes = tuple(
-                self._mesh(stage.GetPrimAtPath(m.path), m, ctx) if m.path in self.meshes else m
+                self._mesh(stage.GetPrimAtPath(m.path), m, ctx) if m.path in due else m
                 for m in base.meshes
             )
             lights = tuple(
                 light_from_prim(stage.GetPrimAtPath(light.path), ctx)
-                if light.path in self.lights else light
+                if light.path in due and light.path in self.lights else light
                 for light in base.lights
             )  # fmt: skip
             materials = tuple(
                 material_from_prim(stage.GetPrimAtPath(m.path), ctx)
-                if m.path in self.materials else m
+                if m.path in due and m.path in self.materials else m
                 for m in base.materials
             )  # fmt: skip
         return dataclasses.replace(
@@ -1182,7 +1187,9 @@ class TimeSampler:
         )
 
     def _mesh(self, prim: Usd.Prim, base: MeshRecord, ctx: _Context) -> MeshRecord:
-        names = self.meshes[base.path]
+        names = self.meshes.get(base.path)
+        if names is None:  # not a varying mesh (a light or material path shared by a record)
+            return base
         mesh = UsdGeom.Mesh(prim)
         if names == {"points"}:
             return dataclasses.replace(base, points=_mesh_points(mesh, ctx.time))
