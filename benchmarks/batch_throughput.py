@@ -11,6 +11,13 @@ part of what a batch costs), checks the three reports are equal, prints stages/s
 the speed-up, and removes the folder (unless ``--keep``).
 
     python benchmarks/batch_throughput.py [--stages 500] [--keep DIR]
+    python benchmarks/batch_throughput.py --crossover [--repeat 3]
+
+``--crossover`` measures where worker processes start to pay: for batches of 2 to 384
+(``--sizes``) of these stages it times the in-process serial lint and
+``lint_batch(jobs=2)`` (best of ``--repeat`` runs each, worker start-up included), prints
+both and the ratio, and the measured start-up of one worker (``_Worker`` until "ready").
+``usdlight.batch.MIN_BATCH_STAGES`` comes from it.
 """
 
 from __future__ import annotations
@@ -109,11 +116,60 @@ def measure(label: str, run: Callable[[], Report], count: int) -> tuple[float, R
     return seconds, report
 
 
+def _best(run: Callable[[], object], repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        run()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def crossover(repeat: int, sizes: tuple[int, ...]) -> int:
+    """Serial in-process vs two workers for growing batches; the worker start-up."""
+    from usdlight.batch import _Worker
+
+    root = Path(tempfile.mkdtemp(prefix="usdlight-crossover-"))
+    try:
+        for i in range(max(sizes)):
+            write_stage(root / f"asset_{i:04d}.usda", i)
+        stages = sorted(str(p) for p in root.iterdir())
+        lint_paths(stages[:2])  # imports done once, as in a CLI run that lints in-process
+        startups = []
+        for _ in range(repeat):
+            start = time.perf_counter()
+            worker = _Worker()
+            worker.wait_ready()
+            startups.append(time.perf_counter() - start)
+            worker.stop()
+        print(f"one worker's start-up (import usdlight and pxr): best {min(startups):.3f} s, "
+              f"worst {max(startups):.3f} s ({len(os.sched_getaffinity(0))} CPUs)")  # fmt: skip
+        print(f"{'stages':>6} {'bytes':>9} {'serial s':>9} {'jobs=2 s':>9} {'jobs2/serial':>12}")
+        for n in sizes:
+            some = stages[:n]
+            size = sum(Path(p).stat().st_size for p in some)
+            serial = _best(lambda some=some: lint_paths(some), repeat)
+            pooled = _best(lambda some=some: lint_batch(some, jobs=2), repeat)
+            print(f"{n:>6} {size:>9} {serial:>9.3f} {pooled:>9.3f} {pooled / serial:>12.2f}")
+        return 0
+    finally:
+        shutil.rmtree(root, ignore_errors=True)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--stages", type=int, default=500)
     parser.add_argument("--keep", type=Path, help="write the stages here and keep them")
+    parser.add_argument("--crossover", action="store_true", help="find where workers pay")
+    parser.add_argument("--repeat", type=int, default=3, help="runs per point (--crossover)")
+    parser.add_argument(
+        "--sizes",
+        default="2,4,8,16,32,64,128,192,256,384",
+        help="batch sizes for --crossover (comma-separated)",
+    )
     args = parser.parse_args()
+    if args.crossover:
+        return crossover(args.repeat, tuple(int(v) for v in args.sizes.split(",")))
 
     folder = args.keep or Path(tempfile.mkdtemp(prefix="usdlight-batch-"))
     try:

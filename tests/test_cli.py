@@ -419,3 +419,39 @@ def test_normalize_text_names_fallbacks_and_dropped_lights(capsys, tmp_path: Pat
     assert plain.startswith("  mesh /World/Plain: 4 points, 2 faces, ")
     assert plain.endswith("material fallback grey")
     assert "None" not in out
+
+
+def test_default_jobs_lint_a_small_batch_in_process(
+    capsys, monkeypatch, stages: Path, tmp_path: Path
+) -> None:
+    """Starting workers costs more than it saves below batch.MIN_BATCH_STAGES small stages;
+    at or above it (or with --jobs N > 1 given) the batch goes to workers."""
+    from usdlight import batch
+    from usdlight.engine import lint_paths
+
+    calls: list[int] = []
+
+    def fake_batch(paths, config, time, **kwargs):
+        calls.append(len(paths))
+        return lint_paths(paths, config)
+
+    monkeypatch.setattr(batch, "lint_batch", fake_batch)
+    monkeypatch.setattr(batch, "default_jobs", lambda: 2)
+    few = tmp_path / "few"
+    few.mkdir()
+    for i in range(3):
+        (few / f"s{i}.usda").write_text(CLEAN)
+    assert run(capsys, "lint", str(few))[0] == 0
+    assert calls == []  # in-process
+    many = tmp_path / "many"
+    many.mkdir()
+    for i in range(batch.MIN_BATCH_STAGES):
+        (many / f"s{i:03d}.usda").write_text(CLEAN)
+    assert run(capsys, "lint", str(many))[0] == 0
+    assert calls == [batch.MIN_BATCH_STAGES]
+    assert run(capsys, "lint", str(few), "--jobs", "2")[0] == 0  # asked for: workers
+    assert calls == [batch.MIN_BATCH_STAGES, 3]
+    big = few / "big.usda"
+    big.write_text(CLEAN + "#" * batch.MIN_BATCH_BYTES)
+    assert run(capsys, "lint", str(few))[0] == 0  # few stages, but big ones
+    assert calls == [batch.MIN_BATCH_STAGES, 3, 4]

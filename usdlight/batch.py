@@ -62,6 +62,38 @@ CONNECT_TIMEOUT = 30.0
 _STOP_GRACE = 2.0
 """Seconds a worker told to stop may take to exit before it is killed."""
 
+MIN_BATCH_STAGES = 128
+"""Stages from which the default `--jobs` starts worker processes; below it (and below
+MIN_BATCH_BYTES) a batch is linted in the calling process. Starting a pool costs about
+0.7-0.9 s whatever the batch (each worker imports usdlight and pxr, ~0.4 s, and the pipes
+and pickling add the rest), and saves at most half of the serial time on 2 CPUs. Measured
+with `python benchmarks/batch_throughput.py --crossover` (2 CPUs shared with other work):
+two workers over in-process serial took x6.2 the time at 16 small stages (~2 KB each), x1.5
+at 64, x0.88-x1.15 at 128, x0.81 at 192, x0.70 at 256, x0.97 at 384 (two sweeps; the
+machine's load moves each figure by ~20 %): the two are level at about 100-150 stages."""
+
+MIN_BATCH_BYTES = 256 * 1024 * 1024
+"""Total stage bytes from which the default `--jobs` starts workers however few the stages:
+a few large stages are worth linting side by side. Estimated, not swept: the 1M-triangle
+`.usdc` of `benchmarks/lint_mesh.py` (about 58 MB) lints in about 0.3 s beyond the
+interpreter's start (~5 ns a byte), so 256 MiB is ~1.4 s of serial work, about twice what
+a pool costs to start; text `.usda` is slower per byte, which only moves the crossover
+lower."""
+
+
+def use_workers(stages: Sequence[str], jobs: int) -> bool:
+    """Whether a batch of `stages` is worth `jobs` worker processes (default `--jobs`):
+    at least MIN_BATCH_STAGES stages or MIN_BATCH_BYTES in total, and more than one each."""
+    if jobs < 2 or len(stages) < 2:
+        return False
+    if len(stages) >= MIN_BATCH_STAGES:
+        return True
+    total = 0
+    for path in stages:
+        with contextlib.suppress(OSError):
+            total += Path(path).stat().st_size
+    return total >= MIN_BATCH_BYTES
+
 
 class BatchError(Exception):
     """The batch itself cannot run (no worker starts, no scheduler, no `distributed`).

@@ -302,8 +302,9 @@ def _cmd_lint(args: argparse.Namespace) -> int:
 
 
 def _lint(args: argparse.Namespace, config: Any) -> Any:
-    """In this process for one stage or `--jobs 1`; in worker processes (or on a Dask
-    cluster) for a batch, or whenever a timeout or a scheduler is asked for."""
+    """In this process for one stage, `--jobs 1`, or (default `--jobs`) a batch too small
+    for workers to pay (`batch.use_workers`); in worker processes (or on a Dask cluster)
+    otherwise, or whenever a timeout or a scheduler is asked for."""
     from usdlight.engine import discover, lint_paths
 
     if args.jobs is not None and args.jobs < 1:
@@ -316,14 +317,15 @@ def _lint(args: argparse.Namespace, config: Any) -> Any:
     here = args.scheduler is None and args.timeout is None  # no reason for worker processes
     if here and (args.jobs == 1 or len(stages) < 2):
         return lint_paths(stages, config, args.time)
-    from usdlight.batch import BatchError, default_jobs, lint_batch, tty_progress
+    from usdlight import batch
+    from usdlight.batch import BatchError, tty_progress
 
-    jobs = args.jobs if args.jobs is not None else default_jobs()
-    if here and jobs == 1:
-        return lint_paths(stages, config, args.time)
+    jobs = args.jobs if args.jobs is not None else batch.default_jobs()
+    if here and (jobs == 1 or (args.jobs is None and not batch.use_workers(stages, jobs))):
+        return lint_paths(stages, config, args.time)  # workers would cost more than they save
     progress = tty_progress(sys.stderr) if sys.stderr.isatty() else None
     try:
-        return lint_batch(
+        return batch.lint_batch(
             stages,
             config,
             args.time,
