@@ -34,6 +34,12 @@ from usdlight.stage import layer_label, trapped_diagnostics
 SKIPPED: dict[str, str] = {}
 """Validators not run, with the reason (measured on the 1M-triangle benchmark mesh)."""
 
+UNBINDING = ("usdShadeValidators:MaterialBindingCollectionValidator", "InvalidMaterialCollection")
+"""(validator, error) reported for a direct `material:binding` with no target. That is what
+`UsdShade.MaterialBindingAPI.UnbindDirectBinding` authors (`rel material:binding = None`):
+the documented way to clear an inherited binding, not a defect. Such errors are dropped;
+the same error on a collection binding without its two targets is reported (USD413)."""
+
 FAILED = "ValidatorFailed"
 """The error name of a record standing for a validator that raised."""
 
@@ -123,6 +129,20 @@ def _record(error: Any, stage: Usd.Stage, stage_dir: Path | None) -> UsdValidati
     )
 
 
+def _unbinding(stage: Usd.Stage, record: UsdValidationRecord) -> bool:
+    """An UNBINDING error on a direct binding relationship without targets."""
+    if (record.validator, record.error_name) != UNBINDING or not record.prim:
+        return False
+    name = record.property or ""
+    if not name.startswith("material:binding") or name.startswith("material:binding:collection"):
+        return False
+    prim = stage.GetPrimAtPath(record.prim)
+    if not prim or not prim.IsValid():
+        return False
+    rel = prim.GetRelationship(name)
+    return bool(rel) and not rel.GetTargets()
+
+
 def _validate(stage: Usd.Stage, validators: Iterable[Any]) -> list[Any]:
     """The validators' errors. The Tf warnings some post on the way (usdUtils' asset
     localization re-resolving every dependency) are trapped and dropped: the stage's own
@@ -154,7 +174,9 @@ def validation_records(stage: Usd.Stage, stage_dir: Path | None) -> tuple[UsdVal
                     )
                 )
     made = (_record(e, stage, stage_dir) for e in errors if not e.HasNoError())
-    records += (r for r in made if code_for(r) is not None)  # covered ones: usdlight's rules
+    records += (  # covered ones are usdlight's rules'; unbindings are not defects
+        r for r in made if code_for(r) is not None and not _unbinding(stage, r)
+    )
     if stage_dir is not None:  # messages name layers by absolute path: make them relative
         prefix = f"{stage_dir.resolve()}{os.sep}"
         records = [dataclasses.replace(r, message=r.message.replace(prefix, "")) for r in records]

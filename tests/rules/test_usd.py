@@ -306,3 +306,20 @@ def test_lux106_on_a_lit_light_is_unchanged(tmp_path: Path) -> None:
 def test_lux106_not_on_a_sphere_light_switched_off(tmp_path: Path) -> None:
     path = _shaped_distant(tmp_path, 0.0, UsdLux.SphereLight)  # shaping works on spheres
     assert "LUX106" not in {f.code for f in _lint(path)}
+
+
+def test_an_unbinding_is_not_a_defect_but_a_one_target_collection_binding_is(
+    tmp_path: Path,
+) -> None:
+    # the validator gives both the same error name (InvalidMaterialCollection)
+    def build(stage: Usd.Stage) -> None:
+        UsdShade.Material.Define(stage, "/World/A")
+        cleared = _quad(stage, "/World/Cleared").GetPrim()
+        UsdShade.MaterialBindingAPI.Apply(cleared).UnbindDirectBinding()  # `= None`
+        half = _quad(stage, "/World/Half").GetPrim()
+        UsdShade.MaterialBindingAPI.Apply(half)
+        half.CreateRelationship("material:binding:collection:X").SetTargets(["/World/A"])
+
+    found = _usd(_lint(_write(tmp_path, "unbind.usda", build)))
+    validator = "usdShadeValidators:MaterialBindingCollectionValidator"
+    assert found == {("USD413", "/World/Half", "material:binding:collection:X", validator)}

@@ -36,10 +36,13 @@ And single errors of validators that otherwise have a code (`COVERED_ERRORS`):
 | `usdShadeValidators:ShaderSdrCompliance`: `MissingSourceTypeInRegistry` | MAT202 |
 | `usdValidation:AttributeTypeMismatch` on `normals` / `primvars:normals` | GEO311 |
 | `usdShadeValidators:ShaderSdrCompliance` on a token `inputs:varname` | none: not a defect |
+| `usdShadeValidators:MaterialBindingCollectionValidator`: an unbinding | none: not a defect |
 
 A primvar reader's `varname` authored as a token (the type before USD 21.11, which made it
 a string) is still read by UsdImaging, so by every Hydra renderer: usdlight does not report
-it (`LEGACY_TOKEN_VARNAME`), though `usdchecker` does.
+it (`LEGACY_TOKEN_VARNAME`), though `usdchecker` does. A direct binding without targets
+(`rel material:binding = None`, what `UnbindDirectBinding` authors to clear an inherited
+binding) is not reported either (`usdlight.usd_checks.UNBINDING`).
 """
 
 from __future__ import annotations
@@ -238,9 +241,11 @@ _ENTRIES = (
         "usdShadeValidators:ShaderSdrCompliance",
         "usd-shader-input-wrong-type",
         "A shader input is authored with a type its shader definition (Sdr) does not give.",
-        "Renderers that read the input with the definition's type ignore the value and use "
-        "the default. usdlight reads the value as authored (a colour's mean for a float), "
-        "so its model may differ from the render.",
+        "When the value type differs (a color3f for a float), renderers that read the input "
+        "with the definition's type ignore the value and use the default, while usdlight "
+        "reads it as authored (a colour's mean for a float), so its model may differ from "
+        "the render. When only the role differs (a float3 for a color3f, which Blender's "
+        "exporter writes), the value is read but colour handling may differ.",
         'def Shader "PS" { uniform token info:id = "UsdPreviewSurface" '
         "color3f inputs:roughness = (0.5, 0.5, 0.5) }",
         "Author the input with the definition's type (`float inputs:roughness = 0.5`).",
