@@ -13,7 +13,7 @@ from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, Vt
 
 from usdlight.cli import main
 from usdlight.config import Config, ConfigError, config_from_table
-from usdlight.engine import lint_file
+from usdlight.engine import lint_file, lint_opened, lint_paths
 from usdlight.findings import Finding, Location, Severity
 from usdlight.fix import fix_stage
 from usdlight.scene import extract
@@ -344,4 +344,18 @@ def test_record_times_and_due_records_by_hand() -> None:
         (2.0, frozenset({"/M"})),
         (3.0, frozenset({"/M"})),
         (5.0, frozenset({"/M", "/N", "/Looks/A"})),
+    ]
+
+
+def test_an_opened_stage_and_a_batch_of_workers_lint_every_sample() -> None:
+    assert _codes(lint_opened(open_stage(str(FLIP)), time="all")) == [("GEO304", "/World/Ball")]
+    from usdlight.batch import lint_batch
+
+    config = config_from_table({"time": "all"})
+    paths = [str(FLIP), str(LIGHT_NAN)]
+    in_workers = lint_batch(paths, config, jobs=2)
+    assert in_workers.to_dict() == lint_paths(paths, time="all").to_dict()
+    assert [_codes(s) for s in in_workers.stages] == [
+        [("GEO304", "/World/Ball")],
+        [("LUX104", "/World/Key")],
     ]
