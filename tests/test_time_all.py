@@ -97,7 +97,10 @@ def test_cli_time_all(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.Mo
     assert main(["lint", "prod/flip_at_frame_10.usda"]) == 0
     capsys.readouterr()
     assert main(["lint", "prod/flip_at_frame_10.usda", "--time", "alll"]) == 2
-    assert "--time" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--time" in err
+    assert "all" in err
+    assert len(err.strip().splitlines()) == 1
 
 
 def test_a_stage_without_time_samples_lints_as_by_default() -> None:

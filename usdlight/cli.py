@@ -73,7 +73,12 @@ def _time(value: str) -> float:
 
 def _lint_time(value: str) -> float | str:
     """`lint --time`: a time code, or `all` (every authored time sample)."""
-    return "all" if value == "all" else _time(value)
+    if value == "all":
+        return value
+    try:
+        return _time(value)
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(f"{exc} (expected a number or all)") from None
 
 
 def build_parser() -> argparse.ArgumentParser:
