@@ -323,3 +323,17 @@ def test_an_unbinding_is_not_a_defect_but_a_one_target_collection_binding_is(
     found = _usd(_lint(_write(tmp_path, "unbind.usda", build)))
     validator = "usdShadeValidators:MaterialBindingCollectionValidator"
     assert found == {("USD413", "/World/Half", "material:binding:collection:X", validator)}
+
+
+def test_suspended_runs_no_validator(tmp_path: Path) -> None:
+    def build(stage: Usd.Stage) -> None:
+        _quad(stage, "/World/Ground")
+        UsdLux.SphereLight.Define(stage, "/World/Ground/Bulb")
+
+    stage = Usd.Stage.Open(str(_write(tmp_path, "s.usda", build)))
+    with usd_checks.suspended():
+        assert usd_checks.validation_records(stage, tmp_path) == ()
+    after = usd_checks.validation_records(stage, tmp_path)
+    assert [(r.validator, r.prim) for r in after] == [
+        ("usdGeomValidators:EncapsulationChecker", "/World/Ground/Bulb")
+    ]
