@@ -362,3 +362,24 @@ def test_an_opened_stage_and_a_batch_of_workers_lint_every_sample() -> None:
         [("GEO304", "/World/Ball")],
         [("LUX104", "/World/Key")],
     ]
+
+
+@pytest.mark.parametrize("stage", [FLIP, SAMPLES / "clean" / "skinned.usda"], ids=lambda p: p.name)
+def test_a_reread_record_is_the_record_read_at_that_time(stage: Path) -> None:
+    """Each record re-read by the sampler equals the one a whole extraction at that time
+    reads (a skinned mesh posed again; a cache's arrays swapped)."""
+    import numpy as np
+
+    opened = open_stage(str(stage))
+    sampler = extract.TimeSampler(opened)
+    assert len(sampler.times) >= 2
+    base = extract.scene_from_stage(opened, sampler.times[0])
+    for t in sampler.times[1:]:
+        whole = {m.path: m for m in extract.scene_from_stage(opened, t).meshes}
+        for mesh in sampler.at(base, t).meshes:
+            np.testing.assert_array_equal(mesh.points, whole[mesh.path].points)
+            assert mesh.normals is not None
+            assert whole[mesh.path].normals is not None
+            np.testing.assert_array_equal(mesh.normals.values, whole[mesh.path].normals.values)
+    moved = sampler.at(base, sampler.times[-1]).meshes[0].points
+    assert not np.array_equal(moved, base.meshes[0].points)  # the pose or cache did change

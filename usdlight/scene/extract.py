@@ -1092,6 +1092,39 @@ _MESH_ARRAYS = frozenset({"points", "normals", "primvars:normals", "primvars:nor
 """Varying attributes re-read on their own: anything else re-reads the whole mesh record."""
 
 
+_SKINNED = "<skinned>"
+"""The pseudo attribute name of a skinned mesh: its skeleton's animation varies, so the
+whole record is read and posed again."""
+
+
+def _skinned_times(stage: Usd.Stage) -> dict[str, set[float]]:
+    """Skinned mesh path -> the time samples of its skeleton's animation (joint transforms
+    and blend shape weights), for the meshes UsdSkel binds to an animated skeleton."""
+    out: dict[str, set[float]] = {}
+    predicate = Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)
+    roots = [p for p in stage.Traverse(predicate) if p.IsA(UsdSkel.Root)]
+    if not roots:
+        return out
+    cache = UsdSkel.Cache()
+    for root in roots:
+        try:
+            cache.Populate(UsdSkel.Root(root), predicate)
+            bindings = list(cache.ComputeSkelBindings(UsdSkel.Root(root), predicate))
+        except Exception:  # Tf.ErrorException: the base read says why it stays unposed
+            continue
+        for binding in bindings:
+            query = cache.GetSkelQuery(binding.GetSkeleton())
+            anim = query.GetAnimQuery() if query else None
+            if not anim:
+                continue
+            times = {float(t) for t in anim.GetJointTransformTimeSamples()}
+            times |= {float(t) for t in anim.GetBlendShapeWeightTimeSamples()}
+            if times:
+                for target in binding.GetSkinningTargets():
+                    out.setdefault(str(target.GetPrim().GetPath()), set()).update(times)
+    return out
+
+
 def _mesh_reads(name: str) -> bool:
     return name in _MESH_READS or name.startswith("primvars:")
 
@@ -1113,9 +1146,10 @@ class TimeSampler:
     """Which records of an opened stage vary over time, at which authored samples, and the
     scene at one of those samples with only the varying records re-read.
 
-    Covered: Mesh prims (not skinned, not instance proxies), lights (their attributes and
-    their own transform ops) and materials (the inputs of the shaders under them). A mesh
-    whose only varying attributes are `points` and its normals has just those arrays re-read.
+    Covered: Mesh prims (not instance proxies; a skinned mesh at its skeleton animation's
+    samples too, posed again), lights (their attributes and their own transform ops) and
+    materials (the inputs of the shaders under them). A mesh whose only varying attributes
+    are `points` and its normals has just those arrays re-read.
     """
 
     def __init__(self, opened: OpenedStage) -> None:
@@ -1128,11 +1162,19 @@ class TimeSampler:
         times: set[float] = set()
         own: dict[str, set[float]] = {}
         with trapped_diagnostics():
+            skinned = _skinned_times(stage)
+            for path, found in skinned.items():
+                meshes[path] = frozenset({_SKINNED})
+                own.setdefault(path, set()).update(found)
             for prim in _prims(stage):
                 if prim.IsInstanceProxy():
                     continue
                 path = str(prim.GetPath())
-                if prim.IsA(UsdGeom.Mesh) and not prim.HasAPI(UsdSkel.BindingAPI):
+                if prim.IsA(UsdGeom.Mesh) and prim.HasAPI(UsdSkel.BindingAPI):
+                    if path in skinned:
+                        attrs = [a for a in prim.GetAttributes() if _mesh_reads(a.GetName())]
+                        own[path].update(_sample_times(attrs)[1])
+                elif prim.IsA(UsdGeom.Mesh):
                     attrs = [a for a in prim.GetAttributes() if _mesh_reads(a.GetName())]
                     names, found = _sample_times(attrs)
                     if names:
@@ -1168,6 +1210,8 @@ class TimeSampler:
         ctx = _Context(stage, time, self._dir)
         due = self.paths if only is None else self.paths.intersection(only)
         with trapped_diagnostics():  # the base read reported the stage's diagnostics
+            if any(_SKINNED in self.meshes.get(p, ()) for p in due):
+                ctx.skinning = _Skinning(stage, ctx)
             meshes = tuple(
                 self._mesh(stage.GetPrimAtPath(m.path), m, ctx) if m.path in due else m
                 for m in base.meshes
@@ -1190,6 +1234,10 @@ class TimeSampler:
         names = self.meshes.get(base.path)
         if names is None:  # not a varying mesh (a light or material path shared by a record)
             return base
+        if _SKINNED in names and ctx.skinning is not None:
+            posed = ctx.skinning.pose(mesh_from_prim(prim, ctx), prim, ctx)
+            return dataclasses.replace(posed, material=base.material, binding=base.binding,
+                                       subsets=base.subsets)  # fmt: skip
         mesh = UsdGeom.Mesh(prim)
         if names == {"points"}:
             return dataclasses.replace(base, points=_mesh_points(mesh, ctx.time))
