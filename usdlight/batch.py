@@ -75,9 +75,9 @@ machine's load moves each figure by ~20 %): the two are level at about 100-150 s
 MIN_BATCH_BYTES = 256 * 1024 * 1024
 """Total stage bytes from which the default `--jobs` starts workers however few the stages:
 a few large stages are worth linting side by side. Estimated, not swept: the 1M-triangle
-`.usdc` of `benchmarks/lint_mesh.py` (about 58 MB) lints in about 0.3 s beyond the
-interpreter's start (~5 ns a byte), so 256 MiB is ~1.4 s of serial work, about twice what
-a pool costs to start; text `.usda` is slower per byte, which only moves the crossover
+`.usdc` of `benchmarks/lint_mesh.py` (40 MiB) lints in 0.64 s with the interpreter's start
+(measured), ~10 ns a byte, so 256 MiB is ~2.5 s of serial work, about three times what a
+pool costs to start; text `.usda` is slower per byte, which only moves the crossover
 lower."""
 
 
