@@ -248,7 +248,8 @@ _ENTRIES = (
         "exporter writes), the value is read but colour handling may differ.",
         'def Shader "PS" { uniform token info:id = "UsdPreviewSurface" '
         "color3f inputs:roughness = (0.5, 0.5, 0.5) }",
-        "Author the input with the definition's type (`float inputs:roughness = 0.5`).",
+        "Author the input with the definition's type (`float inputs:roughness = 0.5`); "
+        "until then usdlight's material model uses the value as authored, renderers may not.",
     ),
     _Entry(
         "USD416",
@@ -322,7 +323,8 @@ _ENTRIES = (
         "fallback. usdlight's light and material normalizers read the value as authored "
         "(a double `inputs:exposure` counts), so its model may differ from the render.",
         'def DistantLight "Sun" { double inputs:exposure = 1 }',
-        "Author the attribute with the schema's type (`float inputs:exposure = 1`).",
+        "Author the attribute with the schema's type (`float inputs:exposure = 1`); until "
+        "then usdlight's light and material model uses the value as authored, renderers may not.",
     ),
 )
 
