@@ -383,3 +383,24 @@ def test_a_reread_record_is_the_record_read_at_that_time(stage: Path) -> None:
             np.testing.assert_array_equal(mesh.normals.values, whole[mesh.path].normals.values)
     moved = sampler.at(base, sampler.times[-1]).meshes[0].points
     assert not np.array_equal(moved, base.meshes[0].points)  # the pose or cache did change
+
+
+def test_a_light_whose_parent_scales_to_zero_at_one_frame(tmp_path: Path) -> None:
+    path = tmp_path / "rig.usda"
+    _grid_stage(path, {})
+    stage = Usd.Stage.Open(str(path))
+    rig = UsdGeom.Xform.Define(stage, "/World/Rig")
+    scale = rig.AddScaleOp()
+    for frame in (1, 2, 3, 4):
+        scale.Set(Gf.Vec3f(0.0 if frame == 3 else 1.0), frame)
+    light = UsdLux.SphereLight.Define(stage, "/World/Rig/Key")
+    UsdGeom.Xformable(light).AddTranslateOp().Set(Gf.Vec3d(0, 0, 3))
+    light.CreateIntensityAttr(5.0)
+    stage.GetRootLayer().Save()
+    del stage
+    assert lint_file(str(path)).findings == ()
+    result = lint_file(str(path), time="all")
+    assert _codes(result) == [("LUX107", "/World/Rig/Key")]
+    assert (result.findings[0].data["times"], result.findings[0].data["time_count"]) == (
+        [3.0], 1
+    )  # fmt: skip

@@ -1125,6 +1125,21 @@ def _skinned_times(stage: Usd.Stage) -> dict[str, set[float]]:
     return out
 
 
+def _ancestor_xform_times(prim: Usd.Prim, seen: dict[str, frozenset[float]]) -> set[float]:
+    """The transform ops' time samples of every ancestor of `prim` (its world transform
+    varies at them); `seen` caches them per ancestor."""
+    out: set[float] = set()
+    parent = prim.GetParent()
+    while parent and not parent.IsPseudoRoot():
+        key = str(parent.GetPath())
+        if key not in seen:
+            xf = UsdGeom.Xformable(parent)
+            seen[key] = frozenset(float(t) for t in xf.GetTimeSamples()) if xf else frozenset()
+        out |= seen[key]
+        parent = parent.GetParent()
+    return out
+
+
 def _mesh_reads(name: str) -> bool:
     return name in _MESH_READS or name.startswith("primvars:")
 
@@ -1161,6 +1176,7 @@ class TimeSampler:
         materials: set[str] = set()
         times: set[float] = set()
         own: dict[str, set[float]] = {}
+        xform_times: dict[str, frozenset[float]] = {}
         with trapped_diagnostics():
             skinned = _skinned_times(stage)
             for path, found in skinned.items():
@@ -1189,7 +1205,8 @@ class TimeSampler:
                         own.setdefault(path, set()).update(found)
                 if _is_light_prim(prim):
                     names, found = _sample_times(prim.GetAttributes())
-                    if names:
+                    found |= _ancestor_xform_times(prim, xform_times)
+                    if found:
                         lights.add(path)
                         own.setdefault(path, set()).update(found)
         self.meshes = meshes
