@@ -1162,9 +1162,9 @@ class TimeSampler:
     scene at one of those samples with only the varying records re-read.
 
     Covered: Mesh prims (not instance proxies; a skinned mesh at its skeleton animation's
-    samples too, posed again), lights (their attributes and their own transform ops) and
-    materials (the inputs of the shaders under them). A mesh whose only varying attributes
-    are `points` and its normals has just those arrays re-read.
+    samples too, posed again), lights (their attributes, their own and their ancestors'
+    transform ops) and materials (the inputs of the shaders under them). A mesh whose only
+    varying attributes are `points` and its normals has just those arrays re-read.
     """
 
     def __init__(self, opened: OpenedStage) -> None:
