@@ -130,3 +130,16 @@ def test_pre_commit_hook_runs_on_usd_files_only(tmp_path: Path) -> None:
     assert run.returncode == 1, run.stdout + run.stderr  # GEO304 is an error
     assert "GEO304" in run.stdout
     assert "notes.txt" not in run.stdout
+
+
+def test_lint_stage_on_an_open_stage_reads_every_time_sample() -> None:
+    """An open pxr stage takes `time="all"` like a path does: the flip that happens only at
+    frame 10 of the deforming sample is found there, and only there."""
+    from pxr import Usd
+
+    stage = Usd.Stage.Open(str(SAMPLES / "prod" / "flip_at_frame_10.usda"))
+    default = usdlight.lint_stage(stage)
+    assert "GEO304" not in {f.code for f in default.findings}
+    every = usdlight.lint_stage(stage, time="all")
+    (flip,) = [f for f in every.findings if f.code == "GEO304"]
+    assert flip.data["times"] == [10.0]

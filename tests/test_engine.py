@@ -97,11 +97,13 @@ def test_folder_batch_goes_on_past_bad_files(tmp_path: Path) -> None:
     assert [[f.code for f in r.findings] for r in report.stages] == [["STG001"], ["STG001"], []]
 
 
-def test_ignoring_stg001_still_lists_the_stage(tmp_path: Path) -> None:
+def test_stg001_cannot_be_ignored(tmp_path: Path) -> None:
+    """An unreadable stage is never silent, like INT000: ignoring STG001 in the config still
+    reports it (a garbage file must not pass CI)."""
     bad = tmp_path / "bad.usda"
     bad.write_text("junk")
     result = lint_file(str(bad), config_from_table({"ignore": ["STG001"]}))
-    assert result.findings == ()
+    assert [f.code for f in result.findings] == ["STG001"]
 
 
 def test_no_scene_outlives_its_lint(tmp_path: Path) -> None:

@@ -414,8 +414,10 @@ def test_junit_samples_counts(samples: Report, fail_on: str, failing: set[str]) 
     assert _int(root, "failures") == expected_failures
     assert _int(root, "errors") == 0
     if fail_on == "error":
-        # Each sample has at most one error-level finding per rule.
-        assert expected_failures == doc["summary"]["error"]
+        # one failing test case per stage and rule, however many errors the rule found
+        pairs = {(st["stage"], f["code"]) for st in doc["stages"] for f in st["findings"]
+                 if f["severity"] == "error"}  # fmt: skip
+        assert expected_failures == len(pairs) <= doc["summary"]["error"]
 
 
 def test_junit_failure_text_names_findings_and_locations(samples: Report) -> None:

@@ -89,7 +89,7 @@ def _lint_triples(path: Path) -> set[Triple]:
     return {
         (f.code, f.location.prim, f.location.property)
         for f in result.findings
-        if f.code not in ONLY_FOR_UNREADABLE
+        if f.code not in ONLY_FOR_UNREADABLE and not f.code.startswith("USD")  # not re-exported
     }
 
 
@@ -126,9 +126,13 @@ def test_main_writes_and_checks(tmp_path: Path) -> None:
     assert uv.main(["--output", str(out), "--check"]) == 0
 
 
-def test_every_rule_but_stg001_and_int000_has_a_validator(names: list[str]) -> None:
+def test_every_rule_but_stg001_int000_and_usd4xx_has_a_validator(names: list[str]) -> None:
     rules = uv.validated_rules()
-    assert {r.code for r in all_rules()} - {r.code for r in rules} == {"STG001", "INT000"}
+    # STG001 needs a stage that does not open, INT000 is every validator's own; the USD4xx
+    # family reports OpenUSD's validators, which UsdValidation runs itself
+    left_out = {r.code for r in all_rules()} - {r.code for r in rules}
+    assert {c for c in left_out if not c.startswith("USD")} == {"STG001", "INT000"}
+    assert any(c.startswith("USD") for c in left_out)
     assert names == [f"usdlight:{r.pascal_name}" for r in rules]
     assert uv.register() == names  # idempotent
     registry = UsdValidation.ValidationRegistry()

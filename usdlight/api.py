@@ -20,6 +20,7 @@ from usdlight.config import Config, load_config
 from usdlight.findings import Severity, StageResult
 from usdlight.scene.lights import NormalizedLight
 from usdlight.scene.materials import MeshShading, NormalizedMaterial
+from usdlight.timesamples import TimeSpec
 
 StageLike = Any
 """A path (str or os.PathLike) or an open `pxr.Usd.Stage`."""
@@ -42,14 +43,15 @@ def _config_for(stage: StageLike, config: Config | None) -> Config:
 
 
 def lint_stage(
-    stage: StageLike, config: Config | None = None, time: float | None = None
+    stage: StageLike, config: Config | None = None, time: TimeSpec = None
 ) -> StageResult:
     """Lint one stage (a path or an open `pxr.Usd.Stage`); never raises for a bad stage.
 
-    A file that cannot be opened is an STG001 finding; a missing path raises
-    FileNotFoundError. `result.fails(Severity.ERROR)` says whether to block a publish."""
-    from usdlight.engine import lint_failure, lint_file, lint_scene
-    from usdlight.scene.extract import scene_from_stage
+    `time`: a time code, `"all"` (every authored sample, each defect once with the times it
+    occurs at), or None for the config's `time` (default: USD's EarliestTime). A file that
+    cannot be opened is an STG001 finding; a missing path raises FileNotFoundError.
+    `result.fails(Severity.ERROR)` says whether to block a publish."""
+    from usdlight.engine import lint_failure, lint_file, lint_opened
     from usdlight.scene.model import StageFailure
     from usdlight.stage import StageOpenError
 
@@ -60,7 +62,7 @@ def lint_stage(
         opened = _opened(stage)
     except StageOpenError as exc:  # pragma: no cover - wrap_stage does not raise it
         return lint_failure(StageFailure(path=exc.path, reason=exc.reason), cfg)
-    return lint_scene(scene_from_stage(opened, time), cfg)
+    return lint_opened(opened, cfg, time)
 
 
 @dataclass(frozen=True, slots=True)

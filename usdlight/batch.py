@@ -49,6 +49,7 @@ from usdlight.config import Config
 from usdlight.findings import Finding, JSONValue, Location, Report, StageResult
 from usdlight.rules import get
 from usdlight.rules.base import RuleContext
+from usdlight.timesamples import TimeSpec
 
 ProgressCallback = Callable[[int, int, str], None]
 """`progress(done, total, stage_path)`, called once per stage as each one finishes."""
@@ -288,7 +289,7 @@ class _Worker:
         index: int,
         path: str,
         config: Config,
-        time: float | None,
+        time: TimeSpec,
         timeout: float | None,
         cwd: str,
     ) -> None:
@@ -371,7 +372,7 @@ def default_jobs() -> int:
 def _run_local(
     paths: Sequence[str],
     config: Config,
-    time: float | None,
+    time: TimeSpec,
     jobs: int,
     timeout: float | None,
     progress: ProgressCallback | None,
@@ -459,7 +460,7 @@ _LOCAL = threading.local()
 
 
 def lint_in_child(
-    path: str, config: Config, time: float | None, timeout: float | None, cwd: str
+    path: str, config: Config, time: TimeSpec, timeout: float | None, cwd: str
 ) -> StageResult:
     """Lint one stage in this thread's child process (started on first use, kept after).
 
@@ -504,7 +505,7 @@ def _run_dask(
     address: str,
     paths: Sequence[str],
     config: Config,
-    time: float | None,
+    time: TimeSpec,
     timeout: float | None,
     progress: ProgressCallback | None,
 ) -> list[StageResult]:
@@ -556,7 +557,7 @@ def _run_dask(
 def lint_batch(
     paths: Iterable[str],
     config: Config | None = None,
-    time: float | None = None,
+    time: TimeSpec = None,
     jobs: int | None = None,
     timeout: float | None = None,
     scheduler: str | None = None,

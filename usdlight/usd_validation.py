@@ -343,6 +343,7 @@ def _config_for(path: str, anonymous: bool) -> Config:
 
 def _lint(stage: Any, time: float | None) -> _Outcome:
     """Every validated rule's findings on `stage`, each rule linted on its own."""
+    from usdlight import usd_checks
     from usdlight.scene.extract import scene_from_stage
     from usdlight.stage import wrap_stage
 
@@ -351,7 +352,8 @@ def _lint(stage: Any, time: float | None) -> _Outcome:
         opened = wrap_stage(stage)
         path = opened.path
         config = _config_for(path, bool(stage.GetRootLayer().anonymous))
-        scene = scene_from_stage(opened, time)
+        with usd_checks.suspended():  # the USD4xx rules are not validators here (see below)
+            scene = scene_from_stage(opened, time)
     except ConfigError as exc:
         return _Outcome({}, (CONFIG_ERROR, " ".join(str(exc).split())))
     except Exception as exc:

@@ -165,7 +165,9 @@ def test_subsets_covering_every_face(make_scene, lint_text) -> None:
 
 
 def test_subsets_leaving_faces_uncovered(make_scene, lint_text) -> None:
-    text = world(mesh("M", SUBSETS.format(right="")), schemas="")
+    # nonOverlapping: subsets may leave faces out (OpenUSD's validator wants the type said)
+    family = '        uniform token subsetFamily:materialBind:familyType = "nonOverlapping"\n'
+    text = world(mesh("M", family + SUBSETS.format(right="")), schemas="")
     doc = scene_to_dict(make_scene(text))
     (m,) = doc["meshes"]
     assert m["uncovered_faces"] == 1

@@ -665,12 +665,14 @@ def test_geo304_constant_normal_on_a_cube() -> None:
     # degrees (corner sum 0, not flipped) and the top agrees. Each side corner is 90 degrees
     # from its face and 54.7 from the (equal by symmetry) averages of its point's three
     # faces: 4 sides x 4 corners are smoothing outliers; the flipped face's are GEO304's.
+    # GEO307 counts the elements the interpolation names: the one constant value.
     pts, counts, fvi, _ = cube()
     c = checked(record(pts, counts, fvi, [(0.0, 0.0, 1.0)], "constant"))
     assert c.flipped_faces.count == 1
     assert c.flipped_faces.first == (5,)
-    assert c.smoothing_outliers.count == 16
-    assert c.smoothing_outliers.first[:8] == tuple(range(8))  # corners 0..15: faces 0..3
+    assert (c.smoothing_outliers.count, c.smoothing_outliers.total) == (1, 1)
+    assert c.smoothing_outliers.first == (0,)
+    assert c.smoothing_element == "mesh"
 
 
 def test_geo304_uniform_normals_one_face_inward() -> None:
@@ -747,10 +749,13 @@ def test_geo306_not_on_a_subdivision_surface(lint_text) -> None:
 
 
 def test_geo307_plane_with_normals_along_x() -> None:
-    pts, counts, fvi = grid(3)  # 9 quads, 36 corners, all normals 90 degrees off
+    # 9 quads, 16 points, all vertex normals 90 degrees off: counted in points, the elements
+    # the interpolation names (36 corners before issue 13)
+    pts, counts, fvi = grid(3)
     c = checked(record(pts, counts, fvi, np.tile([1.0, 0.0, 0.0], (16, 1)), "vertex"))
-    assert c.smoothing_outliers.count == 36
-    assert c.smoothing_outliers.total == 36
+    assert c.smoothing_outliers.count == 16
+    assert c.smoothing_outliers.total == 16
+    assert c.smoothing_element == "point"
     assert c.max_smoothing_deg == pytest.approx(90.0, abs=1e-3)
 
 
@@ -758,7 +763,7 @@ def test_geo307_plane_with_normals_along_x_through_lint(lint_text) -> None:
     pts, counts, fvi = grid(3)
     text = stage(usda_mesh(pts, counts, fvi, np.tile([1.0, 0.0, 0.0], (16, 1)), "vertex"))
     f = geo_finding(lint_text(text), "GEO307")
-    assert f.data["count"] == 36
+    assert f.data["count"] == 16
 
 
 def test_geo307_one_corner_tilted_past_the_limit() -> None:

@@ -39,6 +39,7 @@ _FAMILIES = {
     "MAT": "materials",
     "GEO": "geometry",
     "INT": "internal",
+    "USD": "openusd-validators",
 }
 _URI_SAFE = "/-._~!$&'()*+,;=@"
 """Characters left as they are in a stage path turned into a URI (`:` is escaped so a
@@ -81,7 +82,8 @@ def _descriptor(rule: Rule) -> dict[str, JSONValue]:
         "properties": {
             "tags": ["usd", _family(rule.code)],
             "fixable": rule.fixable,
-            "usdValidator": f"usdlight:{rule.pascal_name}",
+            # USD4xx report OpenUSD's own validators: they are not usdlight validators
+            **({} if rule.family == "USD" else {"usdValidator": f"usdlight:{rule.pascal_name}"}),
         },
     }
 
