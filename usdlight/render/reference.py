@@ -23,7 +23,7 @@ import numpy as np
 from usdlight.render.camera import camera_frame
 from usdlight.render.gbuffer import GBuffer, gbuffer
 from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
-from usdlight.shading.model import Specular, bad_normal_mask, shade
+from usdlight.shading.model import MaterialArrays, Specular, bad_normal_mask, shade
 from usdlight.shading.scene import RenderScene
 from usdlight.shading.texturing import TextureCache, material_arrays
 
@@ -150,13 +150,14 @@ def render_reference(
         g.barycentric[cov],
         cache,
     )
-    view = eye
-    if positions.shape[0]:
-        image[cov] = shade(
+
+    def shaded(terms: MaterialArrays) -> FloatArray:
+        """The covered pixels shaded with the material terms `terms`."""
+        return shade(
             positions,
             normals,
-            view,
-            arrays,
+            eye,
+            terms,
             rs.lights,
             rs.ambient,
             specular=specular,
@@ -164,6 +165,9 @@ def render_reference(
             eye_is_direction=cam.orthographic,
             mesh_paths=paths,
         )
+
+    if positions.shape[0]:
+        image[cov] = shaded(arrays)
     cost = None
     kept: FloatArray | None = None
     t_mean = time.perf_counter()
@@ -171,18 +175,7 @@ def render_reference(
         mean_image = np.zeros_like(image)
         if positions.shape[0]:
             means, _ = material_arrays(rs.materials, mat_idx, rs.meshes, mesh_idx, [], None, None)
-            mean_image[cov] = shade(
-                positions,
-                normals,
-                view,
-                means,
-                rs.lights,
-                rs.ambient,
-                specular=specular,
-                energy_normalized=energy_normalized,
-                eye_is_direction=cam.orthographic,
-                mesh_paths=paths,
-            )
+            mean_image[cov] = shaded(means)
         cost = mean_cost(image, mean_image, cov)
         if keep_mean_image:
             kept = mean_image
