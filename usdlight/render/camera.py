@@ -8,7 +8,8 @@ scale (half the image height). `view_matrix`, `projection_matrix`, `project` and
 `GetCompositeProjectionTransformMatrix(aspect, -1, 1)`) exactly, so the exact reference and
 the VTK previews agree to the pixel (tests project with vtkCamera and compare).
 
-From a UsdGeomCamera, as GfCamera::GetFrustum and CameraUtilConformWindow do (RENDERING.md):
+From a UsdGeomCamera, as GfCamera::GetFrustum and CameraUtilConformWindow do
+(docs/rendering.md §5):
 
 * the aperture window is ``[-H/2, H/2] x [-V/2, V/2]`` shifted by the aperture offsets,
   divided by the focal length (perspective; apertures and focal length share units) or

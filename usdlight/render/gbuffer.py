@@ -1,6 +1,6 @@
 """An exact G-buffer: which triangle every pixel sees (VTK), and where, in float64 (numpy).
 
-RENDERING.md's recipe. VTK rasterizes triangle ids off-screen (`vtkValuePass`: float32
+docs/rendering.md §4's recipe. VTK rasterizes triangle ids off-screen (`vtkValuePass`: float32
 values, NaN background; no MSAA, no lights), so visibility and coverage are exactly VTK's
 — the same rasterizer the previews use. Then the ray through each covered pixel's centre is
 intersected with *its* triangle in float64 (Möller–Trumbore): exact position, barycentrics,

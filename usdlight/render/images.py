@@ -83,7 +83,7 @@ white, so that a large evenly lit surface at the percentile (a Cornell box's bac
 a camera light) stays grey-white instead of clipping whole."""
 EXPOSURE_RANGE_EV: Final = (-50.0, 50.0)
 """The automatic exposure is clamped to this range of stops (2^±50 ≈ 1e±15, far inside
-float32; UsdLux clamps its own `inputs:exposure` to the same range, docs/model.md §3)."""
+float32; UsdLux clamps its own `inputs:exposure` to the same range, docs/model.md §2)."""
 LUMINANCE_WEIGHTS: Final = (0.2126, 0.7152, 0.0722)
 """Relative luminance Y of linear Rec.709 / sRGB primaries (ITU-R BT.709), the rendering
 space of the previews; stages in another rendering space are weighted the same (the

@@ -2,7 +2,7 @@
 
 The fast previews of a stage, drawn by VTK (OpenGL2, EGL, Mesa llvmpipe here) and compared
 with the exact float64 reference renderer. What VTK does by itself, and where that differs
-from the lecture's model, is in `spec/RENDERING.md`; this module sidesteps every difference:
+from the lecture's model, is in `docs/rendering.md`; this module sidesteps every difference:
 
 - ``flat``: the model (`usdlight.shading.model`) evaluated once per source polygon, at its
   centroid with its face normal, in float64; drawn unlit, one colour per triangle (a
@@ -90,7 +90,7 @@ MODES: tuple[Mode, ...] = ("flat", "gouraud", "phong")
 VTK_MAX_EXPONENT = 128.0
 """vtkProperty::SpecularPower and vtkLight::Exponent are clamped to [0, 128] (VTK 9.7)."""
 VTK_SPOT_LIMIT_DEG = 90.0
-"""A positional vtkLight is a spot only below this ConeAngle (RENDERING.md)."""
+"""A positional vtkLight is a spot only below this ConeAngle (docs/rendering.md §3)."""
 VTK_POINT_CONE_DEG = 180.0
 """ConeAngle that makes a positional vtkLight a point light (the default, 30, is a spot)."""
 VTK_SPECULAR_FLOOR = 1e-5
