@@ -422,3 +422,31 @@ def test_tiledimage_placement_in_the_lookup(tmp_path: Path) -> None:
     assert term.lookup.scale_st == pytest.approx((2.0, 1.5))
     assert term.lookup.translation_st == pytest.approx((-0.5, -0.125))
     assert (term.lookup.wrap_s, term.lookup.wrap_t) == ("repeat", "repeat")
+
+
+def test_mtlx_document_read_through_a_symlinked_folder(tmp_path: Path) -> None:
+    """A stage opened through a symlinked folder (asset libraries often are): USD names the
+    document by the link, usdlight's stage folder is the real one; the document read with
+    MaterialX still explains USD's "cannot determine file format" (no STG004)."""
+    from pxr import Usd
+
+    from usdlight.stage import wrap_stage
+
+    real = tmp_path / "real"
+    real.mkdir()
+    (real / "look.mtlx").write_text(
+        '<?xml version="1.0"?>\n<materialx version="1.38">\n'
+        '  <standard_surface name="SR" type="surfaceshader" />\n'
+        '  <surfacematerial name="Look" type="material">\n'
+        '    <input name="surfaceshader" type="surfaceshader" nodename="SR" />\n'
+        "  </surfacematerial>\n</materialx>\n"
+    )
+    (real / "asset.usda").write_text(
+        '#usda 1.0\n(\n    upAxis = "Y"\n    metersPerUnit = 1\n)\n'
+        'def Scope "Looks" (\n    references = @./look.mtlx@</MaterialX>\n)\n{\n}\n'
+    )
+    link = tmp_path / "link"
+    link.symlink_to(real, target_is_directory=True)
+    scene = scene_from_stage(wrap_stage(Usd.Stage.Open(str(link / "asset.usda"))))
+    assert [d.message for d in scene.stage.diagnostics if "file format" in d.message] == []
+    assert "/Looks/Materials/Look" in {m.path for m in scene.materials}

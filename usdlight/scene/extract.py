@@ -1325,7 +1325,7 @@ def _mtlx_documents(
                 found[m.path] = m
     diagnostics = []
     for d in record.diagnostics:
-        docs = [a for a in arcs if _names_document(d, a[0], ctx.stage_dir)]
+        docs = [a for a in arcs if _names_document(d, a[0])]
         errors = sorted({r for a in docs for r in [read.get(a[0])] if isinstance(r, str)})
         if docs and not errors:
             continue  # read with MaterialX: nothing missing
@@ -1359,14 +1359,15 @@ def _rebound(subset: SubsetRecord, binding: BindingRecord | None) -> SubsetRecor
     return dataclasses.replace(subset, binding=binding, material=binding.material)
 
 
-def _names_document(diag: Diagnostic, doc: str, stage_dir: Path | None) -> bool:
+def _names_document(diag: Diagnostic, doc: str) -> bool:
     """Whether a composition diagnostic is the "cannot determine file format" of `doc`."""
     if diag.kind != "composition" or "Cannot determine file format" not in diag.message:
         return False
-    names = {Path(doc).name}
-    if stage_dir is not None:
-        names.add(os.path.relpath(doc, stage_dir))
-    return any(f"@{n}@" in diag.message or f"@./{n}@" in diag.message for n in names)
+    # The message names the asset as authored (`@./looks/a.mtlx@`, `@a.mtlx@`, ...), and the
+    # stage's folder may be reached through a symlink that `doc` is not: match the file name
+    # ending an asset path (a same-named document elsewhere is named by its folders too).
+    name = Path(doc).name
+    return f"@{name}@" in diag.message or f"/{name}@" in diag.message
 
 
 def scene_from_stage(opened: OpenedStage, time: float | None = None) -> Scene:
