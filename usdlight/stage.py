@@ -12,7 +12,7 @@ import contextlib
 import dataclasses
 import os
 import re
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -42,7 +42,73 @@ class OpenedStage:
     diagnostics: tuple[Diagnostic, ...]
 
 
+def pxr_text(read: Callable[[], object]) -> str:
+    """`str(read())` for a string read from pxr, never raising on invalid UTF-8.
+
+    pxr's Python bindings turn a C++ std::string into a Python str as strict UTF-8, so a
+    corrupt file's bytes (a prim name, a string value, a doc string, an asset path, an error
+    message quoting the bad line) raise UnicodeDecodeError *while being read*. The error
+    carries the whole raw string, so it is decoded here with replacement characters (U+FFFD):
+    the text stays readable and a finding can quote it. This is the one place that does it.
+    """
+    try:
+        return str(read())
+    except UnicodeDecodeError as exc:
+        raw = exc.object
+        return bytes(raw).decode("utf-8", "replace") if raw else "\ufffd"
+
+
+def pxr_str(obj: object) -> str:
+    """`str(obj)` for a pxr object (an Sdf.Path, a composition error, a token), never raising
+    on invalid UTF-8: see `pxr_text`."""
+    return pxr_text(lambda: obj)
+
+
+def pxr_attr(obj: object, name: str) -> str:
+    """`str(obj.<name>)` for a string attribute of a pxr object (`Tf.Error.commentary`), never
+    raising on invalid UTF-8: see `pxr_text`."""
+    return pxr_text(lambda: getattr(obj, name))
+
+
+def pxr_value(read: Callable[[], object]) -> object:
+    """`read()` for a value read from pxr (`attr.Get()`, `prim.GetCustomData()`, metadata),
+    with a string that is not valid UTF-8 given back decoded with replacement characters.
+
+    A container (an array of strings, a dictionary) holding one bad string cannot be read
+    at all through the bindings; it gives None (as an unauthored value would), so a check
+    treats it as absent rather than crashing."""
+    try:
+        return read()
+    except UnicodeDecodeError:
+        return None
+
+
+def pxr_string(read: Callable[[], object]) -> object:
+    """`pxr_value` for a read known to give one string (a `string`/`token`/`asset` attribute,
+    a doc string): a bad string comes back decoded with replacement characters."""
+    try:
+        return read()
+    except UnicodeDecodeError as exc:
+        raw = exc.object
+        return bytes(raw).decode("utf-8", "replace") if raw else "\ufffd"
+
+
+def error_text(exc: BaseException) -> str:
+    """The message of a `Tf.ErrorException` (or any exception) as readable text.
+
+    `str(Tf.ErrorException)` itself raises when a message quotes invalid UTF-8 (the text
+    parser quotes the bad line), so each Tf.Error's commentary is read through `pxr_text`."""
+    errors = [a for a in getattr(exc, "args", ()) if isinstance(a, Tf.Error)]
+    if errors:
+        return "\n".join(pxr_attr(e, "commentary") for e in errors)
+    return pxr_text(lambda: exc)
+
+
 _CPP_PREFIX = re.compile(r"^\s*Error in '[^']*' at line \d+ in file \S+ : ")
+_PXR_NAMESPACE = re.compile(r"pxrInternal_v\d+_\d+__pxrReserved__(::)?")
+_PEGTL_RULE = re.compile(r"(parse error) matching .* (at '.*)$")
+"""The text parser names the grammar rule it failed (a page of C++ templates); the
+position and the text found there are what a user needs."""
 
 
 def _clean_message(text: str) -> str:
@@ -51,7 +117,8 @@ def _clean_message(text: str) -> str:
     if not lines:
         return "USD could not open the file"
     first = _CPP_PREFIX.sub("", lines[0]).strip().strip("'")
-    return first.replace("pxrInternal_v0_26_11__pxrReserved__::", "")
+    first = _PEGTL_RULE.sub(r"\1 \2", first)
+    return _PXR_NAMESPACE.sub("", first)
 
 
 @contextlib.contextmanager
@@ -76,7 +143,8 @@ def trapped_diagnostics() -> Iterator[list[Diagnostic]]:
                     # they are read from the stage itself, with their type, so skip the copy.
                     if "_ReportErrors" in (item.sourceFunction or ""):
                         continue
-                    collected.append(Diagnostic(kind=kind, message=_clean_message(item.commentary)))
+                    text = _clean_message(pxr_attr(item, "commentary"))
+                    collected.append(Diagnostic(kind=kind, message=text))
             trap.Clear()
 
 
@@ -104,11 +172,11 @@ def _composition_diagnostics(stage: Usd.Stage, folder: Path | None) -> list[Diag
     for err in stage.GetCompositionErrors():
         prim: str | None = None
         with contextlib.suppress(Exception):
-            prim = str(err.rootSite.path) or None
+            prim = pxr_str(err.rootSite.path) or None
         out.append(
             Diagnostic(
                 kind="composition",
-                message=relativize(str(err).strip(), folder),
+                message=relativize(pxr_str(err).strip(), folder),
                 error_type=type(err).__name__,
                 prim=prim,
             )
@@ -150,7 +218,7 @@ def open_stage(path: str | os.PathLike[str]) -> OpenedStage:
             stage = Usd.Stage.Open(str(p.resolve()), Usd.Stage.LoadAll)
         except Tf.ErrorException as exc:
             stage = None
-            reason = _clean_message(str(exc))
+            reason = _clean_message(error_text(exc))
         else:
             reason = "USD could not open it as a stage"
         if stage is None:
@@ -188,7 +256,7 @@ def stage_from_text(text: str, name: str = "memory.usda") -> OpenedStage:
         try:
             ok = layer.ImportFromString(body)
         except Tf.ErrorException as exc:
-            raise StageOpenError(name, _clean_message(str(exc))) from None
+            raise StageOpenError(name, _clean_message(error_text(exc))) from None
         if not ok:
             raise StageOpenError(name, "the text is not valid usda")
         stage = Usd.Stage.Open(layer, Usd.Stage.LoadAll)
