@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import io
 import os
 import re
+import sys
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -91,6 +93,28 @@ def pxr_string(read: Callable[[], object]) -> object:
     except UnicodeDecodeError as exc:
         raw = exc.object
         return bytes(raw).decode("utf-8", "replace") if raw else "\ufffd"
+
+
+BAD_TEXT = "\ufffd"
+"""What a string value pxr could not decode reads as (U+FFFD, the replacement character)."""
+
+
+def pxr_get(attr: Usd.Attribute, time: Usd.TimeCode | None = None) -> object:
+    """`attr.Get(time)` that survives a string value holding invalid UTF-8.
+
+    pxr's binding for `Get` does not raise there: it prints `UnicodeDecodeError: ...` to
+    `sys.stderr` and returns None. The print is caught here, so nothing leaks to the
+    user's terminal, and the value reads as `BAD_TEXT` (a string the checks can quote)
+    instead of looking unauthored. Anything else printed is passed on unchanged."""
+    caught = io.StringIO()
+    with contextlib.redirect_stderr(caught):
+        value = attr.Get() if time is None else attr.Get(time)
+    printed = caught.getvalue()
+    if value is None and "UnicodeDecodeError" in printed:
+        return BAD_TEXT
+    if printed:
+        sys.stderr.write(printed)
+    return value
 
 
 def error_text(exc: BaseException) -> str:

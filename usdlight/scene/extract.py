@@ -42,6 +42,7 @@ from usdlight.scene.model import (
 from usdlight.stage import (
     OpenedStage,
     layer_label,
+    pxr_get,
     stage_folder,
     time_code,
     trapped_diagnostics,
@@ -940,7 +941,7 @@ def _node(prim: Usd.Prim, t: Usd.TimeCode) -> ShaderNode:
         attr = inp.GetAttr()
         authored = attr.HasAuthoredValue()
         stack = attr.GetPropertyStack(t) if authored else []
-        value = py_value(attr.Get(t), stack[0].layer if stack else None) if authored else None
+        value = py_value(pxr_get(attr, t), stack[0].layer if stack else None) if authored else None
         inputs[inp.GetBaseName()] = ShaderInput(
             name=str(inp.GetBaseName()),
             type_name=str(inp.GetTypeName()),
