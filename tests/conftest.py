@@ -38,6 +38,12 @@ def pytest_addoption(parser: pytest.Parser) -> None:
         default=False,
         help="rewrite sample_stages/**/*.report.json from the current code (review the diff)",
     )
+    parser.addoption(
+        "--fuzz-count",
+        type=int,
+        default=None,
+        help="run this many fuzz cases (tests/fuzz; default 300, fixed seeds)",
+    )
 
 
 def validate(document: Any, schema: str) -> None:
