@@ -302,6 +302,43 @@ def _crates(corpus: Path | None) -> list[tuple[str, bytes]]:
     return crates
 
 
+ARRAY_COUNTS = (4099, 1031, 523)
+"""Element counts of the int[], point3f[] and string[] arrays of the array crate: odd numbers
+no other uint64 of that small file equals, so each array's count header is found by value."""
+
+
+def array_crate_cases() -> list[tuple[str, bytes]]:
+    """A `.usdc` with a compressed int[], a point3f[] and a string[], each array's uint64
+    count header patched to claim HUGE_COUNTS elements (2^40: far larger than the file)."""
+    from pxr import Gf, Sdf, Usd, Vt
+
+    path = Path(_scratch()) / "arrays.usdc"
+    stage = Usd.Stage.CreateNew(str(path))
+    prim = stage.DefinePrim("/World", "Xform")
+    ints, points, strings = ARRAY_COUNTS
+    prim.CreateAttribute("a", Sdf.ValueTypeNames.IntArray).Set(Vt.IntArray(list(range(ints))))
+    prim.CreateAttribute("p", Sdf.ValueTypeNames.Point3fArray).Set(
+        Vt.Vec3fArray([Gf.Vec3f(i * 0.5, 1.25, 2.0) for i in range(points)])
+    )
+    prim.CreateAttribute("s", Sdf.ValueTypeNames.StringArray).Set(
+        Vt.StringArray([f"x{i}" for i in range(strings)])
+    )
+    stage.GetRootLayer().defaultPrim = "World"
+    stage.Save()
+    data = path.read_bytes()
+    out = [("arrays-clean", data)]
+    for n in ARRAY_COUNTS:
+        needle = struct.pack("<Q", n)
+        at = data.find(needle)
+        while at >= 0:
+            for count in (*HUGE_COUNTS, n + 1):
+                b = bytearray(data)
+                struct.pack_into("<Q", b, at, count)
+                out.append((f"arrays-count{n}-at{at}-claims{count}", bytes(b)))
+            at = data.find(needle, at + 1)
+    return out
+
+
 def _mutate(rng: random.Random, data: bytes) -> tuple[str, bytes]:
     kind = rng.choice(("flip", "truncate", "duplicate", "zero", "flip"))
     b = bytearray(data)
@@ -329,6 +366,8 @@ def plan(count: int, corpus: Path | None) -> list[Case]:
     for label, crate in _crates(corpus):
         for name, data in crate_cases(label, crate):
             cases.append(Case(f"usdc-{name}", "stage.usdc", {"stage.usdc": data}))
+    for name, data in array_crate_cases():
+        cases.append(Case(f"usdc-{name}", "stage.usdc", {"stage.usdc": data}))
     zips = [
         ("minimal", _usdz("minimal.usda", (SAMPLES / "clean/minimal_triangle.usda").read_bytes()))
     ]
