@@ -204,3 +204,88 @@ def test_batch_gives_stg001_not_int000(corrupt: dict[str, Path], run: Run) -> No
     assert len(report["stages"]) == len(paths)
     for stage in report["stages"]:
         assert {f["code"] for f in stage["findings"]} == {"STG001"}, stage
+
+
+# ---------------------------------------------------------------------------------------
+# The guard: a file whose bytes are not sound is opened in a child process.
+
+_ABORT_HOOK = """\
+import os
+import usdlight.stage as _stage
+_open = _stage.open_stage
+def _abort_on_crash_name(path):
+    if "crash" in os.fspath(path):
+        os.abort()  # what a segfault inside usd-core looks like from outside
+    return _open(path)
+_stage.open_stage = _abort_on_crash_name
+"""
+"""A `sitecustomize` for the guarded child only (its PYTHONPATH): opening a file whose name
+has `crash` in it aborts the interpreter, as a crash inside usd-core would."""
+
+
+def test_opens_without_risk_reads_structure(tmp_path: Path, corrupt: dict[str, Path]) -> None:
+    from usdlight.stage import opens_without_risk
+
+    valid = tmp_path / "ok.usdc"
+    data = _write_usdc(valid)
+    toc_past_end = bytearray(data)
+    struct.pack_into("<Q", toc_past_end, 16, len(data) + 1000)  # the TOC offset field
+    (tmp_path / "toc.usdc").write_bytes(bytes(toc_past_end))
+    (tmp_path / "text.usda").write_bytes(b'#usda 1.0\ndef "A" {}\n')
+    (tmp_path / "junk.usd").write_bytes(b"\x00\x01 not a stage at all")
+    assert opens_without_risk(valid)
+    assert opens_without_risk(tmp_path / "text.usda")
+    assert not opens_without_risk(tmp_path / "toc.usdc")
+    assert not opens_without_risk(tmp_path / "junk.usd")
+    assert not opens_without_risk(corrupt["usdz-lying-directory"])
+    assert not opens_without_risk(corrupt["usdc-truncated-half"])
+
+
+def test_sound_stage_is_not_sent_to_a_child(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, corrupt: dict[str, Path]
+) -> None:
+    from usdlight import batch
+    from usdlight.engine import lint_file
+
+    calls: list[str] = []
+    real = batch.lint_in_child
+
+    def spy(path: str, *args: object) -> object:
+        calls.append(path)
+        return real(path, *args)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(batch, "lint_in_child", spy)
+    valid = tmp_path / "ok.usdc"
+    _write_usdc(valid)
+    lint_file(str(valid))
+    assert calls == []
+    truncated = str(corrupt["usdc-truncated-half"])
+    result = lint_file(truncated)
+    assert calls == [truncated]
+    assert [f.code for f in result.findings] == ["STG001"]
+
+
+def test_crash_inside_usd_is_stg001_for_a_single_stage(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, run: Run
+) -> None:
+    from usdlight import batch
+
+    hook = tmp_path / "hook"
+    hook.mkdir()
+    (hook / "sitecustomize.py").write_text(_ABORT_HOOK)
+    monkeypatch.setenv("PYTHONPATH", str(hook))
+    monkeypatch.setattr(batch._LOCAL, "worker", None, raising=False)  # a fresh child
+    stage = tmp_path / "crash_me.usd"
+    stage.write_bytes(b"\x00 bytes no reader knows")
+    try:
+        code, out, err = run(["lint", "--format", "json", str(stage)])
+    finally:
+        worker = getattr(batch._LOCAL, "worker", None)
+        if worker is not None:
+            worker.kill()
+    _check_outcome(code, out, err, stage)
+    assert code == 1
+    (result,) = json.loads(out)["stages"]
+    (finding,) = result["findings"]
+    assert finding["code"] == "STG001"
+    assert "SIGABRT" in finding["message"]

@@ -142,6 +142,7 @@ def _serve(tasks: Connection, replies: Connection) -> None:
     import usdlight.stage  # noqa: F401
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    engine.in_guard_child = True  # this process is the guard: lint_file opens files here
     try:
         replies.send(("ready",))
     except OSError:  # BrokenPipeError: the parent went away while this worker started

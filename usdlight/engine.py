@@ -259,21 +259,53 @@ def _lint_all_times(opened: Any, path: str, config: Config) -> StageResult:
     return finalize_result(path, merged, config)
 
 
-def lint_file(path: str, config: Config | None = None, time: TimeSpec = None) -> StageResult:
+in_guard_child = False
+"""True in a batch worker process: `lint_file` is already running in a child there, so it
+opens every file itself (no child of the child)."""
+
+
+def lint_file(
+    path: str, config: Config | None = None, time: TimeSpec = None, guard: bool = True
+) -> StageResult:
     """Open, extract and lint one stage file. Never raises for a bad stage.
 
     `time` is a time code, `"all"` (every authored sample) or None: the config's `time`
     (whose default is USD's EarliestTime).
     A path that does not exist raises FileNotFoundError (a usage error, not a finding).
+
+    `guard`: a file whose bytes do not look like a sound stage (`stage.opens_without_risk`)
+    is linted in a child process, so a crash inside usd-core's readers becomes STG001 for
+    that file instead of killing this process. Sound files (all real ones) pay nothing.
+    False, or a batch worker (`in_guard_child`), opens every file in this process.
     """
-    from usdlight.stage import StageOpenError, open_stage
+    from usdlight.stage import StageOpenError, open_stage, opens_without_risk
 
     config = config or Config()
+    if guard and not in_guard_child and not opens_without_risk(path):
+        return _lint_guarded(path, config, time)
     try:
         opened = open_stage(path)
     except StageOpenError as exc:
         return lint_failure(StageFailure(path=path, reason=exc.reason), config)
     return lint_opened(opened, config, time)
+
+
+def _lint_guarded(path: str, config: Config, time: TimeSpec) -> StageResult:
+    """`lint_file` in the batch's child process; a child that dies opening the file (a
+    signal, an abort) gives STG001 naming how it died, not INT000: the file is unreadable."""
+    from usdlight.batch import lint_in_child
+
+    result = lint_in_child(path, config, time, None, str(Path.cwd()))
+    died = [
+        f
+        for f in result.findings
+        if f.code == "INT000" and isinstance(f.data, dict) and f.data.get("rule") == "worker"
+    ]
+    if not died:
+        return result
+    how = str(died[0].data.get("error", "it stopped")) if isinstance(died[0].data, dict) else ""
+    reason = f"USD crashed while reading it (the guarded child process died: {how})"
+    return lint_failure(StageFailure(path=path, reason=reason), config)
 
 
 def lint_opened(opened: Any, config: Config | None = None, time: TimeSpec = None) -> StageResult:

@@ -14,9 +14,11 @@ import io
 import os
 import re
 import sys
+import zipfile
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import BinaryIO
 
 from pxr import Sdf, Tf, Usd
 
@@ -206,6 +208,72 @@ def _composition_diagnostics(stage: Usd.Stage, folder: Path | None) -> list[Diag
             )
         )
     return out
+
+
+_CRATE_MAGIC = b"PXR-USDC"
+_CRATE_BOOTSTRAP = 88
+"""Bytes of a `.usdc` file's bootstrap header: magic (8), version (8), TOC offset (8), padding."""
+_CRATE_SECTION = 32
+"""Bytes of one table-of-contents entry of a `.usdc`: name (16), start (8), size (8)."""
+_CRATE_MAX_SECTIONS = 64
+"""More sections than any crate version writes (it writes 6); a count above it is corrupt."""
+
+
+def _crate_is_sound(f: BinaryIO, size: int) -> bool:
+    head = f.read(_CRATE_BOOTSTRAP)
+    if len(head) < _CRATE_BOOTSTRAP:
+        return False
+    toc = int.from_bytes(head[16:24], "little")
+    if not _CRATE_BOOTSTRAP <= toc <= size - 8:
+        return False
+    f.seek(toc)
+    count = int.from_bytes(f.read(8), "little")
+    if count > _CRATE_MAX_SECTIONS or toc + 8 + count * _CRATE_SECTION > size:
+        return False
+    for _ in range(count):
+        entry = f.read(_CRATE_SECTION)
+        start = int.from_bytes(entry[16:24], "little")
+        length = int.from_bytes(entry[24:32], "little")
+        if start + length > size:
+            return False
+    return True
+
+
+def _zip_is_sound(path: Path, size: int) -> bool:
+    try:
+        with zipfile.ZipFile(path) as zf:
+            entries = zf.infolist()
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError):
+        return False
+    return all(e.header_offset + e.compress_size <= size for e in entries)
+
+
+def opens_without_risk(path: str | os.PathLike[str]) -> bool:
+    """Whether a stage file's structure is sound enough to open in this process.
+
+    A cheap look at the bytes, no parsing: a `.usda` header, or a `.usdc` whose table of
+    contents and sections lie inside the file, or a zip (`.usdz`) whose directory reads and
+    whose entries lie inside the file. Anything else (unknown bytes, a crate whose offsets
+    point outside it, a lying zip directory) is what could crash usd-core's readers, and
+    `engine.lint_file` opens it in a child process instead. A path that is missing, a
+    folder, empty or unreadable is left to `open_stage`, which reports it (True here)."""
+    p = Path(path)
+    try:
+        if not p.is_file():
+            return True
+        size = p.stat().st_size
+        with p.open("rb") as f:
+            magic = f.read(8)
+            if size == 0 or magic.startswith(b"#usda"):
+                return True
+            if magic == _CRATE_MAGIC:
+                f.seek(0)
+                return _crate_is_sound(f, size)
+    except OSError:
+        return True
+    if magic.startswith(b"PK\x03\x04"):
+        return _zip_is_sound(p, size)
+    return False
 
 
 def is_stage_path(path: Path) -> bool:
