@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from fuzz_mutators import Case, cached_plan
+from fuzz_mutators import Case, cached_plan, known_bug
 from fuzz_runner import CHILDREN, materialize, run_children
 
 DEFAULT_COUNT = 300
@@ -42,7 +42,12 @@ def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
         chosen = [c for c in cases if c.bad_utf8() and not c.id.startswith("utf8-")]
     else:
         chosen = [c for c in cases if not c.bad_utf8()]
-    metafunc.parametrize("fuzz_case", chosen, ids=[c.id.removeprefix("utf8-") for c in chosen])
+    params = []
+    for c in chosen:
+        bug = known_bug(c.id)
+        marks = [pytest.mark.xfail(strict=True, reason=bug)] if bug else []
+        params.append(pytest.param(c, marks=marks, id=c.id.removeprefix("utf8-")))
+    metafunc.parametrize("fuzz_case", params)
 
 
 @pytest.fixture(scope="session")

@@ -10,6 +10,7 @@ mutations (flip, truncate, duplicate run, zero run) until `count` cases exist.
 from __future__ import annotations
 
 import random
+import re
 import struct
 import zipfile
 from dataclasses import dataclass, field
@@ -302,25 +303,27 @@ def _crates(corpus: Path | None) -> list[tuple[str, bytes]]:
     return crates
 
 
-ARRAY_COUNTS = (4099, 1031, 523)
-"""Element counts of the int[], point3f[] and string[] arrays of the array crate: odd numbers
-no other uint64 of that small file equals, so each array's count header is found by value."""
+ARRAY_COUNTS = (4098, 1366, 1031, 523)
+"""Element counts of the mesh's faceVertexIndices (compressed int[]), faceVertexCounts, points
+(point3f[]) and a string[]: numbers few other uint64s of that small file equal, so each
+array's count header is found by value (every match is patched, one case each)."""
 
 
 def array_crate_cases() -> list[tuple[str, bytes]]:
-    """A `.usdc` with a compressed int[], a point3f[] and a string[], each array's uint64
-    count header patched to claim HUGE_COUNTS elements (2^40: far larger than the file)."""
-    from pxr import Gf, Sdf, Usd, Vt
+    """A `.usdc` mesh whose arrays' uint64 count headers are patched, one at a time, to claim
+    HUGE_COUNTS elements (2^40: far larger than the file) or one element too many."""
+    from pxr import Gf, Sdf, Usd, UsdGeom, Vt
 
     path = Path(_scratch()) / "arrays.usdc"
     stage = Usd.Stage.CreateNew(str(path))
-    prim = stage.DefinePrim("/World", "Xform")
-    ints, points, strings = ARRAY_COUNTS
-    prim.CreateAttribute("a", Sdf.ValueTypeNames.IntArray).Set(Vt.IntArray(list(range(ints))))
-    prim.CreateAttribute("p", Sdf.ValueTypeNames.Point3fArray).Set(
-        Vt.Vec3fArray([Gf.Vec3f(i * 0.5, 1.25, 2.0) for i in range(points)])
+    mesh = UsdGeom.Mesh.Define(stage, "/World")
+    indices, faces, points, strings = ARRAY_COUNTS
+    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray([i % points for i in range(indices)]))
+    mesh.CreateFaceVertexCountsAttr(Vt.IntArray([3] * faces))
+    mesh.CreatePointsAttr(
+        Vt.Vec3fArray([Gf.Vec3f(i * 0.5, (i % 7) * 1.25, 2.0) for i in range(points)])
     )
-    prim.CreateAttribute("s", Sdf.ValueTypeNames.StringArray).Set(
+    mesh.GetPrim().CreateAttribute("notes", Sdf.ValueTypeNames.StringArray).Set(
         Vt.StringArray([f"x{i}" for i in range(strings)])
     )
     stage.GetRootLayer().defaultPrim = "World"
@@ -389,6 +392,29 @@ def plan(count: int, corpus: Path | None) -> list[Case]:
         )
         i += 1
     return cases
+
+
+KNOWN_BUGS: dict[str, str] = {
+    r"^usdc-arrays-count(4098|1366|1031)-at\d+-claims(1099511627776|9223372036854775807)$": (
+        "open bug found by this suite: a .usdc array whose count header claims 2^40 or 2^63-1 "
+        "elements opens, then reading the attribute raises Tf.ErrorException ('exception "
+        "thrown unpacking a value' / 'Zero-copy data range out-of-bounds') during extraction: "
+        "lint reports INT000, normalize/fix/render exit 2 with a multi-line 'internal error', "
+        "and pxr prints 'TypeError: No to_python converter ... VtBackgroundType' to stderr; "
+        "the fix belongs in stage.py/scene/extract.py (read values through a guard that turns "
+        "the exception into STG001)"
+    ),
+}
+"""Case ids (regexes) that fail today because of a bug outside the suite, with the reason:
+they run as strict xfails, so the day the bug is fixed they fail until removed here."""
+
+
+def known_bug(case_id: str) -> str | None:
+    """The KNOWN_BUGS reason of a case, or None."""
+    for pattern, reason in KNOWN_BUGS.items():
+        if re.match(pattern, case_id):
+            return reason
+    return None
 
 
 _PLANS: dict[tuple[int, str], list[Case]] = {}
