@@ -15,7 +15,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from pxr import Sdf, Usd, UsdShade
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdShade, Vt
 
 from usdlight.cli import main
 
@@ -79,6 +79,31 @@ def _patched_usdc(folder: Path, kind: str) -> Path:
     return out
 
 
+HUGE_COUNT = 2**40
+"""An array count header far larger than any file: USD must not try to allocate it."""
+
+INDEX_COUNT = 4098
+"""faceVertexIndices written to the array stage: a count no other field of the file holds."""
+
+
+def _huge_array_usdc(folder: Path) -> Path:
+    """A `.usdc` mesh whose faceVertexIndices count header claims HUGE_COUNT elements."""
+    path = folder / "arrays.usdc"
+    stage = Usd.Stage.CreateNew(str(path))
+    mesh = UsdGeom.Mesh.Define(stage, "/World")
+    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray([i % 7 for i in range(INDEX_COUNT)]))
+    mesh.CreateFaceVertexCountsAttr(Vt.IntArray([3] * (INDEX_COUNT // 3)))
+    mesh.CreatePointsAttr(Vt.Vec3fArray([Gf.Vec3f(i, i % 3, 1.0) for i in range(7)]))
+    stage.Save()
+    data = bytearray(path.read_bytes())
+    at = data.find(struct.pack("<Q", INDEX_COUNT))
+    assert at > 0
+    struct.pack_into("<Q", data, at, HUGE_COUNT)
+    out = folder / "bad_array_count.usdc"
+    out.write_bytes(bytes(data))
+    return out
+
+
 def _lying_usdz(folder: Path) -> Path:
     """A `.usdz` whose central directory claims an entry offset past the end of the file."""
     inner = folder / "inner.usda"
@@ -108,6 +133,7 @@ def _cases(folder: Path) -> dict[str, Path]:
         path.write_bytes(valid[:cut])
         cases[f"usdc-truncated-{label}"] = path
     cases["usdz-lying-directory"] = _lying_usdz(folder)
+    cases["usdc-array-count-huge"] = _huge_array_usdc(folder)
     return cases
 
 
@@ -115,7 +141,7 @@ CASE_NAMES = (
     [f"usda-{k}" for k in USDA_CASES]
     + [f"usdc-{k}" for k in USDC_MARKS]
     + ["usdc-truncated-8", "usdc-truncated-88", "usdc-truncated-half", "usdc-truncated-end"]
-    + ["usdz-lying-directory"]
+    + ["usdz-lying-directory", "usdc-array-count-huge"]
 )
 
 
@@ -161,7 +187,8 @@ def test_lint_alone_gives_findings_or_one_line(
     if code != 2:
         report = json.loads(out)
         codes = {f["code"] for s in report["stages"] for f in s["findings"]}
-        if case.startswith("usda-") or case.startswith("usdc-truncated"):
+        unreadable = ("usda-", "usdc-truncated", "usdc-array-count")
+        if case.startswith(unreadable):
             # None of these bytes is a stage: the contract's STG001, with a reason.
             assert "STG001" in codes, codes
 
@@ -179,8 +206,26 @@ def test_unreadable_usda_reason_is_readable(corrupt: dict[str, Path], run: Run, 
     assert "\ufffd" in finding["message"]
 
 
-@pytest.mark.parametrize("command", ["normalize", "fix", "render"])
-@pytest.mark.parametrize("case", CASE_NAMES)
+HUGE_CASE = "usdc-array-count-huge"
+
+RENDER_NOT_GUARDED = pytest.mark.xfail(
+    strict=True,
+    reason="render/run.py reads the scene without stage.values_read: USD's failure to read "
+    "the lying array is still an internal error there (the lead wires it)",
+)
+
+OTHER_COMMAND_CASES = [
+    pytest.param(
+        case,
+        command,
+        marks=[RENDER_NOT_GUARDED] if (case, command) == (HUGE_CASE, "render") else [],
+    )
+    for case in CASE_NAMES
+    for command in ("normalize", "fix", "render")
+]
+
+
+@pytest.mark.parametrize(("case", "command"), OTHER_COMMAND_CASES)
 def test_other_commands(
     corrupt: dict[str, Path], run: Run, tmp_path: Path, case: str, command: str
 ) -> None:

@@ -348,14 +348,16 @@ def _cmd_normalize(args: argparse.Namespace) -> int:
     from usdlight.report.text import render_scene_text
     from usdlight.scene.extract import scene_from_stage
     from usdlight.scene.serialize import scene_to_dict
-    from usdlight.stage import StageOpenError, open_stage
+    from usdlight.stage import StageOpenError, open_stage, values_read
 
     _check_output_file(args.output, [args.stage])
     try:
         opened = open_stage(args.stage)
+        with values_read(args.stage):
+            scene = scene_from_stage(opened, args.time)
     except StageOpenError as exc:
         raise UsageError(f"{exc.path}: cannot be opened as a USD stage: {exc.reason}") from None
-    document = scene_to_dict(scene_from_stage(opened, args.time))
+    document = scene_to_dict(scene)
     text = dumps(document) if args.format == "json" else render_scene_text(document)
     _write(text, args.output, [args.stage])
     return EXIT_OK

@@ -312,6 +312,7 @@ def lint_opened(opened: Any, config: Config | None = None, time: TimeSpec = None
     """Extract and lint an opened stage (`usdlight.stage.OpenedStage`), as `lint_file` does
     after opening it: `time` None is the config's `time`, `"all"` every authored sample."""
     from usdlight.scene.extract import scene_from_stage
+    from usdlight.stage import StageOpenError, values_read
 
     config = config or Config()
     path: str = opened.path
@@ -319,12 +320,18 @@ def lint_opened(opened: Any, config: Config | None = None, time: TimeSpec = None
         time = config.time
     if time == ALL_TIMES:
         try:
-            return _lint_all_times(opened, path, config)
+            with values_read(path):
+                return _lint_all_times(opened, path, config)
+        except StageOpenError as exc:
+            return lint_failure(StageFailure(path=path, reason=exc.reason), config)
         except Exception as exc:
             return finalize_result(path, [_crash("extract", exc, Location(layer=path))], config)
     assert not isinstance(time, str)
     try:
-        scene = scene_from_stage(opened, time)
+        with values_read(path):
+            scene = scene_from_stage(opened, time)
+    except StageOpenError as exc:
+        return lint_failure(StageFailure(path=path, reason=exc.reason), config)
     except Exception as exc:
         crash = _crash("extract", exc, Location(layer=path))
         return finalize_result(path, [crash], config)

@@ -33,7 +33,7 @@ from pxr import Sdf, Usd, UsdGeom, Vt
 from usdlight.scene.extract import mesh_at, scene_from_stage
 from usdlight.scene.mesh_checks import check_mesh
 from usdlight.scene.repair import NormalsRepair, RepairPlan, plan_repair
-from usdlight.stage import open_stage, trapped_diagnostics
+from usdlight.stage import open_stage, trapped_diagnostics, values_read
 
 FIXABLE = ("GEO301", "GEO302", "GEO303", "GEO304", "GEO311")
 """The codes `fix` repairs."""
@@ -121,7 +121,8 @@ def fix_stage(
         raise FixError(f"--output {output} would overwrite a layer of the stage")
     if target.suffix.lower() not in (".usda", ".usd", ".usdc"):
         raise FixError(f"--output {output}: the override must be a .usda, .usd or .usdc file")
-    scene = scene_from_stage(opened, time)
+    with values_read(opened.path):
+        scene = scene_from_stage(opened, time)
     result = FixResult(output=output)
     repairs: dict[str, RepairPlan | SampledRepair] = {}
     flip = flip_orientation and "GEO304" in codes

@@ -276,6 +276,36 @@ def opens_without_risk(path: str | os.PathLike[str]) -> bool:
     return False
 
 
+@contextlib.contextmanager
+def values_read(path: str) -> Iterator[None]:
+    """Around reading a stage's values (extraction): USD failing to read one from a corrupt
+    file (a `.usdc` array whose count header lies raises `Tf.ErrorException`, "exception
+    thrown unpacking a value") raises `StageOpenError(path, reason)` instead, so the stage
+    is STG001 (or the commands' one-line exit 2) like any other unreadable file.
+
+    What pxr's bindings print to `sys.stderr` when they cannot convert such a value
+    (`TypeError: No to_python ... converter`, `UnicodeDecodeError: ...`) is dropped; any
+    other text printed inside is passed on."""
+    caught = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(caught):
+            yield
+    except Tf.ErrorException as exc:
+        text = _clean_message(error_text(exc))
+        folder = Path(path).parent if path else None
+        reason = relativize(f"USD could not read a value: {text}", folder)
+        raise StageOpenError(path, reason) from None
+    finally:
+        kept = [ln for ln in caught.getvalue().splitlines(True) if not _BINDING_NOISE.match(ln)]
+        if kept:
+            sys.stderr.write("".join(kept))
+
+
+_BINDING_NOISE = re.compile(r"^(TypeError: No to_python .*converter found|UnicodeDecodeError: )")
+"""A line pxr's bindings print (and do not raise) when a value from a corrupt file cannot
+become a Python object."""
+
+
 def is_stage_path(path: Path) -> bool:
     """True when the file name ends in a USD stage suffix."""
     return path.suffix.lower() in STAGE_SUFFIXES
