@@ -334,3 +334,23 @@ def test_crash_inside_usd_is_stg001_for_a_single_stage(
     (finding,) = result["findings"]
     assert finding["code"] == "STG001"
     assert "SIGABRT" in finding["message"]
+
+
+def test_pxr_text_decodes_what_the_bindings_could_not(tmp_path: Path) -> None:
+    from pxr import Tf
+
+    from usdlight.stage import error_text, pxr_text
+
+    def read() -> str:
+        return (b"ok" + BAD + b"end").decode("utf-8")  # what a binding does with bad bytes
+
+    assert pxr_text(read) == "ok\ufffd\ufffdend"
+    assert pxr_text(lambda: 42) == "42"
+    bad = tmp_path / "bad.usda"
+    bad.write_bytes(USDA_CASES["string_value"])
+    with pytest.raises(Tf.ErrorException) as raised:
+        Usd.Stage.Open(str(bad))
+    with pytest.raises(UnicodeDecodeError):
+        str(raised.value)  # the bug of issue 14: pxr's own __str__ raises
+    text = error_text(raised.value)
+    assert "\ufffd\ufffdcd" in text  # the parser quotes the text from the bad byte on

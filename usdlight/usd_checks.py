@@ -31,7 +31,7 @@ from pxr import Sdf, Usd, UsdValidation
 
 from usdlight.rules.usd import COVERED, EXCLUDED_PREFIXES, code_for
 from usdlight.scene.model import UsdValidationRecord
-from usdlight.stage import layer_label, trapped_diagnostics
+from usdlight.stage import error_text, layer_label, pxr_str, pxr_text, trapped_diagnostics
 
 SKIPPED: dict[str, str] = {}
 """Validators not run, with the reason (measured on the 1M-triangle benchmark mesh)."""
@@ -85,7 +85,7 @@ def validator_names() -> tuple[str, ...]:
 
 
 def _one_line(exc: BaseException) -> str:
-    text = " ".join(str(exc).split())
+    text = " ".join(error_text(exc).split())
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
@@ -112,19 +112,19 @@ def _record(error: Any, stage: Usd.Stage, stage_dir: Path | None) -> UsdValidati
     for site in error.GetSites():
         if site.IsProperty():
             path = site.GetProperty().GetPath()
-            prop = prop or (str(path.GetPrimPath()), str(path.name))
-            sites.append(str(path))
+            prop = prop or (pxr_str(path.GetPrimPath()), pxr_str(path.name))
+            sites.append(pxr_str(path))
         elif site.IsPrim():
-            prims.append(str(site.GetPrim().GetPath()))
+            prims.append(pxr_str(site.GetPrim().GetPath()))
             sites.append(prims[-1])
         spec = site.GetPropertySpec() or site.GetPrimSpec()
         if spec is not None:
             path = spec.path
             if path.IsPropertyPath() and prop is None:
-                prop = (str(path.GetPrimPath()), str(path.name))
+                prop = (pxr_str(path.GetPrimPath()), pxr_str(path.name))
             elif path.IsPrimPath() and not prims:
-                prims.append(str(path))
-            sites.append(str(path))
+                prims.append(pxr_str(path))
+            sites.append(pxr_str(path))
         site_layer = site.GetLayer()
         if site_layer is not None and layer is None:
             layer = layer_label(site_layer, stage_dir)
@@ -141,7 +141,7 @@ def _record(error: Any, stage: Usd.Stage, stage_dir: Path | None) -> UsdValidati
         validator=name,
         error_name=str(error.GetName()),
         severity=_SEVERITY.get(error.GetType(), "error"),
-        message=" ".join(str(error.GetMessage()).split()),
+        message=" ".join(pxr_text(error.GetMessage).split()),
         prim=prim,
         property=prop[1] if prop else None,
         layer=layer,
