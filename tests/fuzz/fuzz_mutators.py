@@ -404,6 +404,13 @@ KNOWN_BUGS: dict[str, str] = {
         "the fix belongs in stage.py/scene/extract.py (read values through a guard that turns "
         "the exception into STG001)"
     ),
+    r"^rand00146-flip-clean_chess_instancers\.usda$"
+    r"|^rand00378-zero-corpus_tinyusdz_models_suzanne\.usdc$": (
+        "open bug found by this suite (only with --fuzz-count above 379): the same "
+        "Tf.ErrorException escaping extraction, here from a bit flip that makes "
+        "material:binding an attribute ('is not a relationship') and from a zeroed run that "
+        "breaks a .usdc's LZ4 block: lint reports INT000"
+    ),
 }
 """Case ids (regexes) that fail today because of a bug outside the suite, with the reason:
 they run as strict xfails, so the day the bug is fixed they fail until removed here."""

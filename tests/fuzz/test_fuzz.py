@@ -16,7 +16,7 @@ from typing import Any
 
 import pytest
 from fuzz_driver import snapshot
-from fuzz_mutators import Case, known_bug
+from fuzz_mutators import Case
 
 pytestmark = pytest.mark.fuzz
 
@@ -125,17 +125,10 @@ def _folder(cases: list[Case], tmp_path: Path) -> Path:
 
 def test_batch_over_mutants(fuzz_cases: list[Case], tmp_path: Path) -> None:
     """`lint FOLDER --jobs 2 --timeout 10` once over the mutants that are UTF-8: the batch
-    path (per-stage workers, the timeout) gives findings, never INT000."""
-    folder = _folder([c for c in fuzz_cases if not c.bad_utf8() and not known_bug(c.id)], tmp_path)
+    path (per-stage workers, the timeout) gives findings, never INT000 (the KNOWN_BUGS cases
+    included: the batch turns them into findings)."""
+    folder = _folder([c for c in fuzz_cases if not c.bad_utf8()], tmp_path)
     assert _batch(folder, tmp_path) == []
-
-
-@pytest.mark.xfail(strict=True, reason="the KNOWN_BUGS of fuzz_mutators.py (INT000 in a batch)")
-def test_batch_over_known_bugs(fuzz_cases: list[Case], tmp_path: Path) -> None:
-    """The batch path over the cases KNOWN_BUGS names: xfail until their bug is fixed."""
-    known = [c for c in fuzz_cases if known_bug(c.id)]
-    assert known
-    assert _batch(_folder(known, tmp_path), tmp_path) == []
 
 
 def test_regression_invalid_utf8_batch(fuzz_cases: list[Case], tmp_path: Path) -> None:
