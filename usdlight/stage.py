@@ -74,29 +74,6 @@ def pxr_attr(obj: object, name: str) -> str:
     return pxr_text(lambda: getattr(obj, name))
 
 
-def pxr_value(read: Callable[[], object]) -> object:
-    """`read()` for a value read from pxr (`attr.Get()`, `prim.GetCustomData()`, metadata),
-    with a string that is not valid UTF-8 given back decoded with replacement characters.
-
-    A container (an array of strings, a dictionary) holding one bad string cannot be read
-    at all through the bindings; it gives None (as an unauthored value would), so a check
-    treats it as absent rather than crashing."""
-    try:
-        return read()
-    except UnicodeDecodeError:
-        return None
-
-
-def pxr_string(read: Callable[[], object]) -> object:
-    """`pxr_value` for a read known to give one string (a `string`/`token`/`asset` attribute,
-    a doc string): a bad string comes back decoded with replacement characters."""
-    try:
-        return read()
-    except UnicodeDecodeError as exc:
-        raw = exc.object
-        return bytes(raw).decode("utf-8", "replace") if raw else "\ufffd"
-
-
 BAD_TEXT = "\ufffd"
 """What a string value pxr could not decode reads as (U+FFFD, the replacement character)."""
 

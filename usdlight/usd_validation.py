@@ -321,7 +321,9 @@ def _outcome_for(stage: Any, time: float | None, code: str) -> _Outcome:
 
 
 def _one_line(exc: BaseException) -> str:
-    text = " ".join(str(exc).split())
+    from usdlight.stage import error_text
+
+    text = " ".join(error_text(exc).split())
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
