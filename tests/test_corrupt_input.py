@@ -242,7 +242,8 @@ def test_other_commands(
 
 
 def test_batch_gives_stg001_not_int000(corrupt: dict[str, Path], run: Run) -> None:
-    paths = [str(corrupt[c]) for c in CASE_NAMES if c.startswith("usda-")]
+    unreadable = ("usda-", "usdc-truncated", HUGE_CASE)
+    paths = [str(corrupt[c]) for c in CASE_NAMES if c.startswith(unreadable)]
     code, out, err = run(["lint", "--format", "json", "--jobs", "2", *paths])
     _check_outcome(code, out, err, Path(paths[0]))
     report = json.loads(out)
