@@ -208,20 +208,8 @@ def test_unreadable_usda_reason_is_readable(corrupt: dict[str, Path], run: Run, 
 
 HUGE_CASE = "usdc-array-count-huge"
 
-RENDER_NOT_GUARDED = pytest.mark.xfail(
-    strict=True,
-    reason="render/run.py reads the scene without stage.values_read: USD's failure to read "
-    "the lying array is still an internal error there (the lead wires it)",
-)
-
 OTHER_COMMAND_CASES = [
-    pytest.param(
-        case,
-        command,
-        marks=[RENDER_NOT_GUARDED] if (case, command) == (HUGE_CASE, "render") else [],
-    )
-    for case in CASE_NAMES
-    for command in ("normalize", "fix", "render")
+    pytest.param(case, command) for case in CASE_NAMES for command in ("normalize", "fix", "render")
 ]
 
 

@@ -212,13 +212,14 @@ def render_stage(
     from usdlight.scene.extract import scene_from_stage
     from usdlight.shading.build import render_scene
     from usdlight.shading.texturing import TextureCache
-    from usdlight.stage import open_stage
+    from usdlight.stage import open_stage, values_read
 
     if exposure != "auto" and not (isinstance(exposure, int | float)
                                    and math.isfinite(float(exposure))):  # fmt: skip
         raise ValueError(f"exposure must be 'auto' or a finite number of stops, not {exposure!r}")
     opened = open_stage(stage_path)
-    scene = scene_from_stage(opened, time)
+    with values_read(stage_path):  # a value USD cannot read: StageOpenError, one line
+        scene = scene_from_stage(opened, time)
     if camera is None and scene.cameras:  # the stage's own camera, else a framing of bounds
         camera = sorted(c.path for c in scene.cameras)[0]
     rs = render_scene(scene, width, height, camera)
