@@ -395,19 +395,11 @@ def plan(count: int, corpus: Path | None) -> list[Case]:
 
 
 KNOWN_BUGS: dict[str, str] = {
-    r"^usdc-arrays-count(4098|1366|1031)-at\d+-claims(1099511627776|9223372036854775807)$": (
-        "open bug found by this suite: a .usdc array whose count header claims 2^40 or 2^63-1 "
-        "elements opens, then reading the attribute raises Tf.ErrorException ('exception "
-        "thrown unpacking a value' / 'Zero-copy data range out-of-bounds') during extraction: "
-        "lint reports INT000, normalize/fix/render exit 2 with a multi-line 'internal error', "
-        "and pxr prints 'TypeError: No to_python converter ... VtBackgroundType' to stderr; "
-        "the fix belongs in stage.py/scene/extract.py (read values through a guard that turns "
-        "the exception into STG001)"
-    ),
     r"^rand00146-flip-clean_chess_instancers\.usda$"
     r"|^rand00378-zero-corpus_tinyusdz_models_suzanne\.usdc$": (
-        "open bug found by this suite (only with --fuzz-count above 379): the same "
-        "Tf.ErrorException escaping extraction, here from a bit flip that makes "
+        "open bug found by this suite (only with --fuzz-count above 379): a "
+        "Tf.ErrorException escaping extraction (the array-count case of it is fixed by "
+        "stage.values_read), here from a bit flip that makes "
         "material:binding an attribute ('is not a relationship') and from a zeroed run that "
         "breaks a .usdc's LZ4 block: lint reports INT000"
     ),
