@@ -394,18 +394,11 @@ def plan(count: int, corpus: Path | None) -> list[Case]:
     return cases
 
 
-KNOWN_BUGS: dict[str, str] = {
-    r"^rand00146-flip-clean_chess_instancers\.usda$"
-    r"|^rand00378-zero-corpus_tinyusdz_models_suzanne\.usdc$": (
-        "open bug found by this suite (only with --fuzz-count above 379): a "
-        "Tf.ErrorException escaping extraction (the array-count case of it is fixed by "
-        "stage.values_read), here from a bit flip that makes "
-        "material:binding an attribute ('is not a relationship') and from a zeroed run that "
-        "breaks a .usdc's LZ4 block: lint reports INT000"
-    ),
-}
+KNOWN_BUGS: dict[str, str] = {}
 """Case ids (regexes) that fail today because of a bug outside the suite, with the reason:
-they run as strict xfails, so the day the bug is fixed they fail until removed here."""
+they run as strict xfails, so the day the bug is fixed they fail until removed here. Empty:
+the cases this suite found (array count headers claiming 2^40 elements, a flipped
+material:binding, a broken LZ4 block) pass since stage.values_read."""
 
 
 def known_bug(case_id: str) -> str | None:
