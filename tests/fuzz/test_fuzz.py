@@ -5,6 +5,7 @@ reference) in long-lived driver children (fuzz_driver.py). A case passes when ev
 exits 0/1, or 2 with one line naming the file, and nothing prints a traceback, an internal
 error or INT000, nothing hangs or dies, and no file outside the case's output folder changes.
 """
+# ruff: noqa: F811
 
 from __future__ import annotations
 
@@ -17,6 +18,12 @@ from typing import Any
 import pytest
 from fuzz_driver import snapshot
 from fuzz_mutators import Case
+from fuzz_session import (  # noqa: F401  (fixtures, then test parameters: F811 is expected)
+    fuzz_cases,
+    fuzz_results,
+    fuzz_root,
+    pytest_generate_tests,
+)
 
 pytestmark = pytest.mark.fuzz
 

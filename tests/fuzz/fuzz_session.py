@@ -1,4 +1,7 @@
-"""The fuzz suite's fixtures: the case plan (at collection) and one run of every case."""
+"""The fuzz suite's fixtures: the case plan (at collection) and one run of every case.
+
+Imported by test_fuzz.py (not a conftest.py: a second `conftest` module would shadow
+tests/conftest.py for every `from conftest import ...` in the other test folders)."""
 
 from __future__ import annotations
 
