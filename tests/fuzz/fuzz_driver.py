@@ -11,12 +11,14 @@ is imported, and each command has a SIGALRM time bound.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import hashlib
 import io
 import json
 import os
 import resource
+import shutil
 import signal
 import sys
 import tempfile
@@ -124,7 +126,9 @@ def main() -> None:
     cases = json.loads(cases_json.read_text())
     cwd = root / "cwd"
     os.chdir(cwd)
-    native = Path(tempfile.mkdtemp(prefix="usdlight-fuzz-native-")) / "native.txt"
+    scratch = tempfile.mkdtemp(prefix="usdlight-fuzz-native-")  # outside the watched tree
+    atexit.register(shutil.rmtree, scratch, True)
+    native = Path(scratch) / "native.txt"
     with results.open("a", encoding="utf-8") as log:
         for case in cases:
             log.write(json.dumps({"start": case["id"]}) + "\n")

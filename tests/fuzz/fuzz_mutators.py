@@ -107,11 +107,14 @@ def _usdc_of(text_stage: Path) -> bytes:
 
 
 def _scratch() -> str:
+    import atexit
+    import shutil
     import tempfile
 
     global _SCRATCH
     if _SCRATCH is None:
         _SCRATCH = tempfile.mkdtemp(prefix="usdlight-fuzz-build-")
+        atexit.register(shutil.rmtree, _SCRATCH, True)
     return _SCRATCH
 
 
