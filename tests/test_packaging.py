@@ -72,13 +72,27 @@ def test_core_dependencies_have_no_renderer_and_the_render_extra_has_vtk() -> No
     project = PYPROJECT["project"]
     core = _requirement_names(project["dependencies"])
     assert not core & set(RENDERERS)
-    assert {"usd-core", "numpy", "openimageio", "opencolorio", "jsonschema"} <= core
+    assert {"usd-core", "numpy", "openimageio", "opencolorio", "materialx"} <= core
+    assert "jsonschema" not in core  # only validating a report needs it: the schemas extra
     extras = project["optional-dependencies"]
     assert "vtk" in _requirement_names(extras["render"])
-    assert "usdlight[render]" in extras["dev"]
+    assert _requirement_names(extras["schemas"]) == {"jsonschema"}
+    assert "usdlight[render,schemas]" in extras["dev"]
     assert "pyvista" not in _requirement_names([r for v in extras.values() for r in v])
     assert project["license"] == "Apache-2.0"
     assert "Apache License" in (REPO / "LICENSE").read_text(encoding="utf-8")[:200]
+
+
+def test_validating_without_jsonschema_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
+    from usdlight import schemas
+
+    monkeypatch.setitem(sys.modules, "jsonschema", None)  # an import of it now fails
+    monkeypatch.setitem(sys.modules, "jsonschema.validators", None)
+    schemas.registry.cache_clear()
+    with pytest.raises(schemas.SchemasExtraMissing, match=r"pip install 'usdlight\[schemas\]'"):
+        schemas.validator("report")
+    schemas.registry.cache_clear()
+    assert schemas.names()  # listing and reading the bundled schemas need nothing
 
 
 # --------------------------------------------------------------------------------------
