@@ -119,7 +119,7 @@ def test_exposure_zero_reproduces_the_unexposed_image(tmp_path: Path) -> None:
     from usdlight.render.preview import render_preview
     from usdlight.render.reference import render_reference
     from usdlight.scene.extract import scene_from_stage
-    from usdlight.shading.build import render_scene
+    from usdlight.render.prepare import render_scene
     from usdlight.stage import open_stage
 
     result = render_stage(BRIGHT, str(tmp_path), ("reference", "phong"), width=64, height=48,
@@ -139,7 +139,7 @@ def test_exposure_zero_reproduces_the_unexposed_image(tmp_path: Path) -> None:
 def test_exr_holds_the_exposed_values_and_says_so(tmp_path: Path) -> None:
     from usdlight.render.reference import render_reference
     from usdlight.scene.extract import scene_from_stage
-    from usdlight.shading.build import render_scene
+    from usdlight.render.prepare import render_scene
     from usdlight.stage import open_stage
 
     result = render_stage(BRIGHT, str(tmp_path), ("reference",), width=32, height=24,
@@ -269,7 +269,7 @@ def test_auto_camera_of_degenerate_bounds_frames_a_unit_cube(
 def test_framing_sample_fills_the_frame(tmp_path: Path) -> None:
     """The rendered asset spans the frame where its corners project (~40 % before the fix)."""
     from usdlight.scene.extract import scene_from_stage
-    from usdlight.shading.build import render_scene
+    from usdlight.render.prepare import render_scene
     from usdlight.stage import open_stage
 
     stage = str(SAMPLES / "clean/framing_wide.usda")

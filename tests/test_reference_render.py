@@ -29,7 +29,7 @@ from usdlight.render.images import read_image, to_display, write_exr, write_png
 from usdlight.scene.lights import Falloff, NormalizedLight
 from usdlight.scene.model import CameraRecord, Scene
 from usdlight.scene.triangulate import triangulate
-from usdlight.shading.build import render_scene
+from usdlight.render.prepare import render_scene
 from usdlight.shading.scene import Camera, RenderMesh, RenderScene, ShadingMaterial
 
 REPO = Path(__file__).resolve().parent.parent

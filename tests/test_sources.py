@@ -377,7 +377,7 @@ def _pixel(point: tuple[float, float, float]) -> tuple[int, int]:
 @pytest.mark.render
 def test_pawns_cover_the_sixteen_squares_but_the_hidden_one() -> None:
     from usdlight.render.gbuffer import gbuffer
-    from usdlight.shading.build import render_scene
+    from usdlight.render.prepare import render_scene
 
     rs = render_scene(_scene(CLEAN / "chess_instancers.usda"), SIZE, SIZE, "/World/TopCamera")
     gb = gbuffer(rs)
@@ -411,7 +411,7 @@ def test_pawns_cover_the_sixteen_squares_but_the_hidden_one() -> None:
 
 @pytest.mark.render
 def test_native_instances_are_drawn_at_every_instance(tmp_path: Path) -> None:
-    from usdlight.shading.build import render_scene
+    from usdlight.render.prepare import render_scene
 
     rs = render_scene(_scene(Path(_stage_file(tmp_path, NATIVE))), 64, 64)
     xs = sorted(round(float(m.positions[..., 0].min()), 6) for m in rs.meshes)
@@ -420,10 +420,10 @@ def test_native_instances_are_drawn_at_every_instance(tmp_path: Path) -> None:
 
 @pytest.mark.render
 def test_instances_past_the_cap_are_excluded_and_said(monkeypatch: pytest.MonkeyPatch) -> None:
-    from usdlight.shading import build
+    from usdlight.render import prepare
 
-    monkeypatch.setattr(build, "MAX_DRAWN_INSTANCE_TRIANGLES", 5000)
-    rs = build.render_scene(_scene(CLEAN / "chess_instancers.usda"), 32, 32, "/World/TopCamera")
+    monkeypatch.setattr(prepare, "MAX_DRAWN_INSTANCE_TRIANGLES", 5000)
+    rs = prepare.render_scene(_scene(CLEAN / "chess_instancers.usda"), 32, 32, "/World/TopCamera")
     assert any("instances not drawn" in e for e in rs.excluded)
     drawn = sum(m.n_triangles for m in rs.meshes)
     assert drawn < 5000 + 3 * 4096  # the cap plus each record's first instance
@@ -603,7 +603,7 @@ def Mesh "Quad"
 
 
 def test_guides_are_checked_not_drawn_and_empty_instancers_are_fine(make_scene: Any) -> None:
-    from usdlight.shading.build import render_scene
+    from usdlight.render.prepare import render_scene
 
     scene = make_scene(
         """
@@ -631,7 +631,7 @@ def PointInstancer "Empty"
 
 
 def test_moved_instances_equal_instances_rebuilt_from_the_record() -> None:
-    from usdlight.shading.build import _moved, render_mesh
+    from usdlight.render.prepare import _moved, render_mesh
 
     scene = _scene(CLEAN / "chess_instancers.usda")
     head = _by_path(scene)["/World/WhitePawns/Prototypes/Pawn/Head"]
@@ -658,7 +658,7 @@ def test_moved_instances_equal_instances_rebuilt_from_the_record() -> None:
 @pytest.mark.render
 def test_every_gprim_is_seen_in_the_reference() -> None:
     from usdlight.render.gbuffer import gbuffer
-    from usdlight.shading.build import render_scene
+    from usdlight.render.prepare import render_scene
 
     rs = render_scene(_scene(CLEAN / "gprims.usda"), 384, 128)
     gb = gbuffer(rs)

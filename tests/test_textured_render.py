@@ -25,7 +25,7 @@ from usdlight.render.reference import render_reference
 from usdlight.scene.lights import NormalizedLight
 from usdlight.scene.model import MeshRecord, PrimvarData
 from usdlight.scene.texture_map import TermTexture, TextureLookup
-from usdlight.shading.build import render_mesh
+from usdlight.render.prepare import render_mesh
 from usdlight.shading.scene import (
     Camera,
     MeshTexcoords,
@@ -594,7 +594,7 @@ def Xform "World"
 @pytest.mark.render
 def test_a_textured_stage_end_to_end(renderer: PreviewRenderer, tmp_path: Path) -> None:
     from usdlight.scene.extract import scene_from_stage
-    from usdlight.shading.build import render_scene
+    from usdlight.render.prepare import render_scene
     from usdlight.stage import open_stage
 
     smooth_colour(tmp_path)
@@ -637,7 +637,7 @@ def test_corpus_textured_stages_phong_matches_the_reference(
 
     from usdlight.render.run import _camera_light
     from usdlight.scene.extract import scene_from_stage
-    from usdlight.shading.build import render_scene
+    from usdlight.render.prepare import render_scene
     from usdlight.stage import open_stage
 
     path = corpus_or_skip() / rel

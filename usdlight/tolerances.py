@@ -42,3 +42,187 @@ area over the sum of squared edge lengths (0.29 for an equilateral triangle, abo
 for a triangle r times longer than high). A thinner face (longer than ~500:1) turns its
 normal by degrees when one vertex moves by 0.01 % of the face: it is no reference. Such
 slivers are common where modellers close gaps; they are counted as faces, not judged."""
+
+# --- render ---
+
+SINGULAR_DET: Final = 1e-300
+"""Render preparation: a world matrix whose 3x3 determinant is below this (in magnitude) has
+collapsed an axis: its normals have no inverse transpose, and the mesh is left out. Any real
+scale, 1e-100 per axis included, is above."""
+
+SIMILARITY_TOLERANCE: Final = 1e-6
+"""Render preparation: an instance is drawn by moving the first instance's triangles when the
+transform between them is a similarity (a rotation with one scale, RᵀR = s²I to this relative
+tolerance): its triangles, authored normals and computed angle-weighted normals are then the
+moved ones, to this order (a millionth of a radian, far below one 8-bit level of shading).
+Transforms held in float32 (6e-8) pass; shear, a scale per axis, a mirror, or half-float
+quaternions (1e-3) are rebuilt from the mesh record."""
+
+# --- lights, stage ---
+
+LIGHT_SINGULAR_SCALE: Final = 1e-12
+"""A light whose world matrix's 3x3 determinant, or whose emission axis (the matrix's third
+row), is smaller than this has collapsed an axis: it has no direction or no size, and is
+dropped (LUX107). Rounding leaves a unit matrix's determinant within ~1e-16 of 1, and a
+light scaled by 1e-3 on each axis (a millimetre rig in a metre scene) still has 1e-9: only
+a scale keyed to zero, or a matrix built from zeros, comes below it."""
+
+LIGHT_SHEAR_COS: Final = 1e-6
+"""A light's transform is noted as sheared when two of its axes, made unit, have a |cos|
+above this: rotations and scales keep them at the ~1e-16 of float64 rounding, and
+float32-authored rotations (xformOp:orient as quatf) at ~1e-7; a shear of 0.0001° is 2e-6."""
+
+LIGHT_UNIFORM_SCALE_REL: Final = 1e-6
+"""A sphere light's scale counts as uniform when its three singular values differ by at
+most this fraction of their mean: float32-authored scales and rotations spread them by
+~1e-7. Above it the sphere is an ellipsoid, replaced by the sphere of equal area (a loss
+LUX103 reports)."""
+
+DISTANT_MAX_HALF_ANGLE_DEG: Final = 10.0
+"""LUX105's default `max_half_angle_deg`: a distant light wider than this is reported, since
+one direction models it poorly. The sun is 0.27° (half-angle); at 10° a surface tilted 90°
+away still receives ~6 % of the facing irradiance, which the directional model gives as 0."""
+
+LIGHT_MIN_ERROR: Final = 0.01
+"""LUX103's default `min_error`: the smallest relative irradiance error of a light's
+conversion worth a finding. 1 % is about the smallest brightness step a viewer notices
+between two patches side by side (Weber's fraction for luminance is 1-2 %)."""
+
+SKIN_RIGID_RTOL: Final = 1e-5
+"""Skinned normals that are indexed, uniform or constant can be skinned only when one matrix
+serves every point: the points' blended matrices count as one when they agree within this
+relative tolerance (plus `SKIN_RIGID_ATOL`; numpy.allclose's defaults). Rigidly bound
+points get identical matrices and float32 joint transforms differ by ~1e-7; a joint bent by
+0.001 rad already differs by 1e-3."""
+
+SKIN_RIGID_ATOL: Final = 1e-8
+"""The absolute part of `SKIN_RIGID_RTOL`'s comparison, for matrix entries near 0."""
+
+UP_AXIS_FLAT_DEG: Final = 10.0
+"""STG006: a face counts as facing up along an axis when its normal is within this many
+degrees of it: a ground, a roof, a table top, allowing for the slight tilt of real terrain
+and water meshes."""
+
+UP_AXIS_LOW_BAND: Final = 0.1
+"""STG006: a ground face lies in the lowest 10 % of the bounds' extent along the axis: the
+floor the rest stands on, not a roof or a shelf higher up."""
+
+UP_AXIS_MIN_GROUND_SHARE: Final = 0.2
+"""STG006 needs at least 20 % of the stage's surface area to be ground along the axis the
+geometry suggests: a plane large enough that it is plainly the ground (a floor, water,
+terrain), not a few coincidental faces."""
+
+UP_AXIS_DOMINANCE: Final = 4.0
+"""STG006: ... and at least 4 times the ground share along the tagged axis, so a stage with
+ground evidence both ways (a room: a floor and a back wall at the bounds' edge) is not
+judged."""
+
+UP_AXIS_MIN_RISE: Final = 0.05
+"""STG006: ... and something standing on that ground: the bounds' extent along the
+suggested axis is at least 5 % of their largest extent. A lone plane, card or triangle
+proves nothing (a floor in XY tagged Y-up may just as well be a wall)."""
+
+UP_AXIS_MAX_RISE: Final = 0.5
+"""STG006: ... and the bounds agree: along the suggested axis they extend at most half as
+far as along the tagged one, which lies in the ground (a landscape, a city block, a room
+seen whole). A small floor with a tall fin or a plinth under a statue is not judged: with
+so little ground either reading is plausible."""
+
+# --- mesh ---
+
+FACE_AREA_REL: Final = 1e-12
+"""GEO308 and every face normal: a face has no area (no normal, no direction to judge or to
+average) when its Newell vector (twice its vector area) is no longer than this times the sum
+of its squared edge lengths. Scale-free: the ratio is 0.58 for an equilateral triangle and
+1/r for a rectangle r times longer than wide; float64 rounding in the cross products leaves
+about 1e-16 of it, so only collinear or coincident corners come below."""
+
+FACE_AREA_REL32: Final = 1e-6
+"""`FACE_AREA_REL` for faces of float32 points computed in float32 (the mesh checks' path for
+meshes of equal-sized faces): 16 float32 unit roundoffs (6e-8 each) of the squared size,
+below which a float32 cross product is rounding noise, not a direction."""
+
+WINDING_SHARE: Final = 0.8
+"""GEO304's cause: a shell (faces joined by consistently wound edges) whose normals oppose its
+winding on at least this share of its judged faces is consistently reversed. Faces are
+judged one by one, so normals broken face by face (hand edits, a bad merge) almost never
+reach it, while a reversed winding or a wrong `orientation` gives 100 % less the faces whose
+normals are broken too. The same share of the whole mesh's judged faces in such shells
+makes `orientation` the likely fault (flipping it fixes at least this share)."""
+
+WINDING_MIN_SHELL_FACES: Final = 2
+"""GEO304's cause: an open shell separated from the rest of the mesh only by boundaries needs
+at least this many judged faces for its reversal to count as a winding fault: one face
+whose normal opposes its winding shows no consistency (in a triangle soup every face is a
+shell)."""
+
+WINDING_MAJORITY: Final = 0.5
+"""GEO304's cause: a closed shell wound inwards (negative signed volume) is wound against its
+normals when more than this share of its judged faces are flipped, i.e. when most of its
+normals point outwards; below it, the shell is an inside-out one on purpose (a room seen
+from inside) and its few flipped faces are the normals' fault."""
+
+CLOSED_VOLUME_REL: Final = 1e-6
+"""GEO304's cause: a closed shell's signed volume decides which side is outside only when
+|volume| is at least this times area^1.5 (a sphere's ratio is 0.094): below it the shell is
+flat (a doubled sheet) and has no inside; it is then judged as an open shell."""
+
+FOLDED_SLIVER_COS: Final = 0.0
+"""GEO315: a sliver (a face thinner than SLIVER_REL) is folded when its winding's normal
+makes more than 90° with the sum of the normals of the judged faces around its corners: it
+lies back over its neighbours, and its normal (anything a renderer or a repair derives from
+it) points into the surface."""
+
+NORMALS_CANCEL_REL: Final = 1e-10
+"""A weighted sum of unit normals (a vertex normal being averaged) shorter than this times
+the total weight has no direction: the normals cancel out (the two sides of a fold, a point
+on a closed sheet), and the average is undefined. float64 sums of unit vectors round at
+~1e-16 per term, far below it."""
+
+NORMALS_GROUP_QUANTUM: Final = 1e4
+"""`normals_kind`: corners of one point are grouped as sharing a normal when their unit
+normals agree after rounding to 1/NORMALS_GROUP_QUANTUM per component: exporters write one
+group's normal identically, and float32 storage (6e-8) never moves it across a step that
+wide except where it straddles one."""
+
+NORMALS_EXACTLY_SHARED_COS: Final = 1.0 - 1e-9
+"""`normals_kind`: corners of one point whose normals agree to ~4e-5 degrees carry one shared
+normal: what an exporter writes for vertex-interpolated or welded faceVarying normals
+(float32 noise only)."""
+
+NORMALS_KIND_COS_SLACK: Final = 1e-12
+"""`normals_kind` compares cosines against cos(angle_tol) less this: two equal directions
+(cos 1 up to float64 rounding, ~1e-16) always match, even at angle_tol 0."""
+
+POLYGON_CONVEX_REL: Final = 1e-12
+"""Triangulation: a corner counts as reflex when its turn, `(e_in × e_out)·N`, is below
+-POLYGON_CONVEX_REL times `|e_in| |e_out| |N|`; collinear corners (turn 0, up to float64
+rounding at ~1e-16 of the product) keep a polygon convex and fanned."""
+
+EAR_CLIP_REL: Final = 1e-12
+"""Ear clipping: a 2-D cross product within this times the polygon's squared span of zero is
+collinear (no ear, and a vertex on an ear's edge blocks it): float64 rounding of the
+projected coordinates stays near 1e-16 of it."""
+
+FLAT_SHARE: Final = 0.9
+"""`usdlight fix`: a mesh counts as flat-shaded when at least this share of its valid
+face-vertex normals equal their face's normal (within FLAT_SAME_DEG): exporters write flat
+normals exactly, and a smooth mesh has almost none (only the corners of planar regions)."""
+
+FLAT_SAME_DEG: Final = 1.0
+"""`usdlight fix`: a face-vertex normal within this many degrees of its face's normal is that
+face's normal (the test FLAT_SHARE counts): float32 storage and exporters' own rounding stay
+below 0.01°, and smooth normals of a tessellated surface turn by several degrees per face."""
+
+REPAIR_UNDEFINED_REL: Final = 1e-9
+"""`usdlight fix`: a sum of unit normals shorter than this times the number (or weight) of its
+terms has no direction (they cancel: a closed shell's dominant direction, a point on a
+fold), and a fallback direction is used instead."""
+
+EXTENT_TOLERANCE: Final = 1e-3
+"""GEO314 fires when an authored gprim extent is off the schema's by more than this fraction
+of the schema box's largest coordinate. float32 storage rounds at 6e-8 and a DCC that bounds
+its own coarse tessellation instead of the surface can fall short by a little (at most its
+chord sag on the diagonal directions, none on the axes the extent is taken along), while a
+parameter changed without updating the extent (the fault that culls or misframes a
+primitive) is off by far more than 0.1 %."""

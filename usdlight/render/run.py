@@ -200,6 +200,7 @@ def render_stage(
 
     `exposure` is "auto" (see the module docs) or a finite number of stops applied to
     every mode alike."""
+    from usdlight.analysis import Analysis
     from usdlight.render.images import (
         apply_exposure,
         auto_exposure,
@@ -207,10 +208,10 @@ def render_stage(
         write_exr,
         write_png,
     )
+    from usdlight.render.prepare import render_scene
     from usdlight.render.preview import render_preview
     from usdlight.render.reference import mean_cost, mean_cost_note, render_reference
     from usdlight.scene.extract import scene_from_stage
-    from usdlight.shading.build import render_scene
     from usdlight.shading.texturing import TextureCache
     from usdlight.stage import open_stage, values_read
 
@@ -222,10 +223,12 @@ def render_stage(
         scene = scene_from_stage(opened, time)
     if camera is None and scene.cameras:  # the stage's own camera, else a framing of bounds
         camera = sorted(c.path for c in scene.cameras)[0]
-    rs = render_scene(scene, width, height, camera)
+    analysis = Analysis(scene)
+    rs = render_scene(analysis, width, height, camera)
     unposed = sorted(f"{m.path}: drawn in its bind pose ({m.skinning})"
                      for m in scene.meshes if (m.skinning or "").startswith("unposed"))  # fmt: skip
-    del scene, opened  # the scene first: USD copies any array still viewing a file it closes
+    # the scene (and its analysis) first: USD copies any array still viewing a file it closes
+    del analysis, scene, opened
     folder = Path(output)
     folder.mkdir(parents=True, exist_ok=True)
     stem = Path(stage_path).name.split(".")[0] or "stage"
@@ -252,7 +255,10 @@ def render_stage(
     if "reference" in modes:
         start = _time.perf_counter()
         image, covered, ref_info = render_reference(
-            rs, specular=lobe, energy_normalized=energy_normalized, texture_cache=textures,
+            rs,
+            specular=lobe,
+            energy_normalized=energy_normalized,
+            texture_cache=textures,
             keep_mean_image=True,
         )
         rendered["reference"] = (image, covered, _time.perf_counter() - start)

@@ -1,6 +1,6 @@
 """What a renderer draws: world-space triangles, materials, lights and a camera, as numpy.
 
-Built from a stage by `usdlight.shading.build.render_scene`; drawn by the exact reference
+Built from a stage's analysis by `usdlight.render.prepare.render_scene`; drawn by the exact reference
 renderer and by the VTK previews alike, so every image of a stage starts from the same
 numbers. Everything is float64, world space, stage units.
 """

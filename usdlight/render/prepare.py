@@ -1,7 +1,9 @@
 """Scene -> RenderScene: the world-space triangles, materials, lights and camera to draw.
 
-Every renderer (the exact reference, the VTK previews) draws what this builds, so all images
-of a stage start from the same numbers:
+Render preparation: the one step between a stage's analysis (`usdlight.analysis.Analysis`:
+its scene, normalized lights and materials, rendering space) and the renderers. Every
+renderer (the exact reference, the VTK previews) draws what this builds, so all images of a
+stage start from the same numbers:
 
 * meshes: visible ones only, in path order, unrolled into world-space triangles (fans for
   convex polygons, ear clipping for concave ones, degenerate polygons skipped). The winding
@@ -13,11 +15,11 @@ of a stage start from the same numbers:
   angle-weighted vertex normals of the world-space mesh, oriented to its front. Authored
   normals that cannot be expanded to the corners (wrong count, bad indices) are replaced by
   computed ones the same way;
-* materials: `normalized_materials` per face: a `materialBind` GeomSubset's usable material
-  for its faces, else the mesh's usable material, else the mesh's displayColor / default
-  fallback entry (named by the mesh's path);
-* lights: every `normalized_lights` light whose form is not `none`; ambient: the dome lights'
-  `scene_ambient`;
+* materials: the analysis' normalized materials per face: a `materialBind` GeomSubset's
+  usable material for its faces, else the mesh's usable material, else the mesh's
+  displayColor / default fallback entry (named by the mesh's path);
+* lights: every normalized light (`Analysis.lights`) whose form is not `none`; ambient: the
+  dome lights' `scene_ambient`;
 * excluded: meshes left out, as `"<path>: <reason>"` (invisible, non-finite points, invalid
   topology, a singular or non-finite transform, no faces, no non-degenerate face).
 """
@@ -30,13 +32,13 @@ from collections.abc import Collection, Sequence
 
 import numpy as np
 
+from usdlight.analysis import Analysis
 from usdlight.render.camera import auto_camera, camera_from_record
 from usdlight.scene.arrays import FloatArray, IntArray
 from usdlight.scene.geometry import expand_to_corners, face_normals, vertex_average_normals
 from usdlight.scene.lights import NormalizedLight, scene_ambient
 from usdlight.scene.materials import DEFAULT_DIFFUSE, MeshShading, NormalizedMaterial
 from usdlight.scene.model import MAX_DRAWN_INSTANCE_TRIANGLES, MeshRecord, Scene
-from usdlight.scene.normalize import normalized_lights, normalized_materials, rendering_space
 from usdlight.scene.triangulate import triangulate
 from usdlight.shading.scene import (
     Camera,
@@ -45,12 +47,10 @@ from usdlight.shading.scene import (
     RenderScene,
     ShadingMaterial,
 )
+from usdlight.tolerances import SIMILARITY_TOLERANCE, SINGULAR_DET
+from usdlight.vectors import unit_rows
 
 __all__ = ["MeshExcluded", "render_mesh", "render_scene", "shading_material"]
-
-SINGULAR_DET = 1e-300
-"""A world matrix whose 3x3 determinant is below this (in magnitude) has collapsed an axis:
-its normals have no inverse transpose. Any real scale, 1e-100 per axis included, is above."""
 
 
 class MeshExcluded(ValueError):
@@ -70,14 +70,6 @@ def shading_material(m: NormalizedMaterial) -> ShadingMaterial:
         opacity=m.opacity,
         textures=tuple(m.term_textures),
     )
-
-
-def _unit_rows(v: FloatArray) -> FloatArray:
-    with np.errstate(all="ignore"):
-        length = np.linalg.norm(v, axis=-1, keepdims=True)
-        ok = np.isfinite(length) & (length > 0.0)
-        out: FloatArray = np.where(ok, v / np.where(ok, length, 1.0), 0.0)
-    return out
 
 
 def render_mesh(
@@ -214,7 +206,7 @@ def _authored_corner_normals(
     # Row vectors: a normal n maps to n · (M⁻¹)ᵀ (the inverse transpose).
     with np.errstate(all="ignore"):
         world = corners @ np.linalg.inv(m3).T
-    return _unit_rows(world)
+    return unit_rows(world).unit
 
 
 def _face_materials(
@@ -265,13 +257,14 @@ def _face_materials(
 
 
 def render_scene(
-    scene: Scene, width: int, height: int, camera_path: str | None = None
+    analysis: Analysis | Scene, width: int, height: int, camera_path: str | None = None
 ) -> RenderScene:
-    """Everything a renderer draws of `scene` in a `width` x `height` image.
+    """Everything a renderer draws of a stage in a `width` x `height` image.
 
     Parameters
     ----------
-    scene : the extracted stage.
+    analysis : the stage's analysis (its normalized lights and materials are read from it,
+        computed there once); a bare `Scene` is analysed here.
     width, height : image size in pixels (both >= 1).
     camera_path : a UsdGeomCamera's prim path; None frames the drawn meshes' bounds with
         `render.camera.auto_camera` (looking from the stage's front, `upAxis` up).
@@ -283,12 +276,15 @@ def render_scene(
     """
     if width < 1 or height < 1:
         raise ValueError(f"image size must be positive, not {width} x {height}")
-    normalized = normalized_lights(scene)
+    if not isinstance(analysis, Analysis):
+        analysis = Analysis(analysis)
+    scene = analysis.scene
+    normalized = analysis.lights
     lights: tuple[NormalizedLight, ...] = tuple(
         light for n in normalized for light in n.lights if light.form != "none"
     )
     ambient = scene_ambient(normalized)
-    scene_materials = normalized_materials(scene)
+    scene_materials = analysis.materials
     materials_by_path = {p: n.material for p, n in scene_materials.materials.items()}
     usable = {p for p, n in scene_materials.materials.items() if n.usable}
     shading_of = {s.path: s for s in scene_materials.meshes}
@@ -363,17 +359,8 @@ def render_scene(
         width=int(width),
         height=int(height),
         excluded=tuple(excluded),
-        rendering_space=rendering_space(scene),
+        rendering_space=analysis.rendering_space,
     )
-
-
-SIMILARITY_TOLERANCE = 1e-6
-"""An instance is drawn by moving the first instance's triangles when the transform between
-them is a similarity (a rotation with one scale, RᵀR = s²I to this relative tolerance): its
-triangles, authored normals and computed angle-weighted normals are then the moved ones, to
-this order (a millionth of a radian, far below one 8-bit level of shading). Transforms held
-in float32 (6e-8) pass; shear, a scale per axis, a mirror, or half-float quaternions (1e-3)
-are rebuilt from the mesh record."""
 
 
 def _moved(first: RenderMesh, m0: FloatArray, mk: FloatArray) -> RenderMesh | None:
