@@ -15,14 +15,19 @@ import pytest
 from pxr import UsdLux
 
 from usdlight.scene.lights import (
+    CYLINDER_BROADSIDE_LOSS,
     LightNormalization,
     NormalizedLight,
     cone_irradiance,
+    distant_tilt_leak,
+    has_shaping,
     normalize_light,
+    rect_as_disk_error,
     rect_on_axis_irradiance,
     softness_affected_fraction,
     thomsen_ellipsoid_area,
 )
+from usdlight.scene.lights.frame import light_frame
 from usdlight.scene.model import AssetValue, MeshRecord, RawLight
 
 # Any numpy warning raised by the code under test fails the test.
@@ -1042,3 +1047,58 @@ def test_softness_affected_fraction_by_hand() -> None:
     # (cos 30° - cos 60°)/(1 - cos 60°) = 0.366025/0.5 = 0.732051
     assert softness_affected_fraction(60.0, 0.5) == pytest.approx(0.732051, rel=1e-6)
     assert softness_affected_fraction(0.0, 0.5) == 0.0
+
+
+def test_distant_tilt_leak_by_hand() -> None:
+    # hemisphere: a plane tilted 90° gets (π/2)/π = 0.5 of the facing irradiance
+    assert distant_tilt_leak(90.0) == pytest.approx(0.5, rel=1e-3)
+    # no cone, no leak; a narrow cone leaks a little, a wider one more
+    assert distant_tilt_leak(0.0) == 0.0
+    assert 0.0 < distant_tilt_leak(1.0) < distant_tilt_leak(10.0) < distant_tilt_leak(45.0) < 0.5
+
+
+def test_rect_as_disk_error_by_hand() -> None:
+    # 1 x 1 at d = 1: model π/(π + 1) = 0.758547 against Howell's 0.752275 (see
+    # test_square_rect_loss): 0.008338
+    assert rect_as_disk_error(1.0, 1.0, 1.0) == pytest.approx(0.008338, rel=1e-3)
+    # the error depends on the shape only: a 2 x 2 rect at d = 2 is the same picture
+    assert rect_as_disk_error(2.0, 2.0, 4.0) == pytest.approx(rect_as_disk_error(1.0, 1.0, 1.0))
+    # a long thin rect is far from its equal-area disk
+    assert rect_as_disk_error(10.0, 0.1, 1.0) > 10 * rect_as_disk_error(1.0, 1.0, 1.0)
+
+
+def test_cylinder_broadside_loss_is_one_minus_quarter_pi() -> None:
+    assert pytest.approx(0.214602, rel=1e-5) == CYLINDER_BROADSIDE_LOSS
+
+
+def test_light_frame_by_hand() -> None:
+    # Z row (0, 0, 2): direction (0, 0, -1); position from the translation row
+    m = np.diag([1.0, 1.0, 2.0, 1.0])
+    m[3, :3] = (1.0, 2.0, 3.0)
+    f = light_frame(m)
+    assert f.direction == (0.0, 0.0, -1.0)
+    assert f.position == (1.0, 2.0, 3.0)
+    assert (f.determinant, f.singular, f.sheared) == (2.0, False, False)
+    assert f.area_scale() == 1.0
+    # a zero Z row: no direction, singular
+    f = light_frame(np.diag([1.0, 1.0, 0.0, 1.0]))
+    assert f.direction is None
+    assert f.singular
+    # a non-finite matrix: determinant 0, singular; position falls back to the origin
+    m = np.eye(4)
+    m[3, 0] = math.inf
+    f = light_frame(m)
+    assert f.determinant == 0.0
+    assert f.singular
+    assert f.position == (0.0, 0.0, 0.0)
+    # Z (0, 1, 1) against Y (0, 1, 0): cos 45° is a shear; X × Y still has length 1
+    f = light_frame(rows((1, 0, 0), (0, 1, 0), (0, 1, 1)))
+    assert f.sheared
+    assert f.area_scale() == 1.0
+
+
+def test_has_shaping() -> None:
+    assert not has_shaping(raw("SphereLight"))
+    assert has_shaping(raw("SphereLight", schemas=["ShapingAPI"]))
+    assert has_shaping(raw("SphereLight", {"inputs:shaping:focus": 1.0}))
+    assert has_shaping(raw("SphereLight", {"shaping:cone:angle": 30.0}))

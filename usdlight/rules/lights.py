@@ -7,7 +7,8 @@ from collections.abc import Iterator
 
 from usdlight.findings import Finding, Severity
 from usdlight.rules.base import RuleContext, rule
-from usdlight.scene.lights import WIDE_DISTANT_DEG, LightNormalization
+from usdlight.scene.lights import UNSHAPED_TYPES, LightNormalization, has_shaping
+from usdlight.tolerances import DISTANT_MAX_HALF_ANGLE_DEG, LIGHT_MIN_ERROR
 
 _QUIET_DROPS = ("invisible", "zero intensity", "zero colour")
 """Dropped lights the author switched off on purpose: reported as info, not a warning."""
@@ -120,7 +121,7 @@ def light_not_modeled(n: LightNormalization, ctx: RuleContext) -> Iterator[Findi
     name="light-approximated",
     target=LightNormalization,
     severity="info",
-    options={"min_error": 0.01},
+    options={"min_error": LIGHT_MIN_ERROR},
 )
 def light_approximated(n: LightNormalization, ctx: RuleContext) -> Iterator[Finding]:
     """A light whose normalized form loses something measurable.
@@ -228,7 +229,7 @@ def light_parameter_out_of_range(n: LightNormalization, ctx: RuleContext) -> Ite
     name="distant-light-too-wide",
     target=LightNormalization,
     severity="warning",
-    options={"max_half_angle_deg": WIDE_DISTANT_DEG},
+    options={"max_half_angle_deg": DISTANT_MAX_HALF_ANGLE_DEG},
 )
 def distant_light_too_wide(n: LightNormalization, ctx: RuleContext) -> Iterator[Finding]:
     """A distant light so wide that a single direction models it poorly.
@@ -306,7 +307,7 @@ def light_shaping_ignored(n: LightNormalization, ctx: RuleContext) -> Iterator[F
             data={"type": n.raw.type_name},
             fix=fix,
         )
-    elif n.dropped in _OFF_BY_VALUE and n.raw.type_name in _UNSHAPED_TYPES and _shaped(n):
+    elif n.dropped in _OFF_BY_VALUE and n.raw.type_name in UNSHAPED_TYPES and has_shaping(n.raw):
         yield ctx.finding(
             n.location(),
             f"ShapingAPI has no effect on a {n.raw.type_name} (the light is off now, "
@@ -319,15 +320,6 @@ def light_shaping_ignored(n: LightNormalization, ctx: RuleContext) -> Iterator[F
 _OFF_BY_VALUE = ("zero intensity", "zero colour")
 """Drop reasons of a light switched off by its values (intensity <= 0, black colour): the
 normalizer stops before its shaping check, so LUX106 looks at the raw light itself."""
-_UNSHAPED_TYPES = ("DistantLight", "DomeLight", "DomeLight_1", "CylinderLight")
-"""Light types on which renderers ignore ShapingAPI (as the light normalizer has them)."""
-
-
-def _shaped(n: LightNormalization) -> bool:
-    """ShapingAPI applied, or a shaping input authored (with or without `inputs:`)."""
-    return "ShapingAPI" in n.raw.applied_schemas or any(
-        k.startswith(("inputs:shaping:", "shaping:")) for k in n.raw.authored
-    )
 
 
 @rule(code="LUX107", name="light-transform-singular", target=LightNormalization, severity="error")

@@ -1,6 +1,6 @@
 """Frozen, pxr-free records of what a stage holds at one time code.
 
-Everything here is plain Python and numpy. `scene/extract.py` builds these records from a
+Everything here is plain Python and numpy. `scene/extract/` builds these records from a
 `Usd.Stage`; rules, normalizers, renderers and serializers only ever see the records.
 """
 
@@ -248,6 +248,11 @@ class MeshRecord:
         return Location(prim=self.path, property=prop, layer=self.layer)
 
 
+BLACKBODY_RANGE = (1000.0, 10000.0)
+"""The colour temperatures (K) `UsdLux.BlackbodyTemperatureAsRgb` clamps to: a schema fact.
+Outside it B(T) is constant, so `RawLight.blackbody` is keyed by the clamped temperature."""
+
+
 @dataclass(frozen=True, slots=True)
 class RawLight:
     """A UsdLux light (or light filter, or a prim typed as a light by an unknown schema), raw.
@@ -270,7 +275,8 @@ class RawLight:
     visible: bool = True
     blackbody: Mapping[float, tuple[float, float, float]] = field(default_factory=dict)
     """`UsdLux.BlackbodyTemperatureAsRgb(T)` for every finite colour temperature the light
-    authors or falls back to (computed at extraction: it is a pxr function)."""
+    authors or falls back to, clamped to `BLACKBODY_RANGE` (computed at extraction: it is a
+    pxr function)."""
     has_light_api: bool = True
     """False for a prim whose type looks like a light but which UsdLux does not recognise."""
     time_varying: bool = False

@@ -1,8 +1,10 @@
 """UsdLux lights -> the lecture's directional / point / spot lights and an ambient term.
 
-Pure Python and numpy over `RawLight` records: the formulas of docs/model.md §2-§3. Each light
-is emitted in the simplest form that represents it exactly, and everything the conversion
-loses is said in `approximations`, with the size of the error where it can be computed.
+The conversion of docs/model.md §2-§3, one function per UsdLux type (`_distant`, `_sphere`,
+`_disk_or_rect`, `_cylinder`, `_dome`, `_mesh_light`, and `_shaped_parts` for ShapingAPI),
+driven by `normalize_light`. Each light is emitted in the simplest form that represents it
+exactly, and everything the conversion loses is said in `approximations`, with the size of
+the error (from `measures`) where it can be computed.
 """
 
 from __future__ import annotations
@@ -15,71 +17,34 @@ from typing import Any
 
 import numpy as np
 
-from usdlight.findings import Location
-from usdlight.scene.arrays import FloatArray
 from usdlight.scene.geometry import face_normals
-from usdlight.scene.model import AssetValue, MeshRecord, RawLight, Scene
+from usdlight.scene.lights.frame import LightFrame, light_frame, vec3
+from usdlight.scene.lights.inputs import LightInputs
+from usdlight.scene.lights.measures import (
+    CYLINDER_BROADSIDE_LOSS,
+    distant_tilt_leak,
+    rect_as_disk_error,
+    softness_affected_fraction,
+    thomsen_ellipsoid_area,
+)
+from usdlight.scene.lights.records import (
+    RGB,
+    AmbientSource,
+    Falloff,
+    LightNormalization,
+    Loss,
+    NormalizedLight,
+    OutOfRange,
+    Vec3,
+)
+from usdlight.scene.model import BLACKBODY_RANGE, AssetValue, MeshRecord, RawLight, Scene
+from usdlight.tolerances import LIGHT_UNIFORM_SCALE_REL
 
-RGB = tuple[float, float, float]
-Vec3 = tuple[float, float, float]
-
-EXPOSURE_LIMIT = 50.0
-"""docs/model.md §2: exposure is clamped to [-50, 50] (2^50 ~ 1e15 keeps every product finite)."""
-BLACKBODY_RANGE = (1000.0, 10000.0)
-"""The range `UsdLux.BlackbodyTemperatureAsRgb` clamps to."""
-SINGULAR_SCALE = 1e-12
-"""A transform whose 3x3 determinant (or emission-axis length) is below this has collapsed
-an axis: the light has no direction or no size. float64 rounding of unit matrices is ~1e-16."""
-SHEAR_TOLERANCE = 1e-6
-"""|cos| between two transformed axes above this is a shear (rotations keep them at ~1e-16)."""
-UNIFORM_SCALE_TOLERANCE = 1e-6
-"""Relative spread of the three axis scales below which a scale counts as uniform."""
-WIDE_DISTANT_DEG = 10.0
-"""Half-angle above which a distant light's directional model is reported (LUX105): at 10 deg
-a surface tilted 90 deg away still receives ~6 % of the facing irradiance."""
 PHOTOMETRIC_MAX = 1e30
-"""Largest base radiance kept as a number (more is treated as out of range, LUX104)."""
-
-FALLBACKS: Mapping[str, Any] = {
-    "intensity": 1.0,
-    "exposure": 0.0,
-    "color": (1.0, 1.0, 1.0),
-    "normalize": False,
-    "diffuse": 1.0,
-    "specular": 1.0,
-    "enableColorTemperature": False,
-    "colorTemperature": 6500.0,
-    "angle": 0.53,
-    "radius": 0.5,
-    "width": 1.0,
-    "height": 1.0,
-    "length": 1.0,
-    "shaping:cone:angle": 90.0,
-    "shaping:cone:softness": 0.0,
-    "shaping:focus": 0.0,
-    "shaping:focusTint": (0.0, 0.0, 0.0),
-    "texture:file": None,
-    "shaping:ies:file": None,
-}
-"""UsdLux schema fallbacks (pxr/usd/usdLux/schema.usda), used when a prim has no schema
-fallback of its own (unknown types, ShapingAPI not applied)."""
-
-RANGES: Mapping[str, tuple[float | None, float | None]] = {
-    "intensity": (0.0, None),
-    "exposure": (-EXPOSURE_LIMIT, EXPOSURE_LIMIT),
-    "diffuse": (0.0, None),
-    "specular": (0.0, None),
-    "colorTemperature": (0.0, None),
-    "angle": (0.0, 360.0),
-    "radius": (0.0, None),
-    "width": (0.0, None),
-    "height": (0.0, None),
-    "length": (0.0, None),
-    "shaping:cone:angle": (0.0, 180.0),
-    "shaping:cone:softness": (0.0, 1.0),
-    "shaping:focus": (0.0, None),
-}
-"""The meaningful range of every numeric light input (None: unbounded on that side)."""
+"""Largest base radiance kept as a number (more is treated as out of range, LUX104, and the
+light as dark: docs/model.md §2). A limit of the model, not a tolerance: it keeps every
+product of the shading equation finite in float64, and the shading model caps a light's
+arriving colour at the same 1e30."""
 
 MODELED_TYPES = (
     "DistantLight",
@@ -92,265 +57,11 @@ MODELED_TYPES = (
     "GeometryLight",
 )
 
+"""The UsdLux types the model converts (MeshLightAPI is recognised by its applied schema)."""
 
-@dataclass(frozen=True, slots=True)
-class Falloff:
-    """f(d²) = max(d² + d2_offset, d2_min)."""
-
-    d2_offset: float
-    d2_min: float
-
-    def to_dict(self) -> dict[str, float]:
-        return {"d2_offset": self.d2_offset, "d2_min": self.d2_min}
-
-
-@dataclass(frozen=True, slots=True)
-class NormalizedLight:
-    """One light of the lecture's model (a UsdLux prim may become two: focusTint)."""
-
-    path: str
-    part: int
-    source_type: str
-    form: str
-    """`directional`, `point`, `spot`, or `none` (dropped; the reason is in approximations)."""
-    color: RGB
-    diffuse_scale: float = 1.0
-    specular_scale: float = 1.0
-    position: Vec3 | None = None
-    direction: Vec3 | None = None
-    cone_angle_deg: float | None = None
-    falloff_exponent: float | None = None
-    falloff: Falloff | None = None
-    approximations: tuple[str, ...] = ()
-    light_link: Mapping[str, Any] | None = None
-
-    def to_dict(self) -> dict[str, Any]:
-        out: dict[str, Any] = {
-            "path": self.path,
-            "part": self.part,
-            "source_type": self.source_type,
-            "form": self.form,
-            "color": list(self.color),
-            "diffuse_scale": self.diffuse_scale,
-            "specular_scale": self.specular_scale,
-        }
-        if self.position is not None:
-            out["position"] = list(self.position)
-        if self.direction is not None:
-            out["direction"] = list(self.direction)
-        if self.cone_angle_deg is not None:
-            out["cone_angle_deg"] = self.cone_angle_deg
-        if self.falloff_exponent is not None:
-            out["falloff_exponent"] = self.falloff_exponent
-        if self.falloff is not None:
-            out["falloff"] = self.falloff.to_dict()
-        out["approximations"] = list(self.approximations)
-        if self.light_link is not None:
-            out["light_link"] = dict(self.light_link)
-        return out
-
-
-@dataclass(frozen=True, slots=True)
-class AmbientSource:
-    """A dome light's contribution to the scene ambient `c_a`."""
-
-    path: str
-    source_type: str
-    color: RGB
-    approximations: tuple[str, ...] = ()
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "path": self.path,
-            "source_type": self.source_type,
-            "color": list(self.color),
-            "approximations": list(self.approximations),
-        }
-
-
-@dataclass(frozen=True, slots=True)
-class Loss:
-    """Something a conversion dropped, with its measured relative error where known."""
-
-    text: str
-    error: float | None = None
-    """Relative error of the irradiance (0.21 = 21 %) where it can be computed."""
-    significant: bool = False
-    """A loss worth a finding although it has no single error figure (texture, mesh shape)."""
-
-
-@dataclass(frozen=True, slots=True)
-class OutOfRange:
-    """An input outside its meaningful range (or non-finite), and what was used instead."""
-
-    attribute: str
-    value: Any
-    reason: str
-    used: Any
-
-
-@dataclass(frozen=True, slots=True)
-class LightNormalization:
-    """Everything normalizing one light prim produced: the record the LUX rules read."""
-
-    raw: RawLight
-    lights: tuple[NormalizedLight, ...]
-    ambient: AmbientSource | None
-    legacy: tuple[str, ...] = ()
-    """Attributes read under their pre-21.02 names (`intensity` for `inputs:intensity`)."""
-    out_of_range: tuple[OutOfRange, ...] = ()
-    dropped: str | None = None
-    """Why the light contributes nothing, when it does not (invisible, portal, filter...)."""
-    not_modeled: tuple[str, ...] = ()
-    """Features the local model ignores on a light it still models (IES, filters...)."""
-    losses: tuple[Loss, ...] = ()
-    notes: tuple[str, ...] = ()
-    """Facts about the transform or inputs a TD should know (shear, ShapingAPI ignored)."""
-    singular: bool = False
-    determinant: float = 1.0
-    """Of the world matrix's 3x3 part (0 for a non-finite matrix)."""
-    shaping_ignored: bool = False
-    distant_half_angle_deg: float | None = None
-    distant_tilt_leak: float | None = None
-    """For a distant light: fraction of the facing irradiance that a surface tilted 90 deg
-    away still receives from the light's cone (the directional model gives it 0)."""
-
-    def location(self, prop: str | None = None) -> Location:
-        return self.raw.location(prop)
-
-
-# --------------------------------------------------------------------------- inputs
-
-
-class _Inputs:
-    """Reads `inputs:X` (or the legacy `X`), sanitizing non-finite and out-of-range values."""
-
-    def __init__(self, raw: RawLight) -> None:
-        self.raw = raw
-        self.legacy: list[str] = []
-        self.out_of_range: list[OutOfRange] = []
-
-    def check_authored(self) -> None:
-        """Range-check every authored numeric and colour input, used by the light or not."""
-        for name in RANGES:
-            if f"inputs:{name}" in self.raw.authored or name in self.raw.authored:
-                self.number(name)
-        for name in ("color", "shaping:focusTint"):
-            if f"inputs:{name}" in self.raw.authored or name in self.raw.authored:
-                self.color(name)
-
-    def _report(self, entry: OutOfRange) -> None:
-        if all(o.attribute != entry.attribute for o in self.out_of_range):
-            self.out_of_range.append(entry)
-
-    def lookup(self, name: str) -> tuple[Any, str]:
-        raw = self.raw
-        full = f"inputs:{name}"
-        if full in raw.authored:
-            return raw.authored[full], full
-        if name in raw.authored and raw.authored[name] is not None:
-            if name not in self.legacy:
-                self.legacy.append(name)
-            return raw.authored[name], name
-        if full in raw.fallbacks:
-            return raw.fallbacks[full], full
-        return FALLBACKS.get(name), full
-
-    def number(self, name: str) -> float:
-        """The input's value, clamped to its RANGES entry (a non-number: the fallback)."""
-        low, high = RANGES.get(name, (None, None))
-        value, attr = self.lookup(name)
-        default = float(FALLBACKS[name])
-        try:
-            x = float(value)
-        except (TypeError, ValueError):
-            self._report(OutOfRange(attr, repr(value), "not a number", default))
-            return default
-        if not math.isfinite(x):
-            self._report(OutOfRange(attr, str(x), "not finite", default))
-            return default
-        clamped = x
-        if low is not None:
-            clamped = max(clamped, low)
-        if high is not None:
-            clamped = min(clamped, high)
-        if clamped != x:
-            if low == 0.0 and high is None:
-                why = "negative"
-            elif high is None:
-                why = f"below {low:g}"
-            elif low is None:
-                why = f"above {high:g}"
-            else:
-                why = f"outside [{low:g}, {high:g}]"
-            self._report(OutOfRange(attr, x, why, clamped))
-        return clamped
-
-    def color(self, name: str) -> RGB:
-        value, attr = self.lookup(name)
-        fb = FALLBACKS[name]
-        default: RGB = (float(fb[0]), float(fb[1]), float(fb[2]))
-        try:
-            rgb = tuple(float(c) for c in value)
-        except (TypeError, ValueError):
-            self._report(OutOfRange(attr, repr(value), "not a colour", list(default)))
-            return default
-        if len(rgb) != 3 or not all(math.isfinite(c) for c in rgb):
-            self._report(OutOfRange(attr, [str(c) for c in rgb], "not finite", list(default)))
-            return default
-        if any(c < 0 for c in rgb):
-            used = (max(rgb[0], 0.0), max(rgb[1], 0.0), max(rgb[2], 0.0))
-            self._report(OutOfRange(attr, list(rgb), "negative", list(used)))
-            return used
-        return (rgb[0], rgb[1], rgb[2])
-
-    def flag(self, name: str) -> bool:
-        value, _ = self.lookup(name)
-        return bool(value) if isinstance(value, bool | int | float) else False
-
-    def asset(self, name: str) -> AssetValue | None:
-        value, _ = self.lookup(name)
-        if isinstance(value, AssetValue) and value.authored:
-            return value
-        return None
-
-
-# ------------------------------------------------------------------------ transform
-
-
-@dataclass(frozen=True, slots=True)
-class _Frame:
-    position: Vec3
-    direction: Vec3 | None
-    x: FloatArray
-    y: FloatArray
-    z: FloatArray
-    singular: bool
-    sheared: bool
-    determinant: float
-    """Of the 3x3 part; 0 for a non-finite matrix."""
-
-
-def _frame(matrix: FloatArray) -> _Frame:
-    m = np.asarray(matrix, dtype=np.float64).reshape(4, 4)
-    x, y, z = m[0, :3], m[1, :3], m[2, :3]
-    det = float(np.linalg.det(m[:3, :3])) if np.isfinite(m).all() else 0.0
-    z_len = float(np.linalg.norm(z)) if np.isfinite(z).all() else 0.0
-    singular = abs(det) < SINGULAR_SCALE or z_len < SINGULAR_SCALE
-    direction = None if z_len < SINGULAR_SCALE else _vec(-z / z_len)
-    sheared = False
-    if not singular:
-        units = [v / np.linalg.norm(v) for v in (x, y, z)]
-        sheared = any(
-            abs(float(np.dot(units[i], units[j]))) > SHEAR_TOLERANCE
-            for i, j in ((0, 1), (0, 2), (1, 2))
-        )
-    position = _vec(m[3, :3]) if np.isfinite(m[3, :3]).all() else (0.0, 0.0, 0.0)
-    return _Frame(position, direction, x, y, z, singular, sheared, det)
-
-
-def _vec(v: Sequence[float] | FloatArray) -> Vec3:
-    return (float(v[0]), float(v[1]), float(v[2]))
+UNSHAPED_TYPES = ("DistantLight", "DomeLight", "DomeLight_1", "CylinderLight")
+"""Light types on which ShapingAPI does nothing (renderers ignore it there): it is noted, and
+LUX106 reports it."""
 
 
 def _scale(v: RGB, k: float) -> RGB:
@@ -359,57 +70,6 @@ def _scale(v: RGB, k: float) -> RGB:
 
 def _mul(a: RGB, b: Sequence[float]) -> RGB:
     return (a[0] * float(b[0]), a[1] * float(b[1]), a[2] * float(b[2]))
-
-
-def thomsen_ellipsoid_area(a: float, b: float, c: float) -> float:
-    """Surface area of an ellipsoid with semi-axes a, b, c (Thomsen, p = 1.6, <= 1.06 % error)."""
-    p = 1.6
-    mean = ((a * b) ** p + (a * c) ** p + (b * c) ** p) / 3.0
-    return float(4.0 * math.pi * mean ** (1.0 / p))
-
-
-# --------------------------------------------------------------------- error measures
-
-
-def cone_irradiance(half_angle_deg: float, tilt_deg: float, n: int = 256) -> float:
-    """Irradiance (per unit radiance) on a plane tilted `tilt_deg` from a uniform cone.
-
-    Midpoint quadrature over the cone in polar coordinates: E = ∫ max(0, n·ω) dω.
-    Exact closed forms exist only piecewise; this is within 1e-4 relative at n = 256.
-    """
-    alpha = math.radians(min(max(half_angle_deg, 0.0), 180.0))
-    beta = math.radians(tilt_deg)
-    theta = (np.arange(n) + 0.5) / n * alpha
-    phi = (np.arange(2 * n) + 0.5) / (2 * n) * 2.0 * math.pi
-    t, p = np.meshgrid(theta, phi, indexing="ij")
-    cos_n = np.sin(beta) * np.sin(t) * np.cos(p) + np.cos(beta) * np.cos(t)
-    d_omega = np.sin(t) * (alpha / n) * (2.0 * math.pi / (2 * n))
-    return float(np.sum(np.maximum(cos_n, 0.0) * d_omega))
-
-
-def rect_on_axis_irradiance(width: float, height: float, distance: float) -> float:
-    """Exact irradiance (per unit radiance) on axis at `distance` from a Lambertian rectangle.
-
-    Sum of four corner form factors (Howell's catalogue, C-11): with X = w/2d, Y = h/2d,
-    E = 2 [X/√(1+X²) atan(Y/√(1+X²)) + Y/√(1+Y²) atan(X/√(1+Y²))].
-    """
-    x, y = width / (2.0 * distance), height / (2.0 * distance)
-    sx, sy = math.sqrt(1.0 + x * x), math.sqrt(1.0 + y * y)
-    return 2.0 * (x / sx * math.atan(y / sx) + y / sy * math.atan(x / sy))
-
-
-def softness_affected_fraction(cone_deg: float, softness: float) -> float:
-    """Fraction of a cone's solid angle whose intensity the dropped softness would change.
-
-    UsdLux smooths the edge over the outer `softness` fraction of the cone angle.
-    """
-    outer = math.radians(min(cone_deg, 180.0))
-    inner = outer * (1.0 - min(max(softness, 0.0), 1.0))
-    total = 1.0 - math.cos(outer)
-    return (math.cos(inner) - math.cos(outer)) / total if total > 0 else 0.0
-
-
-# ------------------------------------------------------------------------- normalize
 
 
 def _fmt(x: float) -> str:
@@ -423,8 +83,8 @@ def _pct(x: float) -> str:
 @dataclass
 class _Builder:
     raw: RawLight
-    inputs: _Inputs
-    frame: _Frame
+    inputs: LightInputs
+    frame: LightFrame
     losses: list[Loss] = field(default_factory=list)
     not_modeled: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
@@ -459,10 +119,6 @@ class _Builder:
             )
             return (0.0, 0.0, 0.0)
         return out
-
-    def area_scale(self) -> float:
-        """|X × Y|: how the transform scales areas of the light's local XY plane."""
-        return float(np.linalg.norm(np.cross(self.frame.x, self.frame.y)))
 
 
 def _light(b: _Builder, form: str, color: RGB, **kw: Any) -> NormalizedLight:
@@ -506,7 +162,8 @@ def _dropped(raw: RawLight, reason: str) -> NormalizedLight:
     )
 
 
-def _has_shaping(raw: RawLight) -> bool:
+def has_shaping(raw: RawLight) -> bool:
+    """ShapingAPI applied, or a shaping input authored (with or without `inputs:`)."""
     return "ShapingAPI" in raw.applied_schemas or any(
         k.startswith(("inputs:shaping:", "shaping:")) for k in raw.authored
     )
@@ -612,7 +269,7 @@ def _mesh_area_centroid(mesh: MeshRecord) -> tuple[float, Vec3] | None:
     np.add.at(sums, face_of, world[idx])
     centres = sums / np.maximum(counts, 1)[:, None]
     centroid = (centres * areas[:, None]).sum(axis=0) / total
-    return total, _vec(centroid)
+    return total, vec3(centroid)
 
 
 def normalize_light(
@@ -629,10 +286,10 @@ def normalize_light(
     texture_mean : `(resolved_path, weighting) -> mean RGB or None`, weighting `uniform` or
         `latlong-solid-angle`; None means textures cannot be read (white is used, and said).
     """
-    inputs = _Inputs(raw)
+    inputs = LightInputs(raw)
     if raw.has_light_api:
         inputs.check_authored()
-    frame = _frame(raw.world_matrix)
+    frame = light_frame(raw.world_matrix)
     b = _Builder(raw, inputs, frame)
     meshes = meshes or {}
     t = raw.type_name
@@ -667,9 +324,7 @@ def normalize_light(
         else:
             if frame.sheared:
                 b.notes.append("sheared transform: direction taken as -Z of the world matrix")
-            if t in ("DomeLight", "DomeLight_1", "DistantLight", "CylinderLight") and _has_shaping(
-                raw
-            ):
+            if t in UNSHAPED_TYPES and has_shaping(raw):
                 b.notes.append(f"ShapingAPI has no effect on a {t}")
                 extra["shaping_ignored"] = True
             if t in ("DomeLight", "DomeLight_1"):
@@ -742,8 +397,7 @@ def _distant(b: _Builder, L: RGB, normalize: bool) -> tuple[list[NormalizedLight
         k = 1.0 / math.pi if half == 0.0 else (s2 if half <= 90.0 else 1.0)
     extra: dict[str, Any] = {"half_angle": half}
     if half > 0:
-        facing = cone_irradiance(half, 0.0)
-        leak = cone_irradiance(half, 90.0) / facing if facing > 0 else 0.0
+        leak = distant_tilt_leak(half)
         extra["tilt_leak"] = leak
         b.losses.append(
             Loss(
@@ -765,7 +419,7 @@ def _sphere(b: _Builder, L: RGB, normalize: bool) -> list[NormalizedLight]:
         for s in np.linalg.svd(np.stack([b.frame.x, b.frame.y, b.frame.z]), compute_uv=False)
     )
     mean = (sx + sy + sz) / 3.0
-    if mean > 0 and (max(sx, sy, sz) - min(sx, sy, sz)) <= UNIFORM_SCALE_TOLERANCE * mean:
+    if mean > 0 and (max(sx, sy, sz) - min(sx, sy, sz)) <= LIGHT_UNIFORM_SCALE_REL * mean:
         r_world = r * mean
     else:
         area = thomsen_ellipsoid_area(r * sx, r * sy, r * sz)
@@ -781,7 +435,7 @@ def _sphere(b: _Builder, L: RGB, normalize: bool) -> list[NormalizedLight]:
     falloff = Falloff(0.0, r_world * r_world)
     if r_world == 0 and not normalize:
         b.notes.append("radius 0 with normalize off emits no light")
-    if _has_shaping(b.raw):
+    if has_shaping(b.raw):
         cone = b.inputs.number("shaping:cone:angle")
         parts = _shaped_parts(b, color, 0.0, cone, True, falloff)
         return parts
@@ -795,7 +449,7 @@ def _disk_or_rect(
     kind: str,
     texture_mean: Callable[[str, str], RGB | None] | None,
 ) -> list[NormalizedLight]:
-    scale = b.area_scale()
+    scale = b.frame.area_scale()
     if kind == "DiskLight":
         r = b.inputs.number("radius")
         r2 = r * r * scale
@@ -814,9 +468,7 @@ def _disk_or_rect(
             sx = float(np.linalg.norm(b.frame.x)) * w
             sy = float(np.linalg.norm(b.frame.y)) * h
             d = math.sqrt(wh)
-            exact = rect_on_axis_irradiance(sx, sy, d)
-            model = math.pi * (wh / math.pi) / (d * d + wh / math.pi)
-            err = abs(model - exact) / exact if exact > 0 else 0.0
+            err = rect_as_disk_error(sx, sy, wh)
             b.losses.append(
                 Loss(
                     f"rect shape {_fmt(sx)} x {_fmt(sy)} dropped: on-axis irradiance off by "
@@ -825,7 +477,7 @@ def _disk_or_rect(
                 )
             )
     cone = 90.0
-    if _has_shaping(b.raw):
+    if has_shaping(b.raw):
         cone = min(b.inputs.number("shaping:cone:angle"), 90.0)
     parts = _shaped_parts(b, color, 1.0, cone, False, falloff)
     return parts
@@ -839,7 +491,7 @@ def _cylinder(b: _Builder, L: RGB, normalize: bool) -> list[NormalizedLight]:
         Loss(
             "cylinder treated as an isotropic point of equal power: broadside irradiance "
             "-21.5 % (π/4), along the axis more than the real light",
-            1.0 - math.pi / 4.0,
+            CYLINDER_BROADSIDE_LOSS,
         )
     )
     return [
