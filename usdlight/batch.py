@@ -50,6 +50,7 @@ from usdlight.findings import Finding, JSONValue, Location, Report, StageResult
 from usdlight.rules import get
 from usdlight.rules.base import RuleContext
 from usdlight.timesamples import TimeSpec
+from usdlight.wording import exception_line
 
 ProgressCallback = Callable[[int, int, str], None]
 """`progress(done, total, stage_path)`, called once per stage as each one finishes."""
@@ -65,21 +66,18 @@ _STOP_GRACE = 2.0
 
 MIN_BATCH_STAGES = 128
 """Stages from which the default `--jobs` starts worker processes; below it (and below
-MIN_BATCH_BYTES) a batch is linted in the calling process. Starting a pool costs about
-0.7-0.9 s whatever the batch (each worker imports usdlight and pxr, ~0.4 s, and the pipes
-and pickling add the rest), and saves at most half of the serial time on 2 CPUs. Measured
-with `python benchmarks/batch_throughput.py --crossover` (2 CPUs shared with other work):
-two workers over in-process serial took x6.2 the time at 16 small stages (~2 KB each), x1.5
-at 64, x0.88-x1.15 at 128, x0.81 at 192, x0.70 at 256, x0.97 at 384 (two sweeps; the
-machine's load moves each figure by ~20 %): the two are level at about 100-150 stages."""
+MIN_BATCH_BYTES) a batch is linted in the calling process. Starting a pool has a fixed cost
+whatever the batch (each worker imports usdlight and pxr, and the pipes and pickling add
+the rest), and on 2 CPUs it saves at most half of the serial time, so small batches are
+faster in process. It is set where the two were level on 2 CPUs with small stages, as
+`python benchmarks/batch_throughput.py --crossover` measures it (see benchmarks/)."""
 
 MIN_BATCH_BYTES = 256 * 1024 * 1024
 """Total stage bytes from which the default `--jobs` starts workers however few the stages:
-a few large stages are worth linting side by side. Estimated, not swept: the 1M-triangle
-`.usdc` of `benchmarks/lint_mesh.py` (40 MiB) lints in 0.64 s with the interpreter's start
-(measured), ~10 ns a byte, so 256 MiB is ~2.5 s of serial work, about three times what a
-pool costs to start; text `.usda` is slower per byte, which only moves the crossover
-lower."""
+a few large stages are worth linting side by side. Estimated, not swept: from the lint time
+per byte of the large `.usdc` of `benchmarks/lint_mesh.py`, this many bytes are a few times
+the serial work a pool costs to start; text `.usda` is slower per byte, which only moves
+the crossover lower."""
 
 
 def use_workers(stages: Sequence[str], jobs: int) -> bool:
@@ -162,13 +160,8 @@ def _serve(tasks: Connection, replies: Connection) -> None:
             replies.send(("result", engine.lint_file(path, config, time)))
         except BaseException as exc:
             with contextlib.suppress(BaseException):
-                replies.send(("error", _one_line(exc)))
+                replies.send(("error", exception_line(exc)))
             os._exit(70)
-
-
-def _one_line(exc: BaseException) -> str:
-    text = " ".join(str(exc).split())
-    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 # ---------------------------------------------------------------------------------------
@@ -535,7 +528,7 @@ def _run_dask(
                 results[index] = future.result()
             elif future.status == "error":
                 failure = future.exception()
-                error = _one_line(failure)
+                error = exception_line(failure)
                 if isinstance(failure, KilledWorker):
                     message = f"the Dask worker died while linting this stage: {error}"
                 else:

@@ -31,7 +31,8 @@ from pxr import Sdf, Usd, UsdValidation
 
 from usdlight.rules.usd import COVERED, EXCLUDED_PREFIXES, code_for
 from usdlight.scene.model import UsdValidationRecord
-from usdlight.stage import error_text, layer_label, pxr_str, pxr_text, trapped_diagnostics
+from usdlight.stage import layer_label, pxr_str, pxr_text, trapped_diagnostics
+from usdlight.wording import exception_line
 
 SKIPPED: dict[str, str] = {}
 """Validators not run, with the reason (measured on the 1M-triangle benchmark mesh)."""
@@ -82,11 +83,6 @@ def validator_names() -> tuple[str, ...]:
         and str(m.name) not in SKIPPED
     }
     return tuple(sorted(names))
-
-
-def _one_line(exc: BaseException) -> str:
-    text = " ".join(error_text(exc).split())
-    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 def _strongest_layer(stage: Usd.Stage, prim: str | None, prop: str | None) -> Any:
@@ -192,7 +188,7 @@ def validation_records(stage: Usd.Stage, stage_dir: Path | None) -> tuple[UsdVal
                         validator=str(validator.GetMetadata().name),
                         error_name=FAILED,
                         severity="error",
-                        message=f"the validator failed: {_one_line(exc)}",
+                        message=f"the validator failed: {exception_line(exc)}",
                     )
                 )
     made = (_record(e, stage, stage_dir) for e in errors if not e.HasNoError())
