@@ -4,6 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
+
+import pytest
+from conftest import SAMPLES
 
 from usdlight.config import Config, config_from_table
 from usdlight.engine import finalize_result, lint_file, lint_paths, run_rules
@@ -106,16 +110,8 @@ def test_stg001_cannot_be_ignored(tmp_path: Path) -> None:
     assert [f.code for f in result.findings] == ["STG001"]
 
 
-def test_no_scene_outlives_its_lint(tmp_path: Path) -> None:
-    """The memo of normalized results holds its scene weakly: a scene kept past its stage's
-    closing keeps views into the `.usdc` file alive, which USD then copies out (measured:
-    0.3-0.5 s for a 4M-triangle mesh)."""
-    import gc
-
+def _tri_usdc(tmp_path: Path) -> Path:
     from pxr import Usd, UsdGeom
-
-    from usdlight.scene.model import Scene
-    from usdlight.scene.normalize import checked_meshes
 
     path = tmp_path / "tri.usdc"
     stage = Usd.Stage.CreateNew(str(path))
@@ -124,21 +120,118 @@ def test_no_scene_outlives_its_lint(tmp_path: Path) -> None:
     mesh.CreateFaceVertexCountsAttr([3])
     mesh.CreateFaceVertexIndicesAttr([0, 1, 2])
     stage.GetRootLayer().Save()
-    del stage, mesh
+    return path
 
-    def scenes() -> int:
-        gc.collect()
-        return sum(isinstance(o, Scene) for o in gc.get_objects())
 
-    before = scenes()
+def _scenes() -> int:
+    import gc
+
+    from usdlight.scene.model import Scene
+
+    gc.collect()
+    return sum(isinstance(o, Scene) for o in gc.get_objects())
+
+
+def test_no_scene_outlives_its_lint(tmp_path: Path) -> None:
+    """A scene kept past its stage's closing keeps views into the `.usdc` file alive, which
+    USD then copies out: nothing of a lint's scene is kept once it has returned."""
+    path = _tri_usdc(tmp_path)
+    before = _scenes()
     result = lint_file(str(path))
     assert result.findings  # it did lint (no material on the mesh, at least)
-    assert scenes() == before
+    assert _scenes() == before
 
-    from usdlight.scene.extract import scene_from_stage
+
+def test_stage_analysis_releases_the_scene_before_the_stage(tmp_path: Path) -> None:
+    """`stage_analysis` computes each derived value once while the block runs, and leaves
+    the analysis empty after it, however long the caller keeps the object."""
+    from usdlight.analysis import stage_analysis
     from usdlight.stage import open_stage
 
-    scene = scene_from_stage(open_stage(str(path)), None)
-    assert checked_meshes(scene) is checked_meshes(scene)  # still memoized while alive
-    del scene
-    assert scenes() == before
+    path = _tri_usdc(tmp_path)
+    before = _scenes()
+    opened = open_stage(str(path))
+    with stage_analysis(opened, None) as analysis:
+        assert analysis.scene.stage.path == str(path)
+        assert analysis.mesh_checks is analysis.mesh_checks  # computed once, then kept
+        assert [c.mesh.path for c in analysis.mesh_checks] == ["/Tri"]
+    assert _scenes() == before  # released while `opened` still holds the stage
+    with pytest.raises(RuntimeError, match="released"):
+        analysis.scene  # noqa: B018
+    assert "mesh_checks" not in vars(analysis)
+    del opened
+
+
+def test_stage_analysis_releases_when_the_block_raises(tmp_path: Path) -> None:
+    from usdlight.analysis import stage_analysis
+    from usdlight.stage import open_stage
+
+    before = _scenes()
+    opened = open_stage(str(_tri_usdc(tmp_path)))
+    with pytest.raises(KeyError), stage_analysis(opened, None) as analysis:
+        raise KeyError("inside the block")
+    assert _scenes() == before
+    with pytest.raises(RuntimeError):
+        analysis.scene  # noqa: B018
+
+
+def test_the_normalizers_keep_nothing(make_scene) -> None:
+    """No hidden memo: each call computes afresh; an Analysis is what computes once."""
+    from usdlight.analysis import Analysis
+    from usdlight.scene.normalize import checked_meshes, normalized_materials
+
+    scene = make_scene(TWO_MESHES)
+    assert checked_meshes(scene) is not checked_meshes(scene)
+    assert checked_meshes(scene) == checked_meshes(scene)
+    assert normalized_materials(scene) is not normalized_materials(scene)
+    analysis = Analysis(scene)
+    assert analysis.materials is analysis.materials
+    assert Analysis.of(analysis) is analysis
+    assert Analysis.of(scene).scene is scene
+
+
+def test_one_lint_normalizes_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every rule on normalized materials or mesh shading (two record types of one
+    derived value) shares one normalization per lint; a second lint makes its own."""
+    from usdlight.scene import normalize
+
+    calls: list[str] = []
+    real = normalize.normalized_materials
+
+    def counting(scene: Any, target_space: str | None = None) -> Any:
+        calls.append(scene.stage.path)
+        return real(scene, target_space)
+
+    monkeypatch.setattr(normalize, "normalized_materials", counting)
+    path = str(SAMPLES / "mat/bad_out_of_range.usda")
+    assert lint_file(path).findings
+    assert calls == [path]
+    lint_file(path)
+    assert calls == [path, path]
+
+
+def test_a_source_that_raises_is_one_int000(make_scene, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Derived records that cannot be computed are charged to the first rule needing them,
+    once, on the stage; the rules on other record types still run."""
+    from usdlight.rules import all_rules
+    from usdlight.scene import normalize
+    from usdlight.scene.mesh_checks import MeshChecks
+
+    def broken(scene: Any) -> Any:
+        raise RuntimeError("no checks\ntoday")
+
+    monkeypatch.setattr(normalize, "checked_meshes", broken)
+    on_checks = [r for r in all_rules() if r.target is MeshChecks]
+    assert len(on_checks) > 1
+    findings = run_rules(make_scene(TWO_MESHES), [*on_checks, EXPLODING], Config())
+    crashes = [f for f in findings if f.code == "INT000" and f.data["rule"] != "TST001"]
+    assert [(f.data["rule"], f.data["error"], f.location.prim) for f in crashes] == [
+        (on_checks[0].code, "RuntimeError: no checks today", None)
+    ]
+    assert ("TST001", "/A") in {(f.code, f.location.prim) for f in findings}
+
+
+def test_register_source_is_gone() -> None:
+    from usdlight import engine
+
+    assert not hasattr(engine, "register_source")

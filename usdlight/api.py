@@ -83,24 +83,29 @@ class NormalizedScene:
 
 
 def normalize(stage: StageLike, time: float | None = None) -> NormalizedScene:
-    """Lights, ambient term, materials and meshes of a stage in the lecture's model."""
-    from usdlight.scene.extract import scene_from_stage
+    """Lights, ambient term, materials and meshes of a stage in the lecture's model.
+
+    A file that cannot be opened, or a value USD cannot read from it, raises
+    `usdlight.stage.StageOpenError`; a missing path raises FileNotFoundError."""
+    from usdlight.analysis import stage_analysis
     from usdlight.scene.lights import scene_ambient
-    from usdlight.scene.normalize import normalized_lights, normalized_materials
     from usdlight.scene.serialize import scene_to_dict
 
-    scene = scene_from_stage(_opened(stage), time)
-    lights = normalized_lights(scene)
-    shading = normalized_materials(scene)
-    return NormalizedScene(
-        stage=scene.stage.path,
-        time=time,
-        ambient=scene_ambient(lights),
-        lights=tuple(sorted((x for n in lights for x in n.lights), key=lambda x: (x.path, x.part))),
-        materials=tuple(shading.listed()),
-        meshes=shading.meshes,
-        document=scene_to_dict(scene),
-    )
+    opened = _opened(stage)
+    with stage_analysis(opened, time) as analysis:
+        lights = analysis.lights
+        shading = analysis.materials
+        return NormalizedScene(
+            stage=analysis.scene.stage.path,
+            time=time,
+            ambient=scene_ambient(lights),
+            lights=tuple(
+                sorted((x for n in lights for x in n.lights), key=lambda x: (x.path, x.part))
+            ),
+            materials=tuple(shading.listed()),
+            meshes=shading.meshes,
+            document=scene_to_dict(analysis),
+        )
 
 
 __all__ = ["NormalizedScene", "Severity", "lint_stage", "normalize"]

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from usdlight import __version__
+from usdlight.wording import one_line
 
 EXIT_OK, EXIT_FINDINGS, EXIT_ERROR = 0, 1, 2
 EXIT_INTERRUPTED = 130
@@ -344,20 +345,19 @@ def _lint(args: argparse.Namespace, config: Any) -> Any:
 
 
 def _cmd_normalize(args: argparse.Namespace) -> int:
+    from usdlight.analysis import stage_analysis
     from usdlight.report.json import dumps
     from usdlight.report.text import render_scene_text
-    from usdlight.scene.extract import scene_from_stage
     from usdlight.scene.serialize import scene_to_dict
-    from usdlight.stage import StageOpenError, open_stage, values_read
+    from usdlight.stage import StageOpenError, open_stage
 
     _check_output_file(args.output, [args.stage])
     try:
         opened = open_stage(args.stage)
-        with values_read(args.stage):
-            scene = scene_from_stage(opened, args.time)
+        with stage_analysis(opened, args.time) as analysis:
+            document = scene_to_dict(analysis)
     except StageOpenError as exc:
         raise UsageError(f"{exc.path}: cannot be opened as a USD stage: {exc.reason}") from None
-    document = scene_to_dict(scene)
     text = dumps(document) if args.format == "json" else render_scene_text(document)
     _write(text, args.output, [args.stage])
     return EXIT_OK
@@ -479,7 +479,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
     except StageOpenError as exc:
         raise UsageError(f"{exc.path}: cannot be opened as a USD stage: {exc.reason}") from None
     except ValueError as exc:  # an unknown camera path, ...
-        raise UsageError(" ".join(str(exc).split())) from None
+        raise UsageError(one_line(str(exc))) from None
     sys.stdout.write(result.summary())
     return EXIT_OK
 

@@ -2,7 +2,9 @@
 
 Rules see records; the engine decides which rules run (selection, per-path ignores), what
 severity their findings carry (overrides), how many are kept (max-findings), and turns any
-exception inside a rule into an INT000 finding.
+exception inside a rule into an INT000 finding. One lint reads its stage into one
+`usdlight.analysis.Analysis` (`stage_analysis`, which also owns when the scene is
+released), and `_SOURCES` takes every rule's records from it.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from usdlight import __version__
+from usdlight.analysis import Analysis, stage_analysis
 from usdlight.config import Config
 from usdlight.findings import Finding, Location, Report, Severity, StageResult, sort_findings
 from usdlight.rules import Rule, all_rules, get
@@ -41,59 +44,26 @@ from usdlight.timesamples import (
     owner,
     record_times,
 )
+from usdlight.wording import exception_line
 
-RecordSource = Callable[[Scene], Iterable[Any]]
+RecordSource = Callable[[Analysis], Iterable[Any]]
 
 _SOURCES: dict[type, RecordSource] = {
-    Scene: lambda scene: (scene,),
-    StageRecord: lambda scene: (scene.stage,),
-    MeshRecord: lambda scene: scene.meshes,
-    RawLight: lambda scene: scene.lights,
-    RawMaterial: lambda scene: scene.materials,
-    CameraRecord: lambda scene: scene.cameras,
+    Scene: lambda a: (a.scene,),
+    StageRecord: lambda a: (a.scene.stage,),
+    MeshRecord: lambda a: a.scene.meshes,
+    RawLight: lambda a: a.scene.lights,
+    RawMaterial: lambda a: a.scene.materials,
+    CameraRecord: lambda a: a.scene.cameras,
+    MeshChecks: lambda a: a.mesh_checks,
+    LightNormalization: lambda a: a.lights,
+    MaterialNormalization: lambda a: a.materials.materials.values(),
+    MeshShading: lambda a: a.materials.meshes,
 }
-"""Record type -> how to get the records of that type from a scene. Derived records (such
-as normalized lights) are added with `register_source` by the modules that compute them."""
-
-
-def _normalized_lights(scene: Scene) -> Iterable[Any]:
-    from usdlight.scene.normalize import normalized_lights
-
-    return normalized_lights(scene)
-
-
-def _normalized_materials(scene: Scene) -> Iterable[Any]:
-    from usdlight.scene.normalize import normalized_materials
-
-    return normalized_materials(scene).materials.values()
-
-
-def _mesh_shading(scene: Scene) -> Iterable[Any]:
-    from usdlight.scene.normalize import normalized_materials
-
-    return normalized_materials(scene).meshes
-
-
-def _checked_meshes(scene: Scene) -> Iterable[Any]:
-    from usdlight.scene.normalize import checked_meshes
-
-    return checked_meshes(scene)
-
-
-_SOURCES[MeshChecks] = _checked_meshes
-_SOURCES[LightNormalization] = _normalized_lights
-_SOURCES[MaterialNormalization] = _normalized_materials
-_SOURCES[MeshShading] = _mesh_shading
-
-
-def register_source(record_type: type, source: RecordSource) -> None:
-    """Let rules target `record_type`, whose records `source(scene)` computes."""
-    _SOURCES[record_type] = source
-
-
-def _one_line(exc: BaseException) -> str:
-    text = " ".join(str(exc).split())
-    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+"""Record type -> how to get the records of that type from one stage's analysis: the one
+place that says where each type a rule may target comes from (read from the stage, or
+derived by the analysis, once per lint). `StageFailure` and `RuleCrash` records come from
+the engine itself."""
 
 
 def _location_of(record: Any) -> Location:
@@ -107,10 +77,13 @@ def _location_of(record: Any) -> Location:
     return Location()
 
 
-def _crash(code: str, exc: BaseException, location: Location) -> Finding:
+def crash_finding(code: str, exc: BaseException, location: Location) -> Finding:
+    """The INT000 finding for `code` (a rule's code, or `extract` for reading the stage)
+    having raised `exc`, at `location`: the engine's and the UsdValidation adapter's."""
     internal = get("INT000")
-    assert internal is not None
-    crash = RuleCrash(rule_code=code, error=_one_line(exc), location=location)
+    if internal is None:  # pragma: no cover - the rule is always registered
+        raise RuntimeError("the INT000 rule is not registered") from exc
+    crash = RuleCrash(rule_code=code, error=exception_line(exc), location=location)
     return next(iter(internal.fn(crash, RuleContext(internal, {}))))
 
 
@@ -120,7 +93,7 @@ def _apply_rule(rule: Rule, records: Iterable[Any], config: Config) -> Iterator[
         try:
             yield from rule.fn(record, ctx)
         except Exception as exc:
-            yield _crash(rule.code, exc, _location_of(record))
+            yield crash_finding(rule.code, exc, _location_of(record))
 
 
 def selected_rules(config: Config, stage_path: str | None = None) -> tuple[Rule, ...]:
@@ -174,29 +147,36 @@ def finalize_result(stage_path: str, findings: Iterable[Finding], config: Config
     return StageResult(stage=stage_path, findings=ordered, truncated=truncated)
 
 
-def run_rules(scene: Scene, rules: Sequence[Rule], config: Config) -> list[Finding]:
-    """Every finding of `rules` on `scene`, unsorted, with crashes as INT000."""
+def run_rules(source: Analysis | Scene, rules: Sequence[Rule], config: Config) -> list[Finding]:
+    """Every finding of `rules` on one stage's analysis (or on a scene, analysed here),
+    unsorted, with crashes as INT000."""
+    analysis = Analysis.of(source)
     out: list[Finding] = []
-    cache: dict[type, list[Any]] = {}
+    records: dict[type, list[Any]] = {}
     for rule in rules:
         if rule.target not in _SOURCES:
             continue  # StageFailure and RuleCrash records come from the engine itself
-        if rule.target not in cache:
+        if rule.target not in records:
             try:
-                cache[rule.target] = list(_SOURCES[rule.target](scene))
+                records[rule.target] = list(_SOURCES[rule.target](analysis))
             except Exception as exc:
-                cache[rule.target] = []
-                out.append(_crash(rule.code, exc, scene.stage.location()))
+                records[rule.target] = []
+                out.append(crash_finding(rule.code, exc, analysis.scene.stage.location()))
                 continue
-        out.extend(_apply_rule(rule, cache[rule.target], config))
+        out.extend(_apply_rule(rule, records[rule.target], config))
     return out
 
 
-def lint_scene(scene: Scene, config: Config | None = None) -> StageResult:
-    """Lint an extracted scene."""
+def lint_analysis(analysis: Analysis, config: Config | None = None) -> StageResult:
+    """Lint one stage's analysis: the selected rules, then the policy step."""
     config = config or Config()
-    rules = selected_rules(config, scene.stage.path)
-    return finalize_result(scene.stage.path, run_rules(scene, rules, config), config)
+    path = analysis.scene.stage.path
+    return finalize_result(path, run_rules(analysis, selected_rules(config, path), config), config)
+
+
+def lint_scene(scene: Scene, config: Config | None = None) -> StageResult:
+    """Lint an extracted scene (`lint_analysis` of a new analysis of it)."""
+    return lint_analysis(Analysis(scene), config)
 
 
 def lint_failure(failure: StageFailure, config: Config | None = None) -> StageResult:
@@ -221,42 +201,42 @@ def _lint_all_times(opened: Any, path: str, config: Config) -> StageResult:
     findings merge). The whole stage is read once, at its first sample; at each later
     sample only the records whose own attributes are sampled there are re-read, and only
     their time-dependent rules run."""
-    from usdlight.scene.extract import TimeSampler, scene_from_stage
+    from usdlight.scene.extract import TimeSampler
 
     sampler = TimeSampler(opened)
     if not sampler.times:
-        return lint_scene(scene_from_stage(opened, None), config)
-    base = scene_from_stage(opened, sampler.times[0])
-    rules = selected_rules(config, base.stage.path)
-    timed = tuple(r for r in rules if r.target in _TIME_DEPENDENT)
-    timed_codes = frozenset(r.code for r in timed)
-    own = record_times(sampler.record_times, base.meshes, sampler.materials)
-    roots = frozenset(own)
+        with stage_analysis(opened, None) as analysis:
+            return lint_analysis(analysis, config)
+    per_time: dict[float, list[Finding]] = {}
+    with stage_analysis(opened, sampler.times[0]) as base:
+        rules = selected_rules(config, base.scene.stage.path)
+        timed = tuple(r for r in rules if r.target in _TIME_DEPENDENT)
+        timed_codes = frozenset(r.code for r in timed)
+        own = record_times(sampler.record_times, base.scene.meshes, sampler.materials)
+        roots = frozenset(own)
+        # the base read is each record's first sample (USD holds it before then)
+        for f in run_rules(base, rules, config):
+            root = owner(f.location.prim, roots) if f.code in timed_codes else None
+            per_time.setdefault(own[root][0] if root else sampler.times[0], []).append(f)
+        for t, due in due_records(own):
+            scene = sampler.at(base.scene, t, due)
+            part = dataclasses.replace(
+                scene,
+                meshes=tuple(m for m in scene.meshes if m.path in due),
+                lights=tuple(light for light in scene.lights if light.path in due),
+                cameras=(),
+                undrawn=(),
+            )
+            del scene
+            with Analysis(part) as at_t:
+                del part
+                found = run_rules(at_t, timed, config)
+            per_time.setdefault(t, []).extend(f for f in found if owner(f.location.prim, due))
 
     def varies(f: Finding) -> bool:
         return f.code in timed_codes and owner(f.location.prim, roots) is not None
 
-    # the base read is each record's first sample (USD holds it before then)
-    per_time: dict[float, list[Finding]] = {}
-    for f in run_rules(base, rules, config):
-        root = owner(f.location.prim, roots) if f.code in timed_codes else None
-        per_time.setdefault(own[root][0] if root else sampler.times[0], []).append(f)
-    for t, due in due_records(own):
-        scene = sampler.at(base, t, due)
-        part = dataclasses.replace(
-            scene,
-            meshes=tuple(m for m in scene.meshes if m.path in due),
-            lights=tuple(light for light in scene.lights if light.path in due),
-            cameras=(),
-            undrawn=(),
-        )
-        found = run_rules(part, timed, config)
-        per_time.setdefault(t, []).extend(f for f in found if owner(f.location.prim, due))
-        del scene, part
-
-    merged = merge_over_times(per_time.items(), varies)
-    del base
-    return finalize_result(path, merged, config)
+    return finalize_result(path, merge_over_times(per_time.items(), varies), config)
 
 
 in_guard_child = False
@@ -310,8 +290,8 @@ def _lint_guarded(path: str, config: Config, time: TimeSpec) -> StageResult:
 
 def lint_opened(opened: Any, config: Config | None = None, time: TimeSpec = None) -> StageResult:
     """Extract and lint an opened stage (`usdlight.stage.OpenedStage`), as `lint_file` does
-    after opening it: `time` None is the config's `time`, `"all"` every authored sample."""
-    from usdlight.scene.extract import scene_from_stage
+    after opening it: `time` None is the config's `time`, `"all"` every authored sample.
+    A value USD cannot read is STG001; any other failure to read the stage is INT000."""
     from usdlight.stage import StageOpenError, values_read
 
     config = config or Config()
@@ -325,19 +305,18 @@ def lint_opened(opened: Any, config: Config | None = None, time: TimeSpec = None
         except StageOpenError as exc:
             return lint_failure(StageFailure(path=path, reason=exc.reason), config)
         except Exception as exc:
-            return finalize_result(path, [_crash("extract", exc, Location(layer=path))], config)
+            crash = crash_finding("extract", exc, Location(layer=path))
+            return finalize_result(path, [crash], config)
     assert not isinstance(time, str)
-    try:
-        with values_read(path):
-            scene = scene_from_stage(opened, time)
-    except StageOpenError as exc:
-        return lint_failure(StageFailure(path=path, reason=exc.reason), config)
-    except Exception as exc:
-        crash = _crash("extract", exc, Location(layer=path))
-        return finalize_result(path, [crash], config)
-    result = lint_scene(scene, config)
-    del scene  # before `opened` closes the stage: USD copies any array still viewing its file
-    return result
+    with contextlib.ExitStack() as held:
+        try:
+            analysis = held.enter_context(stage_analysis(opened, time))
+        except StageOpenError as exc:
+            return lint_failure(StageFailure(path=path, reason=exc.reason), config)
+        except Exception as exc:
+            crash = crash_finding("extract", exc, Location(layer=path))
+            return finalize_result(path, [crash], config)
+        return lint_analysis(analysis, config)
 
 
 def discover(paths: Iterable[str]) -> list[str]:

@@ -30,10 +30,13 @@ from pathlib import Path
 import numpy as np
 from pxr import Sdf, Usd, UsdGeom, Vt
 
-from usdlight.scene.extract import mesh_at, scene_from_stage
+from usdlight.analysis import stage_analysis
+from usdlight.scene.extract import mesh_at
 from usdlight.scene.mesh_checks import check_mesh
+from usdlight.scene.model import Scene
 from usdlight.scene.repair import NormalsRepair, RepairPlan, plan_repair
-from usdlight.stage import open_stage, trapped_diagnostics, values_read
+from usdlight.stage import open_stage, trapped_diagnostics
+from usdlight.wording import one_line
 
 FIXABLE = ("GEO301", "GEO302", "GEO303", "GEO304", "GEO311")
 """The codes `fix` repairs."""
@@ -121,15 +124,34 @@ def fix_stage(
         raise FixError(f"--output {output} would overwrite a layer of the stage")
     if target.suffix.lower() not in (".usda", ".usd", ".usdc"):
         raise FixError(f"--output {output}: the override must be a .usda, .usd or .usdc file")
-    with values_read(opened.path):
-        scene = scene_from_stage(opened, time)
     result = FixResult(output=output)
-    repairs: dict[str, RepairPlan | SampledRepair] = {}
+    with stage_analysis(opened, time) as analysis:
+        repairs = _repairs(opened.stage, analysis.scene, codes, flip_orientation, result)
+    _write(opened.stage, stage_path, target, repairs)
+    for path, made in repairs.items():
+        if isinstance(made, SampledRepair):
+            result.repaired[path] = RepairPlan(made.repair, None, made.repair.actions,
+                                               made.repair.codes)  # fmt: skip
+            result.sampled[path] = tuple(sorted(made.samples))
+        else:
+            result.repaired[path] = made
+    return result
+
+
+def _repairs(
+    stage: Usd.Stage,
+    scene: Scene,
+    codes: tuple[str, ...],
+    flip_orientation: bool,
+    result: FixResult,
+) -> dict[str, RepairPlan | SampledRepair]:
+    """Mesh path -> what to author over it; what is skipped, and why, goes into `result`."""
     flip = flip_orientation and "GEO304" in codes
+    repairs: dict[str, RepairPlan | SampledRepair] = {}
     for mesh in scene.meshes:
         if mesh.path in repairs or mesh.path in result.skipped:
             continue  # drawn more than once (instances): one repair per prim
-        prim = opened.stage.GetPrimAtPath(mesh.path)
+        prim = stage.GetPrimAtPath(mesh.path)
         attr = _normals_attr(prim) if prim and prim.IsA(UsdGeom.Mesh) else None
         made: RepairPlan | SampledRepair | None
         if attr and attr.ValueMightBeTimeVarying() and mesh.subdivision_scheme == "none":
@@ -165,15 +187,7 @@ def fix_stage(
             result.notes.pop(mesh.path, None)
             continue
         repairs[mesh.path] = made
-    _write(opened.stage, stage_path, target, repairs)
-    for path, made in repairs.items():
-        if isinstance(made, SampledRepair):
-            result.repaired[path] = RepairPlan(made.repair, None, made.repair.actions,
-                                               made.repair.codes)  # fmt: skip
-            result.sampled[path] = tuple(sorted(made.samples))
-        else:
-            result.repaired[path] = made
-    return result
+    return repairs
 
 
 def _cannot_author(prim: Usd.Prim, mesh: object) -> str | None:
@@ -288,6 +302,6 @@ def _write(
             target.parent.mkdir(parents=True, exist_ok=True)
             ok = layer.Export(str(target))
         except Exception as exc:  # Tf.ErrorException
-            raise FixError(f"cannot write {target}: {' '.join(str(exc).split())}") from None
+            raise FixError(f"cannot write {target}: {one_line(str(exc))}") from None
     if not ok:
         raise FixError(f"cannot write {target}")

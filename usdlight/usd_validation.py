@@ -22,8 +22,8 @@ the whole scene, so a prim task would buy nothing but a second traversal
 A stage is read and linted once per validation run: the first usdlight validator to run
 on a stage extracts it and lints every rule, each rule on its own so that a crash is
 charged to that rule; the others take their rule's share. A run ends when every usdlight
-validator has answered for the stage, when one asks a second time, when the stage changes
-(`Usd.Notice.ObjectsChanged`) or when its Python object goes away. A time range of one
+validator has answered for the stage, when one asks a second time, or when the stage
+changes (`_StageRuns` states the rule and keeps the runs). A time range of one
 time code lints at that time; any other range (the default) lints usdlight's default
 time (the default value, else the first sample).
 
@@ -64,7 +64,7 @@ to keep the asset untouched; with an anonymous layer the edit is made and the sa
 from __future__ import annotations
 
 import argparse
-import collections
+import contextlib
 import dataclasses
 import json
 import math
@@ -78,14 +78,15 @@ from typing import Any
 from pxr import Sdf, Tf, Usd, UsdGeom, UsdValidation, Vt
 
 from usdlight._resources import plugin_dir
+from usdlight.analysis import stage_analysis
 from usdlight.config import Config, ConfigError, load_config
-from usdlight.engine import lint_scene, selected_rules
+from usdlight.engine import crash_finding, lint_analysis, selected_rules
 from usdlight.findings import Finding, Location, Severity
 from usdlight.fix import FIXABLE
-from usdlight.rules import Rule, all_rules, get
-from usdlight.rules.base import RuleContext
+from usdlight.rules import Rule, all_rules
 from usdlight.rules.internal import RuleCrash
 from usdlight.scene.model import StageFailure
+from usdlight.wording import one_line
 
 PREFIX = "usdlight"
 """Explicit validators are `usdlight:<PascalName>`."""
@@ -227,113 +228,94 @@ class _Outcome:
     """(error name, message) reported by every validator: INT000 or ConfigError."""
 
 
-@dataclasses.dataclass
+@dataclasses.dataclass(eq=False)
 class _Run:
+    """One validation run of one stage at one time: one lint's outcome, and which
+    validators have had their share of it."""
+
     stage: weakref.ref[Any]
-    """The stage's Python object: a run is only ever reused for that very object."""
-    served: set[str] = dataclasses.field(default_factory=set)
+    """The stage's Python object, held weakly (see `_StageRuns`)."""
     outcome: _Outcome | None = None
-    listeners: list[Any] = dataclasses.field(default_factory=list)
-    on_change: Callable[[Any, Any], None] | None = None
-    """Held here: Tf notice listeners keep only a weak reference to their callback."""
+    served: set[str] = dataclasses.field(default_factory=set)
+    listener: Any = None
+    """The `Tf.Notice` listener that ends the run when the stage changes."""
+    on_change: Callable[..., None] | None = None
+    """The listener's callback, held here: a Tf listener holds its callback weakly."""
 
 
 _RunKey = tuple[int, float | None]
-_MAX_RUNS = 8
-"""Runs kept at once (a run holds findings only, never the stage or its scene)."""
-_runs: collections.OrderedDict[_RunKey, _Run] = collections.OrderedDict()
-_runs_lock = threading.RLock()
-_lint_lock = threading.RLock()
-"""One lint at a time: Python tasks are GIL-bound anyway, and the normalizers' memo is
-per thread, so the rules of one stage are all run on the thread that read it."""
 
 
-def _end_run(key: _RunKey, run: _Run) -> list[Any]:
-    """Forget `run`; returns its listeners, to revoke outside `_runs_lock`."""
-    with _runs_lock:
-        if _runs.get(key) is run:
-            del _runs[key]
-        listeners, run.listeners = run.listeners, []
-    return listeners
+class _StageRuns:
+    """The outcome of one lint of a stage at a time, shared by the usdlight validators of
+    one validation run.
 
+    UsdValidation calls each usdlight validator (one per rule) on its own with the stage:
+    the first to ask about a (stage, time) lints the stage, every rule, and the others take
+    their rule's share. A run of (stage, time) ends, and the next validator to ask starts a
+    new one with a new lint, when
 
-def _revoke(listeners: Sequence[Any]) -> None:
-    for listener in listeners:
-        listener.Revoke()
+    * every usdlight validator has answered for it (one whole validation),
+    * a validator that has answered asks again (the stage is being validated again), or
+    * the stage's contents change: `Usd.Notice.StageContentsChanged`, sent after any
+      authoring in any of the stage's layers, is the only way to learn that a stage was
+      edited, so each unfinished run holds one listener for it.
 
-
-def _ender(key: _RunKey, run: _Run) -> Callable[..., None]:
-    def end(*_: Any) -> None:
-        _revoke(_end_run(key, run))
-
-    return end
-
-
-def _current(key: _RunKey, stage: Any) -> _Run | None:
-    run = _runs.get(key)
-    if run is None or run.stage() is not stage or getattr(stage, "expired", False):
-        return None
-    return run
-
-
-def _outcome_for(stage: Any, time: float | None, code: str) -> _Outcome:
-    """The run's outcome for `stage` at `time`, linting the stage if this run has not.
-
-    Runs are keyed by the stage's Python object (pxr gives one object per stage while it
-    lives), held weakly: identifiers of anonymous layers are addresses, and are reused.
+    A stage is known by its Python object (pxr has one per live stage), held weakly: the
+    id of a dead stage's object is reused by later ones, and a strong reference would keep
+    a closed stage's layers open. A run holds findings only, never the stage's scene.
+    At most `_MAX_RUNS` unfinished runs are kept (validators run one at a time on several
+    stages), the oldest dropped first. One (re-entrant) lock guards the runs, and the lint
+    runs under it, so validators asking at once from several threads still lint once.
     """
-    key: _RunKey = (id(stage), time)
-    stale: list[Any] = []
-    with _runs_lock:
-        run = _current(key, stage)
-        fresh = run is None or code in run.served
-        if fresh:
-            if key in _runs:
-                stale += _end_run(key, _runs[key])
-            run = _Run(stage=weakref.ref(stage))
-            run.on_change = _ender(key, run)
-            run.stage = weakref.ref(stage, run.on_change)  # ends the run when the object dies
-            _runs[key] = run
-            while len(_runs) > _MAX_RUNS:
-                stale += _end_run(*next(iter(_runs.items())))
-        else:
-            _runs.move_to_end(key)
-        assert run is not None
-        run.served.add(code)
-        done = run.served >= {r.code for r in validated_rules()}
-    if done:
-        stale += _end_run(key, run)  # every validator has had its answer
-    elif fresh and run.on_change is not None:
-        listeners = [
-            Tf.Notice.Register(Usd.Notice.ObjectsChanged, run.on_change, stage),
-            Tf.Notice.Register(Usd.Notice.StageContentsChanged, run.on_change, stage),
-        ]
-        with _runs_lock:
-            if _runs.get(key) is run:
-                run.listeners += listeners
-            else:
-                stale += listeners  # the run ended meanwhile
-    _revoke(stale)
-    with _lint_lock:
-        if run.outcome is None:
-            run.outcome = _lint(stage, time)
-        return run.outcome
+
+    _MAX_RUNS = 8
+
+    def __init__(self) -> None:
+        self._lock = threading.RLock()
+        self._runs: dict[_RunKey, _Run] = {}
+
+    def outcome(self, stage: Any, time: float | None, code: str) -> _Outcome:
+        """The outcome of this run's lint of `stage` at `time`, for validator `code`."""
+        key: _RunKey = (id(stage), time)
+        with self._lock:
+            run = self._runs.get(key)
+            if run is None or run.stage() is not stage or code in run.served:
+                run = self._start(key, stage)
+            run.served.add(code)
+            if run.outcome is None:
+                run.outcome = _lint(stage, time)
+            outcome = run.outcome
+            if run.served >= {r.code for r in validated_rules()}:
+                self._end(key, run)
+            return outcome
+
+    def _start(self, key: _RunKey, stage: Any) -> _Run:
+        old = self._runs.get(key)
+        if old is not None:
+            self._end(key, old)
+        run = self._runs[key] = _Run(weakref.ref(stage))
+
+        def changed(*_: Any) -> None:
+            with self._lock:
+                self._end(key, run)
+
+        run.on_change = changed
+        run.listener = Tf.Notice.Register(Usd.Notice.StageContentsChanged, changed, stage)
+        while len(self._runs) > self._MAX_RUNS:
+            oldest = next(iter(self._runs))
+            self._end(oldest, self._runs[oldest])
+        return run
+
+    def _end(self, key: _RunKey, run: _Run) -> None:
+        if self._runs.get(key) is run:
+            del self._runs[key]
+        if run.listener is not None:
+            run.listener.Revoke()
+            run.listener = run.on_change = None
 
 
-def _one_line(exc: BaseException) -> str:
-    from usdlight.stage import error_text
-
-    text = " ".join(error_text(exc).split())
-    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
-
-
-def _crash(code: str, exc: BaseException, location: Location) -> Finding:
-    """The INT000 finding for `code` (a rule code, or `extract`) having raised `exc`."""
-    internal = get("INT000")
-    if internal is None:  # pragma: no cover - the rule is always registered
-        raise RuntimeError("the INT000 rule is not registered") from exc
-    crash = RuleCrash(rule_code=code, error=_one_line(exc), location=location)
-    return next(iter(internal.fn(crash, RuleContext(internal, {}))))
+_stage_runs = _StageRuns()
 
 
 def _config_for(path: str, anonymous: bool) -> Config:
@@ -346,32 +328,34 @@ def _config_for(path: str, anonymous: bool) -> Config:
 def _lint(stage: Any, time: float | None) -> _Outcome:
     """Every validated rule's findings on `stage`, each rule linted on its own."""
     from usdlight import usd_checks
-    from usdlight.scene.extract import scene_from_stage
     from usdlight.stage import wrap_stage
 
     path = ""
-    try:
-        opened = wrap_stage(stage)
-        path = opened.path
-        config = _config_for(path, bool(stage.GetRootLayer().anonymous))
-        with usd_checks.suspended():  # the USD4xx rules are not validators here (see below)
-            scene = scene_from_stage(opened, time)
-    except ConfigError as exc:
-        return _Outcome({}, (CONFIG_ERROR, " ".join(str(exc).split())))
-    except Exception as exc:
-        crash = _crash("extract", exc, Location(layer=path or None))
-        return _Outcome({}, (crash.code, crash.message))
-    selected = {r.code for r in selected_rules(config, path)}
-    findings: dict[str, tuple[Finding, ...]] = {}
-    for rule in validated_rules():
-        if rule.code not in selected:
-            continue
-        only = dataclasses.replace(config, select=(rule.code,), max_findings=0)
+    with contextlib.ExitStack() as held:
         try:
-            findings[rule.code] = lint_scene(scene, only).findings
-        except Exception as exc:  # the engine itself failed: still never silent
-            findings[rule.code] = (_crash(rule.code, exc, scene.stage.location()),)
-    return _Outcome(findings)
+            opened = wrap_stage(stage)
+            path = opened.path
+            config = _config_for(path, bool(stage.GetRootLayer().anonymous))
+            with usd_checks.suspended():  # the USD4xx rules are not validators here (see below)
+                analysis = held.enter_context(stage_analysis(opened, time))
+        except ConfigError as exc:
+            return _Outcome({}, (CONFIG_ERROR, one_line(str(exc))))
+        except Exception as exc:
+            crash = crash_finding("extract", exc, Location(layer=path or None))
+            return _Outcome({}, (crash.code, crash.message))
+        selected = {r.code for r in selected_rules(config, path)}
+        findings: dict[str, tuple[Finding, ...]] = {}
+        for rule in validated_rules():
+            if rule.code not in selected:
+                continue
+            only = dataclasses.replace(config, select=(rule.code,), max_findings=0)
+            try:
+                findings[rule.code] = lint_analysis(analysis, only).findings
+            except Exception as exc:  # the engine itself failed: still never silent
+                findings[rule.code] = (
+                    crash_finding(rule.code, exc, analysis.scene.stage.location()),
+                )
+        return _Outcome(findings)
 
 
 # --------------------------------------------------------------------------------------
@@ -446,12 +430,12 @@ def _stage_task(code: str) -> Callable[[Any, Any], list[Any]]:
 
     def task(stage: Any, time_range: Any) -> list[Any]:
         try:
-            outcome = _outcome_for(stage, _time_of(time_range), code)
+            outcome = _stage_runs.outcome(stage, _time_of(time_range), code)
             if outcome.problem is not None:
                 return [_problem_error(stage, *outcome.problem)]
             return _errors(stage, outcome.findings.get(code, ()))
         except Exception as exc:
-            crash = _crash(code, exc, Location())
+            crash = crash_finding(code, exc, Location())
             return [_problem_error(stage, crash.code, crash.message)]
 
     task.__name__ = task.__qualname__ = f"usdlight_{code}"

@@ -1,47 +1,17 @@
 """Scene -> normalized lights and materials: the model the renderer uses.
 
 Wires the pure normalizers to the readers they need (textures through OpenImageIO, colours
-through OpenColorIO). Results are memoized for the last scene seen, so the lint rules that
-read lights or materials, and `normalize`, compute them once per stage.
+through OpenColorIO). Plain computations: each call computes afresh. A caller that needs a
+value more than once holds a `usdlight.analysis.Analysis`, which computes each once.
 """
 
 from __future__ import annotations
-
-import threading
-import weakref
-from collections.abc import Callable
-from typing import Any, TypeVar
 
 from usdlight.scene.lights import RGB, LightNormalization, normalize_scene_lights
 from usdlight.scene.materials import SceneMaterials, TextureSample, normalize_scene_materials
 from usdlight.scene.mesh_checks import MeshChecks
 from usdlight.scene.model import MeshRecord, Scene
-
-T = TypeVar("T")
-_memo = threading.local()
-
-
-def _memoized(kind: str, scene: Scene, compute: Callable[[Scene], T]) -> T:
-    """`compute(scene)`, reused while `scene` is the last scene asked about (per thread).
-
-    Identity, not equality, is the key. The scene is held weakly and its entry dropped when
-    it dies: a memo that kept the last scene alive would keep its mesh arrays alive past the
-    stage's closing, and USD copies every array still viewing a `.usdc` file it closes
-    (0.3-0.5 s for a 4M-triangle mesh, measured).
-    """
-    slot: dict[str, tuple[weakref.ref[Scene], Any]] = getattr(_memo, "slot", None) or {}
-    _memo.slot = slot
-    held = slot.get(kind)
-    if held is not None and held[0]() is scene:
-        return held[1]  # type: ignore[no-any-return]
-    value = compute(scene)
-
-    def drop(ref: weakref.ref[Scene]) -> None:
-        if slot.get(kind, (None,))[0] is ref:
-            del slot[kind]
-
-    slot[kind] = (weakref.ref(scene, drop), value)
-    return value
+from usdlight.wording import one_line
 
 
 def read_texture_mean(path: str, weighting: str) -> RGB | None:
@@ -56,7 +26,7 @@ def read_texture_mean(path: str, weighting: str) -> RGB | None:
 
 def normalized_lights(scene: Scene) -> tuple[LightNormalization, ...]:
     """Every light prim of the scene normalized (docs/model.md §3), sorted by path."""
-    return _memoized("lights", scene, lambda s: normalize_scene_lights(s, read_texture_mean))
+    return normalize_scene_lights(scene, read_texture_mean)
 
 
 def rendering_space(scene: Scene) -> str:
@@ -73,10 +43,12 @@ def rendering_space(scene: Scene) -> str:
     return name
 
 
-def _materials(scene: Scene) -> SceneMaterials:
-    # OpenImageIO and OpenColorIO are imported when a texture or a colour conversion is
-    # needed (about 30 ms of a lint's start-up otherwise)
-    target = rendering_space(scene)
+def normalized_materials(scene: Scene, target_space: str | None = None) -> SceneMaterials:
+    """Every material normalized (docs/model.md §4) and every mesh's material resolved, in
+    the rendering colour space `target_space` (None: `rendering_space(scene)`)."""
+    # OpenImageIO and OpenColorIO are imported only when a texture or a colour conversion
+    # is needed: most lints need neither, and their import is a noticeable part of start-up
+    target = rendering_space(scene) if target_space is None else target_space
 
     def read(path: str, space: str) -> TextureSample | str:
         from usdlight.textures import TextureError, texture_stats
@@ -84,7 +56,7 @@ def _materials(scene: Scene) -> SceneMaterials:
         try:
             stats = texture_stats(path, source_color_space=space, rendering_space=target)
         except (TextureError, ValueError) as exc:  # ColorSpaceError is a ValueError
-            return " ".join(str(exc).split())
+            return one_line(str(exc))
         if not all(v == v for v in stats.mean_rgb):  # no finite texel at all
             return f"texture {path} has no finite texel"
         return TextureSample(
@@ -109,18 +81,11 @@ def _materials(scene: Scene) -> SceneMaterials:
     return normalize_scene_materials(scene, read, to_rendering, target)
 
 
-def normalized_materials(scene: Scene) -> SceneMaterials:
-    """Every material normalized (docs/model.md §4) and every mesh's material resolved."""
-    return _memoized("materials", scene, _materials)
-
-
 def checked_meshes(scene: Scene) -> tuple[MeshChecks, ...]:
     """Every mesh's GEO facts (`scene.mesh_checks.check_mesh`), sorted by path."""
     from usdlight.scene.mesh_checks import check_mesh
 
-    return _memoized(
-        "meshes", scene, lambda s: tuple(check_mesh(m) for m in sorted(s.meshes, key=_path))
-    )
+    return tuple(check_mesh(m) for m in sorted(scene.meshes, key=_path))
 
 
 def _path(mesh: MeshRecord) -> str:

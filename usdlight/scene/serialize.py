@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
+from usdlight.analysis import Analysis
 from usdlight.scene.geometry import normals_kind
 from usdlight.scene.lights import scene_ambient
 from usdlight.scene.materials import MeshShading
 from usdlight.scene.model import BindingRecord, MeshRecord, Scene
-from usdlight.scene.normalize import normalized_lights, normalized_materials, rendering_space
 
 SCENE_SCHEMA = "usdlight.scene/1"
 
@@ -76,15 +76,18 @@ def _binding_to_dict(b: BindingRecord | None) -> dict[str, Any] | None:
     }
 
 
-def scene_to_dict(scene: Scene) -> dict[str, Any]:
-    """The normalized scene as docs/contract.md's `usdlight.scene/1` JSON document."""
+def scene_to_dict(source: Analysis | Scene) -> dict[str, Any]:
+    """The normalized scene as docs/contract.md's `usdlight.scene/1` JSON document, from one
+    stage's analysis (or from a scene, analysed here)."""
+    analysis = Analysis.of(source)
+    scene = analysis.scene
     meta = scene.stage.meta
-    normalized = normalized_lights(scene)
+    normalized = analysis.lights
     lights = sorted(
         (light for n in normalized for light in n.lights), key=lambda x: (x.path, x.part)
     )
     domes = [n.ambient for n in normalized if n.ambient is not None]
-    shading = normalized_materials(scene)
+    shading = analysis.materials
     by_mesh = {m.path: m for m in shading.meshes}
     return {
         "schema": SCENE_SCHEMA,
@@ -95,7 +98,7 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
         "ambient": list(scene_ambient(normalized)),
         "ambient_sources": [d.to_dict() for d in domes],
         "lights": [light.to_dict() for light in lights],
-        "rendering_color_space": rendering_space(scene),
+        "rendering_color_space": analysis.rendering_space,
         "materials": [m.to_dict() for m in shading.listed()],
         "meshes": [
             mesh_to_dict(m, by_mesh.get(m.path)) for m in sorted(scene.meshes, key=lambda m: m.path)
