@@ -16,7 +16,7 @@ from conftest import SAMPLES, corpus_or_skip
 import usdlight
 from usdlight.findings import Severity
 from usdlight.scene.extract import scene_from_stage
-from usdlight.scene.materials import NormalizedMaterial, _missing_tiles
+from usdlight.scene.materials import NormalizedMaterial, missing_tiles
 from usdlight.scene.mtlx import remap, udim_tiles
 from usdlight.scene.normalize import normalized_materials
 from usdlight.stage import open_stage
@@ -138,8 +138,8 @@ def test_udim_without_any_tile_is_mat203(tmp_path: Path) -> None:
 def test_missing_tiles_edge_rule() -> None:
     # [0, 1]^2 is tile 1001 alone; u = 1.5 reaches 1002; v = 1.25 reaches 1011; u < 0 none
     uv = np.array([[0.0, 0.0], [1.0, 1.0], [1.5, 0.5], [0.5, 1.25], [-0.5, 0.5]])
-    assert _missing_tiles([(1001, "a")], [uv]) == (1002, 1011)
-    assert _missing_tiles([(1001, "a")], [uv[:2]]) == ()
+    assert missing_tiles([(1001, "a")], [uv]) == (1002, 1011)
+    assert missing_tiles([(1001, "a")], [uv[:2]]) == ()
 
 
 def test_udim_tiles_lists_existing_files(tmp_path: Path) -> None:
