@@ -92,3 +92,63 @@ def test_package_reexports_what_it_lists() -> None:
     doc = materials.__doc__ or ""
     for module in LAYERS:
         assert f"`{module}`" in doc, f"the package map does not name {module}"
+
+
+def test_normalized_material_is_its_terms_plus_provenance() -> None:
+    terms = materials.PhongTerms(
+        ka=(0.1, 0.2, 0.3),
+        kd=(0.1, 0.2, 0.3),
+        ks=(0.04, 0.04, 0.04),
+        p=25.0,
+        p_blinn=100.0,
+        emission=(0.0, 0.0, 1.0),
+        opacity=0.5,
+    )
+    m = materials.NormalizedMaterial.from_terms(
+        terms, "/M", "UsdPreviewSurface", approximations=("a",), shader="/M/S"
+    )
+    assert isinstance(m, materials.PhongTerms)
+    assert (m.ka, m.kd, m.ks, m.p, m.p_blinn, m.emission, m.opacity) == (
+        terms.ka,
+        terms.kd,
+        terms.ks,
+        terms.p,
+        terms.p_blinn,
+        terms.emission,
+        terms.opacity,
+    )
+    assert (m.path, m.source, m.approximations, m.shader) == (
+        "/M",
+        "UsdPreviewSurface",
+        ("a",),
+        "/M/S",
+    )
+    # the serialized entry keeps its order: path and source first, then the terms
+    assert list(m.to_dict())[:9] == [
+        "path", "source", "ka", "kd", "ks", "p", "p_blinn", "emission", "opacity",
+    ]  # fmt: skip
+    with pytest.raises(TypeError):
+        materials.NormalizedMaterial.from_terms(terms, "/M", "fallback", no_such_field=1)
+
+
+def test_the_fallback_grey_is_written_once() -> None:
+    grey = (materials.DEFAULT_DIFFUSE,) * 3
+    assert materials.DEFAULT_DIFFUSE == 0.18  # UsdPreviewSurface's diffuseColor fallback
+    assert materials.PREVIEW_FALLBACKS["diffuseColor"] == grey
+    assert materials.PreviewInputs().diffuse_color == grey
+    # every PreviewInputs default is the schema's fallback of the same input
+    defaults = materials.PreviewInputs()
+    for field, name in (
+        ("emissive_color", "emissiveColor"),
+        ("specular_color", "specularColor"),
+        ("metallic", "metallic"),
+        ("roughness", "roughness"),
+        ("clearcoat", "clearcoat"),
+        ("opacity", "opacity"),
+        ("opacity_threshold", "opacityThreshold"),
+        ("opacity_mode", "opacityMode"),
+        ("ior", "ior"),
+        ("occlusion", "occlusion"),
+    ):
+        assert getattr(defaults, field) == materials.PREVIEW_FALLBACKS[name], field
+    assert defaults.use_specular_workflow is False

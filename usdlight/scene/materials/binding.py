@@ -75,7 +75,8 @@ class MeshShading:
 
 
 def display_color_material(mesh: MeshRecord, to_rendering: ColorConverter) -> NormalizedMaterial:
-    """docs/model.md §4: `k_d = displayColor` (constant or mean), else 0.18; opacity likewise."""
+    """docs/model.md §4: `k_d = displayColor` (constant or mean), else the `DEFAULT_DIFFUSE`
+    grey; opacity likewise from displayOpacity."""
     notes: list[str] = []
     dc = mesh.primvar_means.get("displayColor")
     opacity = 1.0

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -132,22 +132,11 @@ class InputProblem:
 
 @dataclass(frozen=True, slots=True)
 class PhongTerms:
-    ka: RGB
-    kd: RGB
-    ks: RGB
-    p: float
-    p_blinn: float
-    emission: RGB
-    opacity: float
+    """The lecture's material terms (docs/model.md §4): what every surface translates to.
 
+    The one type that carries them: a `NormalizedMaterial` is these terms plus where they
+    came from."""
 
-@dataclass(frozen=True, slots=True)
-class NormalizedMaterial:
-    """One entry of the `materials` list of `usdlight.scene/1`."""
-
-    path: str
-    source: str
-    """One of SOURCES."""
     ka: RGB
     kd: RGB
     ks: RGB
@@ -157,6 +146,16 @@ class NormalizedMaterial:
     """Blinn exponent for (n·h)^p."""
     emission: RGB
     opacity: float
+
+
+@dataclass(frozen=True, slots=True)
+class NormalizedMaterial(PhongTerms):
+    """One entry of the `materials` list of `usdlight.scene/1`: a material's `PhongTerms`
+    (`ka`, `kd`, `ks`, `p`, `p_blinn`, `emission`, `opacity`) and their provenance."""
+
+    path: str
+    source: str
+    """One of SOURCES."""
     approximations: tuple[str, ...] = ()
     opacity_threshold: float = 0.0
     opacity_mode: str = "transparent"
@@ -169,6 +168,15 @@ class NormalizedMaterial:
     term_textures: tuple[TermTexture, ...] = ()
     """Terms a texture feeds, as per-pixel lookups for the previews (the numbers above stay
     the texture's mean: the model's numbers)."""
+
+    @classmethod
+    def from_terms(
+        cls, terms: PhongTerms, path: str, source: str, **provenance: Any
+    ) -> NormalizedMaterial:
+        """The material of `path` whose terms are `terms`; `provenance` names the other
+        fields (approximations, opacity_threshold, shader, textures, ...)."""
+        own = {f.name: getattr(terms, f.name) for f in fields(PhongTerms)}
+        return cls(path=path, source=source, **own, **provenance)
 
     def to_dict(self) -> dict[str, Any]:
         return {

@@ -13,7 +13,9 @@ from collections.abc import Mapping
 from typing import Any
 
 DEFAULT_DIFFUSE = 0.18
-"""UsdPreviewSurface's diffuseColor fallback, used when nothing at all is bound."""
+"""The fallback grey, written once: UsdPreviewSurface's schema fallback of `diffuseColor`
+(each channel; `PREVIEW_FALLBACKS` and `PreviewInputs` take it from here), and the `k_d`
+usdlight gives faces when nothing usable is bound and no displayColor is authored."""
 
 PREVIEW_SURFACE = "UsdPreviewSurface"
 MTLX_PREVIEW = "ND_UsdPreviewSurface_surfaceshader"
@@ -36,7 +38,7 @@ PASS_THROUGH: Mapping[str, tuple[str, str]] = {
 maya-usd's fileTexture wraps a MaterialX image with colour-management flags only."""
 
 PREVIEW_FALLBACKS: Mapping[str, Any] = {
-    "diffuseColor": (0.18, 0.18, 0.18),
+    "diffuseColor": (DEFAULT_DIFFUSE,) * 3,  # the schema's own fallback is that grey
     "emissiveColor": (0.0, 0.0, 0.0),
     "useSpecularWorkflow": 0,
     "specularColor": (0.0, 0.0, 0.0),

@@ -75,20 +75,22 @@ def blinn_exponent(roughness: float) -> float:
 
 @dataclass(frozen=True, slots=True)
 class PreviewInputs:
-    """UsdPreviewSurface inputs after evaluation and range checks (all finite, in range)."""
+    """UsdPreviewSurface inputs after evaluation and range checks (all finite, in range).
 
-    diffuse_color: RGB = (0.18, 0.18, 0.18)
-    emissive_color: RGB = (0.0, 0.0, 0.0)
-    use_specular_workflow: bool = False
-    specular_color: RGB = (0.0, 0.0, 0.0)
-    metallic: float = 0.0
-    roughness: float = 0.5
-    clearcoat: float = 0.0
-    opacity: float = 1.0
-    opacity_threshold: float = 0.0
-    opacity_mode: str = "transparent"
-    ior: float = 1.5
-    occlusion: float = 1.0
+    Each defaults to the schema's fallback (`PREVIEW_FALLBACKS`)."""
+
+    diffuse_color: RGB = PREVIEW_FALLBACKS["diffuseColor"]
+    emissive_color: RGB = PREVIEW_FALLBACKS["emissiveColor"]
+    use_specular_workflow: bool = bool(PREVIEW_FALLBACKS["useSpecularWorkflow"])
+    specular_color: RGB = PREVIEW_FALLBACKS["specularColor"]
+    metallic: float = PREVIEW_FALLBACKS["metallic"]
+    roughness: float = PREVIEW_FALLBACKS["roughness"]
+    clearcoat: float = PREVIEW_FALLBACKS["clearcoat"]
+    opacity: float = PREVIEW_FALLBACKS["opacity"]
+    opacity_threshold: float = PREVIEW_FALLBACKS["opacityThreshold"]
+    opacity_mode: str = PREVIEW_FALLBACKS["opacityMode"]
+    ior: float = PREVIEW_FALLBACKS["ior"]
+    occlusion: float = PREVIEW_FALLBACKS["occlusion"]
 
 
 def preview_to_phong(s: PreviewInputs) -> PhongTerms:
@@ -491,16 +493,10 @@ def normalize_material(raw: RawMaterial, env: MaterialEnv) -> MaterialNormalizat
         ev.note(f"{u.context or 'universal'} surface {u.shader_id} ignored for {sid}")
     if inputs.opacity_threshold > 0.0:
         ev.note(f"opacityThreshold {inputs.opacity_threshold:g}: cut-out where opacity is below it")
-    material = NormalizedMaterial(
-        path=raw.path,
-        source=source,
-        ka=terms.ka,
-        kd=terms.kd,
-        ks=terms.ks,
-        p=terms.p,
-        p_blinn=terms.p_blinn,
-        emission=terms.emission,
-        opacity=terms.opacity,
+    material = NormalizedMaterial.from_terms(
+        terms,
+        raw.path,
+        source,
         approximations=tuple(ev.notes),
         opacity_threshold=inputs.opacity_threshold,
         opacity_mode=inputs.opacity_mode,
