@@ -58,6 +58,50 @@ moved ones, to this order (a millionth of a radian, far below one 8-bit level of
 Transforms held in float32 (6e-8) pass; shear, a scale per axis, a mirror, or half-float
 quaternions (1e-3) are rebuilt from the mesh record."""
 
+NORMAL_MIN_LENGTH: Final = 1e-12
+"""The shading model (docs/model.md §5): a normal, eye or light direction shorter than this
+has no direction and gives no light (render preparation's zero rows are exactly 0; authored
+float32 normals of length 1e-12 and below are noise, not directions). The Phong preview's
+fragment shader and the check of what stock VTK can draw use the same length."""
+
+HALF_VECTOR_MIN: Final = 1e-12
+"""The shading model: `|l + e|` below this is `l = -e` to float64 rounding (unit vectors sum
+to ~1e-16 there): Blinn's half vector is undefined and the highlight is 0."""
+
+CLIP_NEAR_FAR_RATIO: Final = 1e-6
+"""Cameras: a UsdGeomCamera clipping range without a usable near plane gets near = far times
+this, and one without a usable far plane far = near over it: the ratio of UsdGeomCamera's
+own fallback range, (1, 1000000)."""
+
+CLIP_NEAR_FALLBACK: Final = 1e-3
+"""Cameras: the near plane (scene units) of a clipping range with neither a usable near nor a
+usable far plane: a millimetre in a metre-scaled stage, closer than any camera sits to what
+it frames (its far plane then follows from `CLIP_NEAR_FAR_RATIO`)."""
+
+FRAME_NEAR_PAD: Final = 0.05
+"""`auto_camera`: near and far enclose the box's corners with this fraction of the box's
+depth range (plus `FRAME_NEAR_FLOOR` of the far distance) to spare, so no corner is clipped
+by rounding."""
+
+FRAME_NEAR_FLOOR: Final = 1e-4
+"""`auto_camera`: the near plane is at least this fraction of the far one (a 24-bit depth
+buffer keeps about 10^-4 of the range resolved at the near plane)."""
+
+FRAME_MIN_DEPTH_REL: Final = 0.01
+"""`auto_camera` keeps its eye at least this fraction of the box's diagonal in front of the
+nearest corner, so the near plane stays positive when the tight fit would put the eye on a
+corner's depth (a box much wider than the image, seen edge-on)."""
+
+GRAZING_REL: Final = 1e-12
+"""The reference's G-buffer: a ray whose Möller–Trumbore determinant is below this times
+|e1| |e2| |d| runs inside its triangle's plane (sin of the angle < 1e-12): no unique hit,
+the pixel is dropped."""
+
+EMPTY_COVERED_SHARE: Final = 1e-3
+"""`usdlight render`: an image that covers fewer than this share of its pixels (under 0.1 %:
+9 pixels of a 96x96 image, 262 of 512x512) is reported as empty: a speck no one can judge
+shading on, and too few pixels for an agreement figure to mean anything."""
+
 # --- lights, stage ---
 
 LIGHT_SINGULAR_SCALE: Final = 1e-12
@@ -226,3 +270,17 @@ its own coarse tessellation instead of the surface can fall short by a little (a
 chord sag on the diagonal directions, none on the axes the extent is taken along), while a
 parameter changed without updating the extent (the fault that culls or misframes a
 primitive) is off by far more than 0.1 %."""
+
+# --- materials ---
+
+MIN_ECCENTRICITY: Final = 1e-3
+"""Maya blinn: the eccentricity `e` is raised to at least this before `4 (1 − e²)/e²`, which
+divides by e². At 1e-3 that is 4e6, already past MAX_BLINN_EXPONENT (1e6), so every floor
+below about 2e-3 gives the same exponents: it only keeps e = 0 from dividing by zero."""
+
+AFFINE_TOLERANCE: Final = 1e-9
+"""Per-pixel term maps (`scene.materials.surfaces`): how far a term may be from affine in a
+texture's output and still be called affine, and the smallest gain that counts a channel as
+feeding it. The terms are O(1) sums and products of float64s, so an affine chain agrees to
+~1e-15; a non-affine one (metallic inside F0, a product of two textures) misses by >= 1e-3
+at the midpoint for any texture that actually changes the term."""

@@ -38,9 +38,19 @@ import numpy.typing as npt
 from usdlight.scene.arrays import FloatArray
 from usdlight.scene.model import CameraRecord
 from usdlight.shading.scene import Camera
+from usdlight.tolerances import (
+    CLIP_NEAR_FALLBACK,
+    CLIP_NEAR_FAR_RATIO,
+    FRAME_MIN_DEPTH_REL,
+    FRAME_NEAR_FLOOR,
+    FRAME_NEAR_PAD,
+)
+from usdlight.vectors import unit_vector
 
 __all__ = [
     "APERTURE_UNIT",
+    "FRAME_NEAR_FLOOR",
+    "FRAME_NEAR_PAD",
     "auto_camera",
     "camera_frame",
     "camera_from_record",
@@ -74,21 +84,6 @@ anti-aliased edge and a highlight on it are not cut by the border."""
 FRAME_MIN_EXTENT: Final = 1.0
 """The side of the cube `auto_camera` frames around degenerate bounds (a single point, a
 zero-size or non-finite scene): one scene unit, the size USD's own unit cube has."""
-FRAME_NEAR_PAD: Final = 0.05
-"""Near and far enclose the box's corners with this fraction of the box's depth range (plus
-`FRAME_NEAR_FLOOR` of the far distance) to spare, so no corner is clipped by rounding."""
-FRAME_NEAR_FLOOR: Final = 1e-4
-"""The near plane of `auto_camera` is at least this fraction of the far one (a 24-bit depth
-buffer keeps about 10^-4 of the range resolved at the near plane)."""
-
-
-def _unit3(v: npt.ArrayLike) -> FloatArray | None:
-    a = np.asarray(v, dtype=np.float64).reshape(3)
-    length = float(np.linalg.norm(a)) if np.all(np.isfinite(a)) else 0.0
-    if not length > 0.0:
-        return None
-    out: FloatArray = a / length
-    return out
 
 
 def _tuple3(v: FloatArray) -> tuple[float, float, float]:
@@ -101,9 +96,10 @@ def _positive(value: float, fallback: float) -> float:
 
 def _clip_range(near: float, far: float) -> tuple[float, float]:
     if not (math.isfinite(near) and near > 0.0):
-        near = 1e-3 if not (math.isfinite(far) and far > 0.0) else far * 1e-6
+        usable_far = math.isfinite(far) and far > 0.0
+        near = far * CLIP_NEAR_FAR_RATIO if usable_far else CLIP_NEAR_FALLBACK
     if not (math.isfinite(far) and far > near):
-        far = near * 1e6
+        far = near * (1.0 / CLIP_NEAR_FAR_RATIO)
     return near, far
 
 
@@ -113,21 +109,21 @@ def _frame_from_matrix(m: FloatArray) -> tuple[FloatArray, FloatArray, FloatArra
     position = mat[3, :3].copy()
     if not np.all(np.isfinite(position)):
         position = np.zeros(3)
-    forward = _unit3(-mat[2, :3])
+    forward = unit_vector(-mat[2, :3])
     if forward is None:
         forward = np.array([0.0, 0.0, -1.0])
     up_raw = mat[1, :3] - float(np.dot(mat[1, :3], forward)) * forward
-    up = _unit3(up_raw)
+    up = unit_vector(up_raw)
     if up is None:
         up = _any_perpendicular(forward)
     return position, forward, up
 
 
 def _any_perpendicular(d: FloatArray) -> FloatArray:
+    """A unit vector perpendicular to the unit vector `d`."""
     helper = np.array([0.0, 1.0, 0.0]) if abs(d[1]) < 0.9 else np.array([0.0, 0.0, 1.0])
-    u = helper - float(np.dot(helper, d)) * d
-    out: FloatArray = u / np.linalg.norm(u)
-    return out
+    u = unit_vector(helper - float(np.dot(helper, d)) * d)  # |helper·d| < 0.9: never None
+    return u if u is not None else np.array([1.0, 0.0, 0.0])
 
 
 def conform_window_fit(half_w: float, half_h: float, aspect: float) -> tuple[float, float]:
@@ -242,8 +238,9 @@ def auto_camera(
             [math.sin(az) * math.cos(el), math.sin(el), math.cos(az) * math.cos(el)]
         )
     forward = -to_camera
-    view_up = up - float(np.dot(up, forward)) * forward
-    view_up /= np.linalg.norm(view_up)
+    view_up = unit_vector(up - float(np.dot(up, forward)) * forward)
+    if view_up is None:  # not reached: the elevation keeps `forward` off the up axis
+        view_up = _any_perpendicular(forward)
     right = np.cross(forward, view_up)
     center = (lo + hi) / 2.0
     rel = _box_corners(lo, hi) - center
@@ -262,7 +259,7 @@ def auto_camera(
         tan_v = math.tan(math.radians(view_angle_deg) / 2.0)
         pull_x, shift_x = _fit_axis(x, z, tan_v * aspect * fill)
         pull_y, shift_y = _fit_axis(y, z, tan_v * fill)
-        pull = max(pull_x, pull_y, float(-z.min()) + 0.01 * diag)
+        pull = max(pull_x, pull_y, float(-z.min()) + FRAME_MIN_DEPTH_REL * diag)
         parallel_scale = 1.0
     position = center + right * shift_x + view_up * shift_y - forward * pull
     depth = z + pull
@@ -286,13 +283,13 @@ def camera_frame(camera: Camera) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Unit (right, up, forward) of the camera, as vtkCamera's view transform builds them:
     forward = focal point − position, right = forward × view-up, up = right × forward."""
     pos = np.asarray(camera.position, dtype=np.float64)
-    forward = _unit3(np.asarray(camera.focal_point, dtype=np.float64) - pos)
+    forward = unit_vector(np.asarray(camera.focal_point, dtype=np.float64) - pos)
     if forward is None:
         forward = np.array([0.0, 0.0, -1.0])
-    right = _unit3(np.cross(forward, np.asarray(camera.view_up, dtype=np.float64)))
-    if right is None:
-        right = np.cross(forward, _any_perpendicular(forward))
-        right /= np.linalg.norm(right)
+    right = unit_vector(np.cross(forward, np.asarray(camera.view_up, dtype=np.float64)))
+    if right is None:  # view-up along the view: any perpendicular will do
+        right = unit_vector(np.cross(forward, _any_perpendicular(forward)))
+        assert right is not None  # the cross product of two orthogonal unit vectors
     up = np.cross(right, forward)
     return right, up, forward
 

@@ -23,6 +23,8 @@ import numpy as np
 from usdlight.render.camera import configure_vtk_camera, pixel_rays
 from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
 from usdlight.shading.scene import Camera, RenderScene
+from usdlight.tolerances import GRAZING_REL
+from usdlight.vectors import unit_columns
 
 __all__ = ["ID_BITS", "GBuffer", "gbuffer", "scene_triangles", "triangle_ids"]
 
@@ -30,9 +32,6 @@ ID_BITS: Final = 24
 """Triangle ids are rendered as float32 values, exact for integers below 2^24; a scene with
 more triangles is rendered once per 24 bits of its ids (rasterization is deterministic, so
 every pass sees the same triangle at each pixel)."""
-GRAZING_REL: Final = 1e-12
-"""A ray whose Möller–Trumbore determinant is below this times |e1| |e2| |d| runs inside
-its triangle's plane (sin of the angle < 1e-12): no unique hit, the pixel is dropped."""
 _WINDOW_ENV: Final = "VTK_DEFAULT_OPENGL_WINDOW"
 
 
@@ -276,12 +275,11 @@ def gbuffer(rs: RenderScene, camera: Camera | None = None) -> GBuffer:
             b0 = np.where(ok, 1.0 - u - v, 0.0)
             hit = np.where(ok, p0 + u * e1 + v * e2, 0.0)
             n = b0 * nrm_t[0][:, tri] + u * nrm_t[1][:, tri] + v * nrm_t[2][:, tri]
-            length = np.sqrt(_dot(n, n))
-            has_n = ok & np.isfinite(length) & (length > 0.0)
+            unit_n, _, has_n = unit_columns(n)
+            has_n &= ok
             back = ok & (_dot(_cross(e1, e2), d) > 0.0)
             # Unit, and flipped towards the viewer on back faces (as VTK's shaders do).
-            factor = np.where(has_n, np.where(back, -1.0, 1.0) / np.where(has_n, length, 1.0), 0.0)
-            n = np.where(has_n, n * factor, 0.0)
+            n = np.where(has_n, unit_n * np.where(back, -1.0, 1.0), 0.0)
         dropped += int(np.count_nonzero(seen & ~ok))
         covered[sl] = ok
         position[sl] = hit.T

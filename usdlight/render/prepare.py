@@ -276,8 +276,7 @@ def render_scene(
     """
     if width < 1 or height < 1:
         raise ValueError(f"image size must be positive, not {width} x {height}")
-    if not isinstance(analysis, Analysis):
-        analysis = Analysis(analysis)
+    analysis = Analysis.of(analysis)
     scene = analysis.scene
     normalized = analysis.lights
     lights: tuple[NormalizedLight, ...] = tuple(

@@ -35,15 +35,24 @@ from typing import Any, Final
 
 import numpy as np
 
+from usdlight.tolerances import EMPTY_COVERED_SHARE
+from usdlight.vectors import unit_vector
+
+__all__ = [
+    "EMPTY_COVERED_SHARE",
+    "EXPOSURE_PROBE_PIXELS",
+    "MODES",
+    "RenderResult",
+    "agreement",
+    "empty_reason",
+    "render_stage",
+]
+
 MODES = ("flat", "gouraud", "phong", "reference")
-EMPTY_COVERED_SHARE: Final = 1e-3
-"""An image that covers fewer than this share of its pixels (under 0.1 %: 9 pixels of a
-96x96 image, 262 of 512x512) is reported as empty: a speck no one can judge shading on, and
-too few pixels for an agreement figure to mean anything."""
 EXPOSURE_PROBE_PIXELS: Final = 128
 """Long side of the reference rendered only to measure the automatic exposure when no
-reference is asked for (128x128 is 1/16 of the 512x512 default: ~20 ms, and 16k pixels are
-plenty for a log-average and a 99th percentile)."""
+reference is asked for (128x128 is 1/16 of the 512x512 default, so the probe costs a small
+part of a render, and 16k pixels are plenty for a log-average and a 99th percentile)."""
 
 
 @dataclass
@@ -161,9 +170,8 @@ def _camera_light(rs: Any) -> Any:
 
     eye = np.asarray(rs.camera.position, dtype=np.float64)
     target = np.asarray(rs.camera.focal_point, dtype=np.float64)
-    d = target - eye
-    norm = float(np.linalg.norm(d))
-    direction = tuple(float(x) for x in (d / norm if norm > 0 else np.array([0.0, 0.0, -1.0])))
+    d = unit_vector(target - eye)
+    direction = tuple(float(x) for x in (d if d is not None else np.array([0.0, 0.0, -1.0])))
     return NormalizedLight(
         path="/usdlight:defaultCameraLight",
         part=0,
@@ -200,7 +208,7 @@ def render_stage(
 
     `exposure` is "auto" (see the module docs) or a finite number of stops applied to
     every mode alike."""
-    from usdlight.analysis import Analysis
+    from usdlight.analysis import stage_analysis
     from usdlight.render.images import (
         apply_exposure,
         auto_exposure,
@@ -211,24 +219,24 @@ def render_stage(
     from usdlight.render.prepare import render_scene
     from usdlight.render.preview import render_preview
     from usdlight.render.reference import mean_cost, mean_cost_note, render_reference
-    from usdlight.scene.extract import scene_from_stage
     from usdlight.shading.texturing import TextureCache
-    from usdlight.stage import open_stage, values_read
+    from usdlight.stage import open_stage
 
     if exposure != "auto" and not (isinstance(exposure, int | float)
                                    and math.isfinite(float(exposure))):  # fmt: skip
         raise ValueError(f"exposure must be 'auto' or a finite number of stops, not {exposure!r}")
     opened = open_stage(stage_path)
-    with values_read(stage_path):  # a value USD cannot read: StageOpenError, one line
-        scene = scene_from_stage(opened, time)
-    if camera is None and scene.cameras:  # the stage's own camera, else a framing of bounds
-        camera = sorted(c.path for c in scene.cameras)[0]
-    analysis = Analysis(scene)
-    rs = render_scene(analysis, width, height, camera)
-    unposed = sorted(f"{m.path}: drawn in its bind pose ({m.skinning})"
-                     for m in scene.meshes if (m.skinning or "").startswith("unposed"))  # fmt: skip
-    # the scene (and its analysis) first: USD copies any array still viewing a file it closes
-    del analysis, scene, opened
+    # A value USD cannot read is a StageOpenError (one line); the analysis is released, as
+    # `stage_analysis` says, before `opened` goes.
+    with stage_analysis(opened, time) as analysis:
+        cameras = sorted(c.path for c in analysis.scene.cameras)
+        if camera is None and cameras:  # the stage's own camera, else a framing of bounds
+            camera = cameras[0]
+        rs = render_scene(analysis, width, height, camera)
+        unposed = sorted(f"{m.path}: drawn in its bind pose ({m.skinning})"
+                         for m in analysis.scene.meshes
+                         if (m.skinning or "").startswith("unposed"))  # fmt: skip
+    del opened
     folder = Path(output)
     folder.mkdir(parents=True, exist_ok=True)
     stem = Path(stage_path).name.split(".")[0] or "stage"

@@ -40,9 +40,13 @@ import numpy.typing as npt
 from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
 from usdlight.scene.lights import NormalizedLight
 from usdlight.shading.scene import ShadingMaterial
+from usdlight.tolerances import HALF_VECTOR_MIN, NORMAL_MIN_LENGTH
+from usdlight.vectors import unit_columns
 
 __all__ = [
+    "HALF_VECTOR_MIN",
     "LIGHT_COLOR_MAX",
+    "NORMAL_MIN_LENGTH",
     "MaterialArrays",
     "Specular",
     "bad_normal_mask",
@@ -54,21 +58,20 @@ __all__ = [
 
 Specular = Literal["phong", "blinn"]
 
-NORMAL_MIN_LENGTH: Final = 1e-12
-"""A normal shorter than this has no direction (the renderer's zero rows are exactly 0;
-authored float32 normals of length 1e-12 and below are noise, not directions)."""
-HALF_VECTOR_MIN: Final = 1e-12
-"""`|l + e|` below this is `l = -e` to float64 rounding (unit vectors sum to ~1e-16 there):
-Blinn's half vector is undefined and the highlight is 0."""
+# The model's limits (facts of the equation's guards, not tolerances of a measurement):
 LIGHT_COLOR_MAX: Final = 1e30
 """`c_i` is capped so that its largest channel is at most this (the light normalizer's
 PHOTOMETRIC_MAX; the hue is kept): near the floor of a falloff with `d2_min = 0` the ratio
-`c_src / d²` could overflow, and `inf · 0` would then make NaN."""
+`c_src / d²` could overflow, and `inf · 0` would then make NaN. A limit of the model (where
+the guard cuts), not a tolerance: no comparison of two numbers depends on it."""
+EXPONENT_MAX: Final = 1e300
+"""An infinite exponent is used as this: `base^1e300` is 0 for every base below 1. A limit
+of the model, like `LIGHT_COLOR_MAX`."""
+
+# Tuning:
 CHUNK: Final = 1 << 17
 """Points shaded at once: (2^17, 3) float64 temporaries are 3 MiB, so a 4M-pixel image never
 holds dozens of 100 MB arrays."""
-EXPONENT_MAX: Final = 1e300
-"""An infinite exponent is used as this: `base^1e300` is 0 for every base below 1."""
 _FINITE_MAX: Final = float(np.finfo(np.float64).max)
 
 
@@ -189,7 +192,7 @@ def bad_normal_mask(normals: npt.ArrayLike) -> BoolArray:
     bad : (N,) bool
     """
     n = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
-    _, ok = _unit(n)
+    ok: BoolArray = unit_columns(n.T, NORMAL_MIN_LENGTH).ok
     return ~ok
 
 
@@ -229,40 +232,6 @@ def _exponent(p: FloatArray) -> FloatArray:
     return out
 
 
-def _unit_planar(vt: FloatArray) -> tuple[FloatArray, BoolArray]:
-    """Unit columns of planar (3, n) `vt` and which are usable.
-
-    Zero columns where `vt` is non-finite or shorter than `NORMAL_MIN_LENGTH`. Columns whose
-    squared length over- or underflows are scaled by their largest component first, so
-    neither 1e-200 nor 1e200 is lost."""
-    with np.errstate(all="ignore"):
-        d2 = _dot3(vt, vt)
-        fast = (d2 >= NORMAL_MIN_LENGTH * NORMAL_MIN_LENGTH) & (d2 < np.inf)
-        if bool(fast.all()):
-            unit: FloatArray = vt * (1.0 / np.sqrt(d2))
-            return unit, fast
-        unit = np.zeros_like(vt)
-        unit[:, fast] = vt[:, fast] * (1.0 / np.sqrt(d2[fast]))
-        ok = fast.copy()
-        slow = np.flatnonzero(~fast)
-        v = vt[:, slow]
-        finite = np.isfinite(v[0]) & np.isfinite(v[1]) & np.isfinite(v[2])
-        big = np.maximum(np.maximum(np.abs(v[0]), np.abs(v[1])), np.abs(v[2]))
-        nonzero = finite & (big > 0.0)
-        scaled = v * (1.0 / np.where(nonzero, big, 1.0))
-        norm = np.sqrt(_dot3(scaled, scaled))
-        good = nonzero & (norm * big >= NORMAL_MIN_LENGTH)
-        unit[:, slow[good]] = scaled[:, good] * (1.0 / norm[good])
-        ok[slow[good]] = True
-    return unit, ok
-
-
-def _unit(v: FloatArray) -> tuple[FloatArray, BoolArray]:
-    """`_unit_planar` for (n, 3) rows."""
-    unit, ok = _unit_planar(np.ascontiguousarray(v.T))
-    return np.ascontiguousarray(unit.T), ok
-
-
 def _rgb(value: Sequence[float] | npt.ArrayLike) -> FloatArray:
     out = np.asarray(value, dtype=np.float64).reshape(3)
     return np.where(np.isfinite(out), out, 0.0)
@@ -288,8 +257,8 @@ def _direction(value: Sequence[float] | None) -> FloatArray | None:
     """A light's unit axis as a (3, 1) column, or None when it has no direction."""
     if value is None:
         return None
-    d, ok = _unit(np.asarray(value, dtype=np.float64).reshape(1, 3))
-    return d.reshape(3, 1) if ok[0] else None
+    d, _, ok = unit_columns(np.asarray(value, dtype=np.float64).reshape(3, 1), NORMAL_MIN_LENGTH)
+    return d if ok[0] else None
 
 
 def _light_arrival(
@@ -361,9 +330,9 @@ def _shade_chunk(
 ) -> FloatArray:
     """`shade` on one chunk: `xt`, `nrm_t`, `et` (unit, towards the eye) are planar (3, n);
     the result is planar too. Planar columns make every dot product three contiguous
-    multiply-adds (4x faster than row-wise reductions at 512²)."""
+    multiply-adds, much cheaper than row-wise reductions over (n, 3) rows."""
     with np.errstate(all="ignore"):
-        nt, n_ok = _unit_planar(nrm_t)
+        nt, _, n_ok = unit_columns(nrm_t, NORMAL_MIN_LENGTH)
         ok_pt = n_ok & np.isfinite(xt[0]) & np.isfinite(xt[1]) & np.isfinite(xt[2])
         kd = np.ascontiguousarray(mat.kd.T)
         exponent = _exponent(mat.p if specular == "phong" else mat.p_blinn)
@@ -510,7 +479,7 @@ def shade(
         with np.errstate(all="ignore"):
             eye_t = np.ascontiguousarray(eye_all[sl].T)
             toward = eye_t if eye_is_direction else eye_t - xt
-        et, e_ok = _unit_planar(toward)
+        et, _, e_ok = unit_columns(toward, NORMAL_MIN_LENGTH)
         out[sl] = _shade_chunk(
             xt,
             np.ascontiguousarray(n_all[sl].T),
