@@ -23,7 +23,8 @@ above it):
   `mesh_shading`, `MeshShading`) and `normalize_scene_materials` (a whole scene:
   `SceneMaterials`).
 
-This package re-exports the names the rest of usdlight and its tests use.
+This package re-exports the names the rest of usdlight and its tests use (its decision
+tolerances, `MIN_ECCENTRICITY` and `AFFINE_TOLERANCE`, live in `usdlight.tolerances`).
 """
 
 from usdlight.scene.materials.binding import (
@@ -72,9 +73,7 @@ from usdlight.scene.materials.schema import (
     SUPPORTED_SURFACES,
 )
 from usdlight.scene.materials.surfaces import (
-    AFFINE_TOLERANCE,
     MAX_BLINN_EXPONENT,
-    MIN_ECCENTRICITY,
     ROUGHNESS_FLOOR,
     PreviewInputs,
     blinn_exponent,
@@ -91,6 +90,7 @@ from usdlight.scene.materials.texcoords import (
     udim_tile_areas,
 )
 from usdlight.scene.materials.values import RGB, Vec, fit
+from usdlight.tolerances import AFFINE_TOLERANCE, MIN_ECCENTRICITY
 
 __all__ = [
     "AFFINE_TOLERANCE",

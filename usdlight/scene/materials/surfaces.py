@@ -45,13 +45,15 @@ from usdlight.scene.materials.schema import (
 from usdlight.scene.materials.values import RGB, Vec, clamp, vec_mean
 from usdlight.scene.model import Connection, RawMaterial, ShaderNode
 from usdlight.scene.texture_map import TermTexture
+from usdlight.tolerances import AFFINE_TOLERANCE, MIN_ECCENTRICITY
 
 ROUGHNESS_FLOOR = 0.001
-"""docs/model.md §4: roughness is clamped to [0.001, 1] so a mirror keeps a finite exponent."""
+"""docs/model.md §4: roughness is clamped to [0.001, 1] so a mirror keeps a finite exponent.
+A limit of the model, not a tolerance: model.md's mapping is defined with it, and every
+normalized exponent and per-pixel preview exponent follows from it."""
 MAX_BLINN_EXPONENT = 1e6
-"""docs/model.md §4: the Blinn exponent cap; 2/α² − 2 reaches 2e12 at the roughness floor."""
-MIN_ECCENTRICITY = 1e-3
-"""Blinn eccentricity floor: 4(1 - e²)/e² is 4e6 at 1e-3, already past the exponent cap."""
+"""docs/model.md §4: the Blinn exponent cap; 2/α² − 2 reaches 2e12 at the roughness floor.
+A limit of the model, like ROUGHNESS_FLOOR (it is the `p_blinn` of every mirror)."""
 _CONTEXT_ORDER = ("mtlx", "")
 """Render contexts tried first, in Storm's order; other contexts follow by name."""
 
@@ -370,11 +372,6 @@ def _surface_terms(ev: Evaluator, shader: ShaderNode, sid: str) -> tuple[Preview
     return inputs, preview_to_phong(inputs)
 
 
-AFFINE_TOLERANCE = 1e-9
-"""How far a term may be from affine in a texture's output and still be called affine.
-The terms are O(1) sums and products of float64s, so an affine chain agrees to ~1e-15; a
-non-affine one (metallic inside F0, a product of two textures) misses by >= 1e-3 at the
-midpoint for any texture that actually changes the term."""
 _PER_PIXEL_TERMS = ("kd", "ks", "roughness")
 
 
