@@ -306,6 +306,20 @@ def test_a_new_stage_never_gets_an_old_stages_findings(names: list[str]) -> None
         del missing
 
 
+def test_an_unfinished_run_does_not_keep_its_stage_open(names: list[str], tmp_path: Path) -> None:
+    """A run that not every validator has answered holds findings, not the stage: once the
+    caller lets the stage go, its layers close (a re-opened file is read afresh)."""
+    import gc
+
+    path = tmp_path / "asset.usda"
+    path.write_text((SAMPLES / "geo/bad_normals_scaled.usda").read_text())
+    stage = _open(path)
+    assert [e.GetName() for e in _validator("GEO306").Validate(stage)] == []
+    del stage
+    gc.collect()
+    assert not Sdf.Layer.Find(str(path))
+
+
 # --------------------------------------------------------------------------------------
 # never silent
 
