@@ -825,7 +825,7 @@ def _kind_cases() -> list[tuple[str, tuple[object, ...]]]:
 def test_normals_kind_in_runs_and_in_any_point_order(monkeypatch: pytest.MonkeyPatch) -> None:
     """The hand-checked kinds again, with the per-point sums gathered over runs of a few
     corners (both ways a run adds into them), and with the points numbered at random."""
-    import usdlight.scene.geometry as geometry
+    import usdlight.scene.geometry.kinds as geometry
 
     cases = _kind_cases()
     for expected, args in cases:

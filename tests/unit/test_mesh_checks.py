@@ -1305,7 +1305,10 @@ _TINY_RUNS = {
     "_LINK_CHUNK": 4,
     "_WALK_CHUNK": 2,
     "_KEY_CHUNK": 6,
+    "_THREAD_MIN_CORNERS": 0,
 }
+"""The driver's run sizes, tiny, and every mesh threaded (the meshes here are small enough to
+be checked on one thread at the driver's own sizes: both ways are compared)."""
 
 
 def _facts(c: MeshChecks) -> dict[str, object]:
@@ -1356,7 +1359,8 @@ def test_facts_do_not_depend_on_runs_or_key_packing(
     fans and face blocks straddle run boundaries), and with the argsort path in place of the
     packed keys, equals the fact computed in one run. The one-run facts are those the tests
     above check by hand and against pymeshlab."""
-    import usdlight.scene.mesh_checks as mc
+    import usdlight.scene.mesh_checks.driver as mc
+    import usdlight.scene.mesh_checks.topology as topology
 
     rng = np.random.default_rng(7)
     meshes: list[tuple[Floats, Ints, Ints]] = []
@@ -1379,7 +1383,7 @@ def test_facts_do_not_depend_on_runs_or_key_packing(
     for name, value in _TINY_RUNS.items():
         monkeypatch.setattr(mc, name, value)
     if argsort:
-        monkeypatch.setattr(mc, "_KEY_BITS", 1)
+        monkeypatch.setattr(topology, "_KEY_BITS", 1)
     for mesh, facts in expected:
         got = _facts(checked(mesh))
         # The worst unit-length error is found from squared lengths in a run whose normals

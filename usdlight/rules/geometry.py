@@ -12,13 +12,14 @@ import numpy as np
 from usdlight import wording
 from usdlight.findings import Finding, Severity
 from usdlight.rules.base import RuleContext, rule
-from usdlight.scene.gprims import EXTENT_TOLERANCE
-from usdlight.scene.mesh_checks import WINDING_SHARE, EdgeSet, Elements, MeshChecks
+from usdlight.scene.mesh_checks import EdgeSet, Elements, MeshChecks
 from usdlight.scene.model import MeshRecord, Scene
 from usdlight.tolerances import (
+    EXTENT_TOLERANCE,
     NORMAL_UNIT_TOLERANCE,
     NORMAL_ZERO_LENGTH,
     SMOOTHING_MAX_ANGLE_DEG,
+    WINDING_SHARE,
 )
 
 _FIX = "Run `usdlight fix STAGE --output FIX.usda` for an override layer with the repair."
@@ -42,8 +43,7 @@ def _instanced(fn: MeshRule) -> MeshRule:
             via = "native instances" if mesh.instance_source == "native" else "a PointInstancer"
             yield dataclasses.replace(
                 f,
-                message=f"{f.message}; checked once for its {k} instance{'s' * (k != 1)} "
-                f"({via})",
+                message=f"{f.message}; checked once for its {k} instance{'s' * (k != 1)} ({via})",
                 data={**f.data, "instances": k, "instance_source": mesh.instance_source},
             )
 
@@ -232,6 +232,8 @@ def mesh_normals_flipped(m: MeshChecks, ctx: RuleContext) -> Iterator[Finding]:
     fault, `usdlight fix` leaves the normals alone; `usdlight fix --flip-orientation` flips
     the mesh's `orientation` instead (or reverse the faces' winding in the DCC).
     """
+    # The decision, per face: usdlight.scene.mesh_checks.facts.flipped; the likely cause:
+    # usdlight.scene.mesh_checks.winding.flip_causes (both computed once by check_mesh).
     e = m.flipped_faces
     if not e or not _shaded_normals(m):
         return

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usdlight.scene.arrays import FloatArray, IntArray
+from usdlight.vectors import unit_rows
 
 SEGMENTS = 64
 """Segments around the axis of every round gprim (and steps per half turn of latitude,
@@ -40,14 +41,6 @@ SEGMENTS // 2 over a sphere's 180°). A circle of radius R pixels drawn with n c
 by R (1 - cos(π/n)) at the middle of each chord; an object filling a 512 px preview has
 R = 256 px, and n = 64 puts the silhouette within 0.31 px of the circle (n = 51 would be the
 least below half a pixel; 64 keeps the quarter turns of capsule caps whole)."""
-
-EXTENT_TOLERANCE = 1e-3
-"""GEO314 fires when an authored gprim extent is off the schema's by more than this fraction
-of the schema box's largest coordinate. float32 storage rounds at 6e-8 and a DCC that bounds
-its own coarse tessellation instead of the surface can fall short by a little (at most its
-chord sag on the diagonal directions, none on the axes the extent is taken along), while a
-parameter changed without updating the extent (the fault that culls or misframes a
-primitive) is off by far more than 0.1 %."""
 
 GPRIM_TYPES = ("Sphere", "Cube", "Cylinder", "Cone", "Capsule", "Plane", "Cylinder_1",
                "Capsule_1")  # fmt: skip
@@ -226,8 +219,7 @@ def _revolve(strips: list[_Strip], segments: int) -> Tessellation:
 
         def corner_normals(n: tuple[float, float], at: FloatArray) -> FloatArray:
             out = np.stack([n[0] * np.cos(at), n[0] * np.sin(at), np.full(at.shape, n[1])], 1)
-            unit: FloatArray = out / np.linalg.norm(out, axis=1, keepdims=True)
-            return unit
+            return unit_rows(out).unit
 
         u0, u1 = theta[:-1] / (2 * math.pi), theta[1:] / (2 * math.pi)
         v0, v1 = np.full(segments, v_at[k]), np.full(segments, v_at[k + 1])

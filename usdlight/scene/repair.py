@@ -13,7 +13,7 @@ is kept bit for bit:
 
 What is never done:
 
-* Faces in shells wound against their normals (`mesh_checks.flip_causes`: the winding or
+* Faces in shells wound against their normals (`mesh_checks.winding.flip_causes`: the winding or
   `orientation` is the likely fault) keep their normals; `plan_repair(...,
   flip_orientation=True)` flips the mesh's `orientation` instead when such shells are the
   whole mesh, and then repairs what is still wrong against the flipped winding.
@@ -60,22 +60,22 @@ from usdlight.scene.mesh_checks import (
     flipped_by_cause,
 )
 from usdlight.scene.model import MeshRecord
-from usdlight.tolerances import NORMAL_FLIP_COS, NORMAL_UNIT_TOLERANCE, NORMAL_ZERO_LENGTH
+from usdlight.tolerances import (
+    FLAT_SAME_DEG,
+    FLAT_SHARE,
+    NORMAL_FLIP_COS,
+    NORMAL_UNIT_TOLERANCE,
+    NORMAL_ZERO_LENGTH,
+    REPAIR_UNDEFINED_REL,
+)
+from usdlight.vectors import unit_rows
 
-FLAT_SHARE: Final = 0.9
-"""A mesh counts as flat-shaded when at least this share of its valid face-vertex normals
-equal their face's normal (within 1°): exporters write flat normals exactly, and a smooth
-mesh has almost none (only the corners of planar regions)."""
-_SAME_COS = float(np.cos(np.radians(1.0)))
+_SAME_COS: Final = float(np.cos(np.radians(FLAT_SAME_DEG)))
 
 NEIGHBOUR_PASSES: Final = 8
 """Rounds of "take the neighbours' average" for points with no judged face around them:
 each round reaches one edge further, so a run of up to 8 zero-area faces or slivers in a row
 is bridged by the surface around it; past that the mesh's dominant direction is used."""
-
-UNDEFINED_REL: Final = 1e-9
-"""A sum of unit normals shorter than this times the number (or weight) of its terms has no
-direction (they cancel: a closed shell's dominant direction, a point on a fold)."""
 
 CODES: Final = ("GEO301", "GEO302", "GEO303", "GEO304", "GEO307", "GEO311", "GEO315")
 """The GEO codes a change of normals or `orientation` can change (the others depend on the
@@ -163,10 +163,10 @@ def _sum_rows(ids: IntArray, rows: FloatArray, n: int) -> FloatArray:
 
 
 def _unit(v: FloatArray, count: FloatArray) -> tuple[FloatArray, BoolArray]:
-    with np.errstate(all="ignore"):
-        length = np.sqrt(np.einsum("ij,ij->i", v, v))
-        ok = np.isfinite(length) & (length > UNDEFINED_REL * np.maximum(count, 1e-300))
-        return np.where(ok[:, None], v / np.where(ok, length, 1.0)[:, None], 0.0), ok
+    """Unit sums of unit normals, where they have a direction: longer than
+    REPAIR_UNDEFINED_REL times the number (or weight) `count` of their terms."""
+    unit, _, ok = unit_rows(v, REPAIR_UNDEFINED_REL * np.maximum(count, 1e-300))
+    return unit, ok
 
 
 def _dominant(fn: FloatArray, areas: FloatArray, sound: BoolArray) -> FloatArray:
@@ -218,7 +218,7 @@ def _filled(smooth: FloatArray, counts: IntArray, fvi: IntArray, fid: IntArray,
             if bool(np.all(defined[fvi])):
                 break
             around = out[fvi[nxt]] + out[fvi[prv]]
-            weight = (defined[fvi[nxt]].astype(np.float64) + defined[fvi[prv]])
+            weight = defined[fvi[nxt]].astype(np.float64) + defined[fvi[prv]]
             summed = _sum_rows(fvi, around, n_points)
             total = np.asarray(np.bincount(fvi, weights=weight, minlength=n_points), np.float64)
             unit, ok = _unit(summed, total)
@@ -358,9 +358,9 @@ def _partial(mesh: MeshRecord, checks: MeshChecks) -> _Partial:
         length = np.sqrt(np.einsum("ij,ij->i", values, values))
     broken = ~np.isfinite(length) | (length <= NORMAL_ZERO_LENGTH)
     stretched = ~broken & (np.abs(length - 1.0) > NORMAL_UNIT_TOLERANCE)
-    values[stretched] /= length[stretched, None]
+    values[stretched] = unit_rows(values[stretched]).unit
     none = np.zeros(mesh.n_faces, dtype=np.bool_)
-    flipped, against = (flipped_by_cause(mesh)[:2] if checks.flipped_faces else (none, none))
+    flipped, against = flipped_by_cause(mesh)[:2] if checks.flipped_faces else (none, none)
     counts = np.asarray(mesh.face_vertex_counts, dtype=np.int64)
     fvi = np.asarray(mesh.face_vertex_indices, dtype=np.int64)
     at_corners = expand_to_corners(broken[:, None].astype(np.float64), n.interpolation, None,
@@ -458,9 +458,7 @@ def _first_converging(
     return None, why
 
 
-def plan_repair(
-    mesh: MeshRecord, checks: MeshChecks, flip_orientation: bool = False
-) -> RepairPlan:
+def plan_repair(mesh: MeshRecord, checks: MeshChecks, flip_orientation: bool = False) -> RepairPlan:
     """What to author over `mesh`: repaired normals, a flipped `orientation` (only with
     `flip_orientation`, and only when the winding-fault shells are the whole mesh), both, or
     nothing (with notes saying what was left alone)."""

@@ -9,7 +9,8 @@ normals, UVs) follows them without a second lookup.
   reflex corner (the only split whose two triangles both lie inside it).
 * Larger polygons are tested for convexity vectorized; convex ones are fanned from their
   first corner. Only the non-convex ones go through a Python loop: each is projected onto
-  its Newell plane and ear-clipped (Meisters' two-ears theorem; O(k²) per k-gon).
+  its Newell plane (`usdlight.scene.geometry.newell`) and ear-clipped (Meisters' two-ears
+  theorem; O(k²) per k-gon).
 * Degenerate polygons (fewer than 3 corners, zero or non-finite area) give no triangle.
 
 Every triangle keeps its polygon's winding: its right-hand normal points the way of the
@@ -18,21 +19,15 @@ polygon's Newell normal.
 
 from __future__ import annotations
 
-from typing import Final
-
 import numpy as np
 import numpy.typing as npt
 
 from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
+from usdlight.scene.geometry import newell
+from usdlight.tolerances import EAR_CLIP_REL, POLYGON_CONVEX_REL
+from usdlight.vectors import unit_rows
 
 __all__ = ["triangulate"]
-
-DEGENERATE_REL: Final = 1e-12
-"""A polygon is degenerate when its Newell vector is shorter than this times the sum of its
-squared edge lengths (scale-free; the same threshold as `scene.geometry.face_normals`)."""
-CONVEX_REL: Final = 1e-12
-"""A corner counts as reflex when its turn, `(e_in × e_out)·N`, is below `-CONVEX_REL`
-times `|e_in| |e_out|`; collinear corners (turn 0, up to rounding) keep a polygon convex."""
 
 
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
@@ -45,21 +40,23 @@ def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
 
 def _polygon_frames(
     pts: FloatArray, counts: IntArray, fvi: IntArray, starts: IntArray
-) -> tuple[FloatArray, BoolArray, BoolArray]:
-    """Newell normal, validity and convexity of every polygon.
+) -> tuple[FloatArray, FloatArray, BoolArray, BoolArray]:
+    """Newell normal, its unit direction, validity and convexity of every polygon.
 
     Returns
     -------
-    newell : (n_faces, 3) float64, twice the vector area (relative to the first corner).
-    valid : (n_faces,) bool, at least 3 corners and a non-degenerate, finite area.
+    newell : (n_faces, 3) float64, twice the vector area (`geometry.newell`).
+    unit : (n_faces, 3) float64, its direction (zero where it has none).
+    valid : (n_faces,) bool, at least 3 corners and an area (`newell.has_area`).
     convex : (n_faces,) bool, no reflex corner (meaningful where valid).
     """
     n_faces = counts.shape[0]
-    newell = np.zeros((n_faces, 3), dtype=np.float64)
-    edge_sq = np.zeros(n_faces, dtype=np.float64)
+    newell_vec, edge_sq = newell.newell_vectors(newell.point_columns(pts), counts, fvi)
+    unit, length, _ = unit_rows(newell_vec)
+    valid = (counts >= 3) & newell.has_area(length, edge_sq)
     convex = np.ones(n_faces, dtype=np.bool_)
     if fvi.size == 0:
-        return newell, np.zeros(n_faces, dtype=np.bool_), convex
+        return newell_vec, unit, valid, convex
     fid = np.repeat(np.arange(n_faces, dtype=np.int64), counts)
     local = np.arange(fvi.size, dtype=np.int64) - starts[fid]
     size = counts[fid]
@@ -68,31 +65,18 @@ def _polygon_frames(
     with np.errstate(all="ignore"):
         corner = pts[fvi]
         rel = corner - corner[starts[fid]]
-        cross = _cross(rel, rel[nxt])
-        edge = rel[nxt] - rel
-        sq = np.einsum("ij,ij->i", edge, edge)
-        nonempty = counts > 0
-        newell[nonempty] = np.add.reduceat(cross, starts[nonempty], axis=0)
-        edge_sq[nonempty] = np.add.reduceat(sq, starts[nonempty])
-        length = np.sqrt(np.einsum("ij,ij->i", newell, newell))
-        valid = (
-            (counts >= 3)
-            & np.isfinite(length)
-            & np.isfinite(edge_sq)
-            & (length > DEGENERATE_REL * edge_sq)
-        )
         e_in = rel - rel[prv]
-        e_out = edge
-        turn = np.einsum("ij,ij->i", _cross(e_in, e_out), newell[fid])
+        e_out = rel[nxt] - rel
+        turn = np.einsum("ij,ij->i", _cross(e_in, e_out), newell_vec[fid])
         scale = (
             np.sqrt(np.einsum("ij,ij->i", e_in, e_in) * np.einsum("ij,ij->i", e_out, e_out))
             * length[fid]
         )
-        reflex = turn < -CONVEX_REL * scale
+        reflex = turn < -POLYGON_CONVEX_REL * scale
     bad = np.zeros(n_faces, dtype=np.bool_)
     np.logical_or.at(bad, fid[reflex], True)
     convex = ~bad
-    return newell, valid, convex
+    return newell_vec, unit, valid, convex
 
 
 def _fan(starts: IntArray, counts: IntArray) -> tuple[IntArray, IntArray]:
@@ -121,7 +105,7 @@ def _ear_clip(p2: FloatArray) -> list[tuple[int, int, int]]:
     remaining = list(range(p2.shape[0]))
     out: list[tuple[int, int, int]] = []
     span = float(np.max(np.ptp(p2, axis=0))) if p2.size else 0.0
-    eps = 1e-12 * span * span
+    eps = EAR_CLIP_REL * span * span
 
     def cross(o: int, a: int, b: int) -> float:
         return float(
@@ -214,7 +198,7 @@ def triangulate(
     starts = np.zeros(n_faces, dtype=np.int64)
     if n_faces > 1:
         starts[1:] = np.cumsum(counts)[:-1]
-    newell, valid, convex = _polygon_frames(pts, counts, fvi, starts)
+    newell_vec, unit, valid, convex = _polygon_frames(pts, counts, fvi, starts)
 
     pieces: list[tuple[IntArray, IntArray]] = []
     fan_faces = np.flatnonzero(valid & (convex | (counts == 3)))
@@ -229,18 +213,17 @@ def triangulate(
         e_in = q - np.roll(q, 1, axis=1)
         e_out = np.roll(q, -1, axis=1) - q
         with np.errstate(all="ignore"):
-            turn = np.einsum("qkj,qj->qk", _cross(e_in, e_out), newell[quads])
+            turn = np.einsum("qkj,qj->qk", _cross(e_in, e_out), newell_vec[quads])
         tri, owner = _concave_quads(starts[quads], np.argmin(turn, axis=1).astype(np.int64))
         pieces.append((tri, quads[owner]))
 
     for f in np.flatnonzero(valid & ~convex & (counts > 4)):
         s, k = int(starts[f]), int(counts[f])
         poly = pts[fvi[s : s + k]]
-        nrm = newell[f] / np.linalg.norm(newell[f])
+        nrm = unit[f]
         # An orthonormal (u, v) with u × v = n: the polygon is counter-clockwise in (u, v).
         helper = np.array([1.0, 0.0, 0.0]) if abs(nrm[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-        u = np.cross(helper, nrm)
-        u /= np.linalg.norm(u)
+        u = unit_rows(np.cross(helper, nrm)[None, :]).unit[0]
         v = np.cross(nrm, u)
         rel = poly - poly[0]
         p2 = np.stack([rel @ u, rel @ v], axis=1)
