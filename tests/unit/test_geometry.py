@@ -849,3 +849,19 @@ def _check_kinds(cases: list[tuple[str, tuple[object, ...]]], rng: np.random.Gen
         moved = normals[order] if interpolation == "vertex" else normals
         got = normals_kind(pts[order], counts, renumber[fvi], moved, interpolation, indices)  # type: ignore[arg-type]
         assert got == expected
+
+
+def test_unit_rows_in_runs_is_unit_rows(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The run-by-run form of usdlight.vectors.unit_rows gives the same bits, runs or not."""
+    import usdlight.scene.geometry.mesh as mesh
+    from usdlight.vectors import unit_rows
+
+    rng = np.random.default_rng(11)
+    v = rng.normal(size=(37, 3)).astype(np.float32)
+    v[3] = 0.0
+    v[5, 1] = np.nan
+    expected = unit_rows(v)
+    monkeypatch.setattr(mesh, "_ROWS", 4)
+    got = mesh.unit_rows_in_runs(v)
+    for a, b in zip(got, expected, strict=True):
+        assert np.array_equal(a, b)

@@ -272,8 +272,11 @@ def nonfinite_points(pts: FloatArray) -> BoolArray | None:
     """GEO312: points with a NaN or infinite coordinate, or None when every point is finite.
     A finite float64 sum proves every coordinate finite (one pass); only a NaN, an infinity
     or an overflowing sum needs the exact per-point test."""
-    if pts.dtype.kind != "f" or math.isfinite(float(pts.sum(dtype=np.float64))):
+    if pts.dtype.kind != "f":
         return None
+    with np.errstate(over="ignore"):
+        if math.isfinite(float(pts.sum(dtype=np.float64))):
+            return None
     return np.asarray(~np.isfinite(pts).all(axis=1), dtype=np.bool_)
 
 
