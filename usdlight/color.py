@@ -1,5 +1,9 @@
 """Colour spaces and conversions through OpenColorIO's built-in studio config.
 
+The one module of usdlight that imports PyOpenColorIO (on first use): colour-space names,
+colour and pixel conversions (the textures' linearization, authored colours) and the display
+transform of the render outputs (`apply_display`, used by `usdlight.render.images`).
+
 Every conversion is an OCIO CPU processor built from the config named by :data:`CONFIG_URI`;
 nothing here writes a matrix or a transfer function by hand. Names are what a USD file may
 hold: USD / Color-Interop names (``lin_rec709_scene``, ``srgb_rec709_scene``,
@@ -14,7 +18,8 @@ Precision: OCIO processes float32. Values go in and come out as float32 whatever
 holds, so a converted value carries float32 rounding (a few 1e-7 of the colour's size, see
 :data:`CONVERSION_TOLERANCE`). Processors are built without OCIO's fast log/exp/pow
 approximation (``OPTIMIZATION_FAST_LOG_EXP_POW``, on in OCIO's default optimization), which
-errs by up to 2.5e-5 on the sRGB decoding of [0, 1]; the exact pow takes about 2.5 times as long.
+errs by up to 2.5e-5 on the sRGB decoding of [0, 1]; the exact pow is slower, and its
+accuracy is what the tolerances and the golden images rest on.
 """
 
 from __future__ import annotations
@@ -25,11 +30,14 @@ from typing import Any, Final
 import numpy as np
 import numpy.typing as npt
 
+from usdlight.tolerances import CONVERSION_TOLERANCE
+
 __all__ = [
     "CONFIG_URI",
     "CONVERSION_TOLERANCE",
     "DEFAULT_RENDERING_SPACE",
     "ColorSpaceError",
+    "apply_display",
     "canonical_space",
     "convert_pixels",
     "convert_rgb",
@@ -47,19 +55,6 @@ alias in it from OCIO 2.5 on, hence ``opencolorio>=2.5`` in pyproject.toml."""
 DEFAULT_RENDERING_SPACE: Final = "lin_rec709_scene"
 """USD's default colour space (an alias of "Linear Rec.709 (sRGB)" in the config)."""
 
-CONVERSION_TOLERANCE: Final = 2e-6
-"""Largest error of a converted colour against the same transform evaluated in float64,
-relative to the colour's size: ``|got - exact| <= tol * max(1, max(|exact|))`` per channel.
-
-OCIO works in float32 (unit roundoff 6e-8). Measured over one million samples: 1.0e-7 for
-the sRGB decoding of [0, 1], 2.6e-7 for ACEScg to linear Rec.709 over [0, 100]^3 (a channel
-much smaller than the others can err more relative to itself, through cancellation in the
-matrix, hence the colour's size as the scale). OCIO's sRGB curve is the C1-continuous form
-(break at 0.03929, linear slope 1/12.923), which differs from IEC 61966-2-1's (0.04045,
-1/12.92) by at most 7.6e-7, near the break; 2e-6 covers that too, with room for the rounding
-of longer chains of transforms. Checked for matrices and the sRGB curve only: OCIO's ACEScc
-decoding of 0.5, for one, differs from ``2 ** (0.5 * 17.52 - 9.72)`` by 3.6e-6 relative."""
-
 Float32s = npt.NDArray[np.float32]
 RGB = tuple[float, float, float]
 
@@ -76,7 +71,7 @@ _USD_DATA_NAMES: Final = ("raw", "data", "identity")
 @functools.cache
 def _ocio() -> Any:
     """PyOpenColorIO, imported on first use: a lint that converts no colour never pays its
-    start-up (about 15 ms)."""
+    start-up."""
     import PyOpenColorIO
 
     return PyOpenColorIO
@@ -234,3 +229,26 @@ def resolve_texture_space(
         except ColorSpaceError:
             pass  # metadata this config cannot read: fall back on the format
     return canonical_space("sRGB" if pixel_format == "uint8" else "raw")
+
+
+@functools.cache
+def _display_processor(space: str, display: str, view: str) -> Any:
+    """OCIO CPU processor from canonical space `space` to `display`'s `view` (exact)."""
+    config = _config()
+    if display not in list(config.getDisplays()):
+        raise ValueError(f"display {display!r} is not in OCIO config {CONFIG_URI}")
+    if view not in list(config.getViews(display)):
+        raise ValueError(f"view {view!r} of {display!r} is not in OCIO config {CONFIG_URI}")
+    transform = _ocio().DisplayViewTransform(src=space, display=display, view=view)
+    return config.getProcessor(transform).getOptimizedCPUProcessor(_exact_optimization())
+
+
+def apply_display(rgb: Float32s, space: str, display: str, view: str) -> None:
+    """Turn linear `rgb` (``(..., 3)`` C-contiguous float32, in colour space `space`: any name
+    :func:`canonical_space` takes) into `display`'s `view` values, in place (display code
+    values as floats, not clamped). Raises ColorSpaceError for an unknown space, ValueError
+    for a display or view the config lacks."""
+    if rgb.dtype != np.float32 or not rgb.flags.c_contiguous or rgb.shape[-1:] != (3,):
+        raise ValueError("apply_display needs a C-contiguous (..., 3) float32 array")
+    if rgb.size:
+        _display_processor(canonical_space(space), display, view).applyRGB(rgb)

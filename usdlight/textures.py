@@ -13,13 +13,14 @@ in blocks to a temporary file with the member's suffix for OpenImageIO, and that
 deleted when reading ends, also on errors. A path naming an existing file is always that file,
 brackets or not.
 
-Reading is done in bands of whole rows (``ImageInput.read_scanlines`` for scanline files,
+The file is read through `usdlight.imageio` (OpenImageIO); :func:`open_texture` is the one
+way in, for the means here and for `usdlight.shading.texturing`'s texels. Reading is done in
+bands of whole rows (``ImageInput.read_scanlines`` for scanline files,
 ``ImageInput.read_tiles`` over full-width rows of tiles for tiled files) of the first subimage
 at its top MIP level, so a large texture is never held whole at float32.
 
-Alpha is read as stored too: files that store unassociated alpha (PNG, TGA, some TIFFs) are
-opened with ``oiio:UnassociatedAlpha=1``, which stops OpenImageIO premultiplying the colour
-on read.
+Alpha is read as stored too (unassociated alpha is not premultiplied on read; see
+`usdlight.imageio`).
 """
 
 from __future__ import annotations
@@ -38,7 +39,6 @@ from typing import IO
 
 import numpy as np
 import numpy.typing as npt
-import OpenImageIO as oiio
 
 from usdlight.color import (
     DEFAULT_RENDERING_SPACE,
@@ -47,33 +47,24 @@ from usdlight.color import (
     is_data,
     resolve_texture_space,
 )
+from usdlight.imageio import ImageInfo, ImageReader, ImageReadError, open_image
+from usdlight.wording import one_line
 
 __all__ = [
     "WEIGHTINGS",
+    "OpenTexture",
     "TextureError",
     "TextureStats",
+    "channel_layout",
     "iter_chunks",
     "latlong_row_weights",
+    "open_texture",
     "split_package_path",
     "texture_stats",
 ]
 
 WEIGHTINGS = ("uniform", "latlong-solid-angle")
 """The accepted values of ``texture_stats(weighting=...)``."""
-
-_INTEGER_TYPES = frozenset(
-    {
-        oiio.UINT8,
-        oiio.INT8,
-        oiio.UINT16,
-        oiio.INT16,
-        oiio.UINT32,
-        oiio.INT32,
-        oiio.UINT64,
-        oiio.INT64,
-    }
-)
-"""OpenImageIO base types whose texels read as finite floats whatever they hold."""
 
 Float32s = npt.NDArray[np.float32]
 Float64s = npt.NDArray[np.float64]
@@ -100,11 +91,9 @@ class TextureStats:
     mean_alpha: float | None
     """Mean alpha over the same texels and weights as `mean_rgb`; None without alpha."""
     color_space: str | None
-    """The ``oiio:ColorSpace`` the reader reports for the file, None if it reports none.
-
-    This is the reader's reading of the file's metadata, in OIIO's canonical names (an EXR
-    tagged "ACEScg" reports "lin_ap1_scene"). Some readers fill in their format's default:
-    OIIO's PNG reader reports "srgb_rec709_scene" for an untagged PNG too."""
+    """The ``oiio:ColorSpace`` the reader reports for the file, None if it reports none
+    (`usdlight.imageio.ImageInfo.color_space`: OIIO's reading of the metadata, which may be
+    its format's default, as for an untagged PNG)."""
     weighting: str
     """"uniform" or "latlong-solid-angle"."""
     nonfinite: int
@@ -115,10 +104,6 @@ class TextureStats:
     :func:`usdlight.color.resolve_texture_space`); None when values are as stored."""
     rendering_space: str | None = None
     """The canonical colour space `mean_rgb` is in; None when values are as stored."""
-
-
-def _one_line(text: str) -> str:
-    return " ".join(text.split())
 
 
 def _unescape(component: str) -> str:
@@ -182,72 +167,65 @@ def _local_file(path: str) -> Iterator[str]:
                     where = f"{where}[{name}]"
                 shutil.copyfileobj(source, out)
             except (zipfile.BadZipFile, NotImplementedError, RuntimeError, EOFError) as error:
-                reason = _one_line(str(error)) or type(error).__name__
+                reason = one_line(str(error)) or type(error).__name__
                 raise TextureError(f"cannot read texture {path}: {where}: {reason}") from None
             except OSError as error:
-                reason = _one_line(str(error)) or type(error).__name__
+                reason = one_line(str(error)) or type(error).__name__
                 raise TextureError(f"cannot read texture {path}: {reason}") from None
         yield local
     finally:
         Path(local).unlink(missing_ok=True)
 
 
-def _open(local: str, path: str) -> tuple[oiio.ImageInput, oiio.ImageSpec]:
-    """Open `local` (the file holding texture `path`) at subimage 0, MIP level 0; return
-    (ImageInput, ImageSpec). Messages name `path`."""
-    p = Path(local)
-    if not p.exists():
-        raise TextureError(f"texture not found: {path}")
-    if not p.is_file():
-        raise TextureError(f"texture is not a file: {path}")
-    config = oiio.ImageSpec()
-    config.attribute("oiio:UnassociatedAlpha", 1)
-    inp = oiio.ImageInput.open(local, config)
-    if inp is None:
-        reason = _one_line(oiio.geterror().replace(local, path)) or "unknown error"
-        raise TextureError(f"cannot read texture {path}: {reason}")
-    spec = inp.spec()
-    problem = None
-    if spec.deep:
-        problem = "deep images are not supported"
-    elif spec.depth > 1:
-        problem = "volume images are not supported"
-    elif spec.width < 1 or spec.height < 1 or spec.nchannels < 1:
-        problem = "the image is empty"
-    if problem is not None:
-        inp.close()
-        raise TextureError(f"cannot read texture {path}: {problem}")
-    return inp, spec
+def _read_error(path: str, exc: ImageReadError) -> TextureError:
+    """The one-line TextureError naming texture `path` for a failed open or read."""
+    if exc.rows is None:
+        return TextureError(f"cannot read texture {path}: {exc.reason}")
+    first, end = exc.rows
+    return TextureError(f"cannot read texture {path} at rows {first}-{end}: {exc.reason}")
 
 
-def _chunks(
-    inp: oiio.ImageInput, spec: oiio.ImageSpec, path: str, max_rows: int
-) -> Iterator[tuple[int, Float32s]]:
-    width, height, nch = int(spec.width), int(spec.height), int(spec.nchannels)
-    x0, y0, z0 = int(spec.x), int(spec.y), int(spec.z)
-    tile_h = int(spec.tile_height) if spec.tile_width > 0 else 0
-    # Tiled files are read in full-width bands of whole tile rows (read_tiles wants
-    # tile-aligned bounds): the largest multiple of the tile height within max_rows, and at
-    # least one row of tiles.
-    step = max(tile_h, max_rows // tile_h * tile_h) if tile_h else max_rows
-    for first in range(0, height, step):
-        rows = min(step, height - first)
-        ybegin, yend = y0 + first, y0 + first + rows
-        if tile_h:
-            data = inp.read_tiles(
-                0, 0, x0, x0 + width, ybegin, yend, z0, z0 + 1, 0, nch, oiio.FLOAT
-            )
-        else:
-            data = inp.read_scanlines(0, 0, ybegin, yend, z0, 0, nch, oiio.FLOAT)
-        if data is None:
-            reason = _one_line(inp.geterror() or oiio.geterror()) or "read failed"
-            raise TextureError(
-                f"cannot read texture {path} at rows {first}-{first + rows}: {reason}"
-            )
-        chunk = np.asarray(data, dtype=np.float32).reshape(rows, width, nch)
-        del data
-        yield first, chunk
-        del chunk  # hold no band while reading the next
+@dataclass(frozen=True, slots=True)
+class OpenTexture:
+    """A texture open for reading (from :func:`open_texture`); errors name its `path`."""
+
+    path: str
+    reader: ImageReader
+
+    @property
+    def info(self) -> ImageInfo:
+        """Size, channels, stored format and metadata of the texture's top MIP level."""
+        return self.reader.info
+
+    def bands(self, max_rows: int) -> Iterator[tuple[int, Float32s]]:
+        """`usdlight.imageio.ImageReader.bands`, raising TextureError (one line)."""
+        try:
+            yield from self.reader.bands(max_rows)
+        except ImageReadError as exc:
+            raise _read_error(self.path, exc) from None
+
+
+@contextlib.contextmanager
+def open_texture(path: str) -> Iterator[OpenTexture]:
+    """The texture `path` (a file, or a package member: see the module docs) open at its
+    first subimage's top MIP level; closed on exit, and a member's temporary copy deleted.
+
+    Raises TextureError (one line) if the file, package or member is missing or is not an
+    image OpenImageIO reads (deep, volume and empty images are refused too)."""
+    with _local_file(path) as local:
+        p = Path(local)
+        if not p.exists():
+            raise TextureError(f"texture not found: {path}")
+        if not p.is_file():
+            raise TextureError(f"texture is not a file: {path}")
+        try:
+            reader = open_image(local, path)
+        except ImageReadError as exc:
+            raise _read_error(path, exc) from None
+        try:
+            yield OpenTexture(path, reader)
+        finally:
+            reader.close()
 
 
 def iter_chunks(
@@ -267,12 +245,8 @@ def iter_chunks(
     """
     if max_rows_per_chunk < 1:
         raise ValueError(f"max_rows_per_chunk must be at least 1, not {max_rows_per_chunk}")
-    with _local_file(path) as local:
-        inp, spec = _open(local, path)
-        try:
-            yield from _chunks(inp, spec, path, max_rows_per_chunk)
-        finally:
-            inp.close()
+    with open_texture(path) as texture:
+        yield from texture.bands(max_rows_per_chunk)
 
 
 def latlong_row_weights(height: int) -> Float64s:
@@ -291,8 +265,10 @@ def latlong_row_weights(height: int) -> Float64s:
     return weights
 
 
-def _layout(nchannels: int, alpha_channel: int) -> tuple[tuple[int, int, int], int | None]:
-    """(colour channel indices, alpha index or None) from a channel count and alpha index."""
+def channel_layout(nchannels: int, alpha_channel: int) -> tuple[tuple[int, int, int], int | None]:
+    """(colour channel indices, alpha index or None) from a channel count and the file's
+    alpha index (-1: none): a grey image repeats its channel, grey + alpha is two channels
+    whatever they are called, and a lone alpha channel reads as grey."""
     alpha: int | None = alpha_channel if 0 <= alpha_channel < nchannels else None
     if alpha is None and nchannels == 2:
         alpha = 1  # grey + alpha, whatever the channels are called
@@ -363,65 +339,62 @@ def texture_stats(
     if max_rows_per_chunk < 1:
         raise ValueError(f"max_rows_per_chunk must be at least 1, not {max_rows_per_chunk}")
     target = canonical_space(rendering_space) if source_color_space is not None else None
-    with _local_file(path) as local:
-        inp, spec = _open(local, path)
-        try:
-            width, height, nch = int(spec.width), int(spec.height), int(spec.nchannels)
-            color_space = str(spec.get_string_attribute("oiio:ColorSpace")) or None
-            fmt = str(spec.format)
-            source = (
-                None
-                if source_color_space is None
-                else resolve_texture_space(source_color_space, color_space, fmt)
+    with open_texture(path) as texture:
+        info = texture.info
+        width, height, nch = info.width, info.height, info.channels
+        color_space = info.color_space
+        fmt = info.format
+        source = (
+            None
+            if source_color_space is None
+            else resolve_texture_space(source_color_space, color_space, fmt)
+        )
+        convert = (
+            source is not None
+            and target is not None
+            and source != target
+            and not is_data(source)
+            and not is_data(target)
+        )
+        colour, alpha = channel_layout(nch, info.alpha_channel)
+        may_be_nonfinite = not info.integer
+        if convert:
+            # Colour first, then alpha: the layout convert_pixels works on.
+            used = [*colour, *([] if alpha is None else [alpha])]
+            out_index = list(range(len(used)))
+        else:
+            used = sorted({*colour, *([] if alpha is None else [alpha])})
+            out_index = [used.index(c) for c in colour] + (
+                [] if alpha is None else [used.index(alpha)]
             )
-            convert = (
-                source is not None
-                and target is not None
-                and source != target
-                and not is_data(source)
-                and not is_data(target)
-            )
-            colour, alpha = _layout(nch, int(spec.alpha_channel))
-            may_be_nonfinite = spec.format.basetype not in _INTEGER_TYPES
-            if convert:
-                # Colour first, then alpha: the layout convert_pixels works on.
-                used = [*colour, *([] if alpha is None else [alpha])]
-                out_index = list(range(len(used)))
-            else:
-                used = sorted({*colour, *([] if alpha is None else [alpha])})
-                out_index = [used.index(c) for c in colour] + (
-                    [] if alpha is None else [used.index(alpha)]
-                )
-            row_w = (
-                latlong_row_weights(height)
-                if weighting == "latlong-solid-angle"
-                else np.ones(height, dtype=np.float64)
-            )
-            lo, hi = min(used), max(used) + 1
-            contiguous = used == list(range(lo, hi))
-            sums = np.zeros(len(used), dtype=np.float64)
-            total_w = 0.0
-            nonfinite = 0
-            for first, chunk in _chunks(inp, spec, path, max_rows_per_chunk):
-                # A view when the channels used are adjacent (RGB, RGBA, Y, YA), else a copy.
-                pix = chunk[:, :, lo:hi] if contiguous else chunk[:, :, used]
-                w = row_w[first : first + pix.shape[0]]
-                bad = None
-                if convert and source is not None and target is not None:
-                    if not (pix.flags.c_contiguous and pix.flags.writeable):
-                        pix = np.array(pix, dtype=np.float32, order="C")
-                    # What is not finite as stored stays out, even if the conversion makes
-                    # it finite (OCIO's ACEScc decoding does); integer texels always are.
-                    if may_be_nonfinite and not np.isfinite(pix).all():
-                        bad = ~np.all(np.isfinite(pix), axis=2)
-                    pix = convert_pixels(pix, source, target, in_place=True)
-                band_sums, band_w, band_out = _weighted_sums(pix, w, width, bad)
-                sums += band_sums
-                total_w += band_w
-                nonfinite += band_out
-                del chunk, pix, bad  # let the band go before the next one is read
-        finally:
-            inp.close()
+        row_w = (
+            latlong_row_weights(height)
+            if weighting == "latlong-solid-angle"
+            else np.ones(height, dtype=np.float64)
+        )
+        lo, hi = min(used), max(used) + 1
+        contiguous = used == list(range(lo, hi))
+        sums = np.zeros(len(used), dtype=np.float64)
+        total_w = 0.0
+        nonfinite = 0
+        for first, chunk in texture.bands(max_rows_per_chunk):
+            # A view when the channels used are adjacent (RGB, RGBA, Y, YA), else a copy.
+            pix = chunk[:, :, lo:hi] if contiguous else chunk[:, :, used]
+            w = row_w[first : first + pix.shape[0]]
+            bad = None
+            if convert and source is not None and target is not None:
+                if not (pix.flags.c_contiguous and pix.flags.writeable):
+                    pix = np.array(pix, dtype=np.float32, order="C")
+                # What is not finite as stored stays out, even if the conversion makes
+                # it finite (OCIO's ACEScc decoding does); integer texels always are.
+                if may_be_nonfinite and not np.isfinite(pix).all():
+                    bad = ~np.all(np.isfinite(pix), axis=2)
+                pix = convert_pixels(pix, source, target, in_place=True)
+            band_sums, band_w, band_out = _weighted_sums(pix, w, width, bad)
+            sums += band_sums
+            total_w += band_w
+            nonfinite += band_out
+            del chunk, pix, bad  # let the band go before the next one is read
 
     means = sums / total_w if total_w > 0 else np.full(len(used), math.nan)
     picked = [float(means[i]) for i in out_index]

@@ -102,6 +102,26 @@ EMPTY_COVERED_SHARE: Final = 1e-3
 9 pixels of a 96x96 image, 262 of 512x512) is reported as empty: a speck no one can judge
 shading on, and too few pixels for an agreement figure to mean anything."""
 
+EXPOSURE_EPSILON: Final = 1e-6
+"""`usdlight render`'s automatic exposure: covered pixels darker than this fraction of the
+brightest covered pixel (shadowed back sides, unlit faces with no ambient: 120 dB below the
+highlight) are left out of the geometric mean: clamped to a floor they would drag it towards
+the floor, an arbitrary number, and overexpose everything lit."""
+
+CONVERSION_TOLERANCE: Final = 2e-6
+"""`usdlight.color`: the largest error of a converted colour against the same transform
+evaluated in float64, relative to the colour's size: ``|got - exact| <= tol * max(1,
+max(|exact|))`` per channel.
+
+OCIO works in float32 (unit roundoff 6e-8). Over one million samples the error is 1.0e-7 for
+the sRGB decoding of [0, 1], 2.6e-7 for ACEScg to linear Rec.709 over [0, 100]^3 (a channel
+much smaller than the others can err more relative to itself, through cancellation in the
+matrix, hence the colour's size as the scale). OCIO's sRGB curve is the C1-continuous form
+(break at 0.03929, linear slope 1/12.923), which differs from IEC 61966-2-1's (0.04045,
+1/12.92) by at most 7.6e-7, near the break; 2e-6 covers that too, with room for the rounding
+of longer chains of transforms. Checked for matrices and the sRGB curve only: OCIO's ACEScc
+decoding of 0.5, for one, differs from ``2 ** (0.5 * 17.52 - 9.72)`` by 3.6e-6 relative."""
+
 # --- lights, stage ---
 
 LIGHT_SINGULAR_SCALE: Final = 1e-12

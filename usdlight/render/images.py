@@ -1,4 +1,8 @@
-"""Image files and display transforms: OpenImageIO writes, OpenColorIO's built-in config.
+"""Image files and display transforms of the render outputs.
+
+The files are written and read through `usdlight.imageio` (OpenImageIO), the display
+transform is `usdlight.color.apply_display` (OpenColorIO): this module imports neither
+library itself.
 
 * `write_exr`: linear radiance, half (default) or float, ZIP compression, metadata as string
   attributes `usdlight:<key>`, the colour space as `oiio:ColorSpace`, no `DateTime`.
@@ -17,7 +21,6 @@ Identical inputs give identical bytes: no timestamps, no host names, sorted attr
 
 from __future__ import annotations
 
-import functools
 import math
 import os
 from collections.abc import Mapping
@@ -25,10 +28,11 @@ from typing import Any, Final, Literal
 
 import numpy as np
 import numpy.typing as npt
-import OpenImageIO as oiio
-import PyOpenColorIO as ocio
 
-from usdlight.color import CONFIG_URI, DEFAULT_RENDERING_SPACE, canonical_space
+from usdlight import imageio
+from usdlight.color import DEFAULT_RENDERING_SPACE, apply_display, canonical_space
+from usdlight.imageio import ImageWriteError
+from usdlight.tolerances import EXPOSURE_EPSILON
 
 __all__ = [
     "DISPLAY",
@@ -59,20 +63,16 @@ VIEWS: Final[Mapping[str, str]] = {
 }
 """usdlight's view names -> the config's (both exist in OCIO 2.6's built-in configs)."""
 METADATA_PREFIX: Final = "usdlight:"
-_EXACT: Final = ocio.OptimizationFlags(
-    int(ocio.OPTIMIZATION_DEFAULT) & ~int(ocio.OPTIMIZATION_FAST_LOG_EXP_POW)
-)
-"""No fast pow approximation (errs by up to 2.5e-5 on the sRGB curve; see usdlight.color)."""
 
-
+# The automatic exposure operator: its key, highlight limit and range define what "auto"
+# means (a preview setting, like the view); they are not tolerances of a measurement.
+# `EXPOSURE_EPSILON`, the one threshold of the operator, is in usdlight.tolerances.
 EXPOSURE_KEY: Final = 0.18
 """The linear value the log-average luminance of the covered pixels is mapped to: Reinhard's
-key for a normally lit scene ("middle grey", 18 % reflectance; sRGB code value 118)."""
-EXPOSURE_EPSILON: Final = 1e-6
-"""Covered pixels darker than this fraction of the brightest covered pixel (shadowed back
-sides, unlit faces with no ambient: 120 dB below the highlight) are left out of the
-geometric mean: clamped to a floor they would drag it towards the floor, an arbitrary
-number, and overexpose everything lit."""
+key for a normally lit scene ("middle grey", 18 % reflectance; sRGB code value 118). A fact
+of photographic exposure, not the material fallback grey: that one (also 0.18, the
+UsdPreviewSurface `diffuseColor` fallback) is `usdlight.scene.materials.DEFAULT_DIFFUSE`,
+and the two would not change together."""
 EXPOSURE_HIGHLIGHT_PERCENTILE: Final = 99.0
 """The automatic exposure is never brighter than the one that maps this percentile of the
 covered pixels' luminance to `EXPOSURE_HIGHLIGHT_WHITE`: at most 1 % of what is drawn clips,
@@ -100,9 +100,7 @@ def luminance(image_linear: npt.ArrayLike) -> npt.NDArray[np.float64]:
     return out
 
 
-def auto_exposure(
-    image_linear: npt.ArrayLike, covered: npt.ArrayLike
-) -> tuple[float, str | None]:
+def auto_exposure(image_linear: npt.ArrayLike, covered: npt.ArrayLike) -> tuple[float, str | None]:
     """The automatic exposure (EV) of an image, and a note when none could be measured.
 
     ``L_avg = exp(mean(ln Y))`` over the covered pixels whose luminance ``Y`` is at least
@@ -142,21 +140,6 @@ def apply_exposure(image_linear: npt.ArrayLike, ev: float) -> npt.NDArray[np.flo
     return out
 
 
-class ImageWriteError(OSError):
-    """OpenImageIO could not write the file (the message is OIIO's, on one line)."""
-
-
-@functools.cache
-def _display_processor(space: str, view: str) -> Any:
-    config = ocio.Config.CreateFromFile(CONFIG_URI)
-    if DISPLAY not in list(config.getDisplays()):
-        raise ValueError(f"display {DISPLAY!r} is not in OCIO config {CONFIG_URI}")
-    if view not in list(config.getViews(DISPLAY)):
-        raise ValueError(f"view {view!r} of {DISPLAY!r} is not in OCIO config {CONFIG_URI}")
-    transform = ocio.DisplayViewTransform(src=space, display=DISPLAY, view=view)
-    return config.getProcessor(transform).getOptimizedCPUProcessor(_EXACT)
-
-
 def to_display(
     image_linear: npt.ArrayLike,
     view: View = "un-tone-mapped",
@@ -182,39 +165,27 @@ def to_display(
         raise ValueError(f"image must have shape (H, W, 3), not {img.shape}")
     f32max = float(np.finfo(np.float32).max)
     with np.errstate(all="ignore"):
-        rgb = np.nan_to_num(img, nan=0.0, posinf=f32max, neginf=-f32max)
-        rgb = np.ascontiguousarray(np.clip(rgb, -f32max, f32max), dtype=np.float32)
-    if rgb.size:
-        _display_processor(canonical_space(space), VIEWS[view]).applyRGB(rgb)
+        clean = np.nan_to_num(img, nan=0.0, posinf=f32max, neginf=-f32max)
+        rgb = np.ascontiguousarray(np.clip(clean, -f32max, f32max), dtype=np.float32)
+    apply_display(rgb, space, DISPLAY, VIEWS[view])
     with np.errstate(all="ignore"):
         code = np.rint(np.clip(np.nan_to_num(rgb, nan=0.0), 0.0, 1.0) * 255.0)
-    return code.astype(np.uint8)
+    out: npt.NDArray[np.uint8] = code.astype(np.uint8)
+    return out
 
 
-def _attributes(spec: Any, metadata: Mapping[str, Any]) -> None:
+def _attributes(metadata: Mapping[str, Any]) -> list[tuple[str, str]]:
     """`usdlight:<key>` string attributes, sorted (a key already starting with `usdlight:`
     is not prefixed twice); None and "" are not written (OpenEXR drops empty strings, so
     they could not round-trip)."""
+    out = []
     for key in sorted(metadata):
         value = metadata[key]
         if value is None or str(value) == "":
             continue
         name = key if key.startswith(METADATA_PREFIX) else f"{METADATA_PREFIX}{key}"
-        spec.attribute(name, str(value))
-
-
-def _write(path: str | os.PathLike[str], pixels: npt.NDArray[Any], spec: Any) -> None:
-    name = os.fspath(path)
-    out = oiio.ImageOutput.create(name)
-    if out is None:
-        raise ImageWriteError(f"{name}: {' '.join(oiio.geterror().split())}")
-    try:
-        if not out.open(name, spec):
-            raise ImageWriteError(f"{name}: {' '.join(out.geterror().split())}")
-        if not out.write_image(pixels):
-            raise ImageWriteError(f"{name}: {' '.join(out.geterror().split())}")
-    finally:
-        out.close()
+        out.append((name, str(value)))
+    return out
 
 
 def write_exr(
@@ -243,16 +214,21 @@ def write_exr(
     if alpha is not None:
         a = np.asarray(alpha, dtype=np.float32).reshape(img.shape[0], img.shape[1], 1)
         img = np.concatenate([img, a], axis=2)
-    h, w, c = img.shape
-    spec = oiio.ImageSpec(w, h, c, "half" if half else "float")
-    spec.channelnames = ("R", "G", "B", "A")[:c]
-    if c == 4:
-        spec.alpha_channel = 3
-    spec.attribute("compression", "zip")
-    spec.attribute("DateTime", "")  # OIIO stamps the write time otherwise: not reproducible
-    spec.attribute("oiio:ColorSpace", canonical_space(space))
-    _attributes(spec, metadata)
-    _write(path, np.ascontiguousarray(img), spec)
+    c = img.shape[2]
+    attributes = [
+        ("compression", "zip"),
+        ("DateTime", ""),  # OIIO stamps the write time otherwise: not reproducible
+        ("oiio:ColorSpace", canonical_space(space)),
+        *_attributes(metadata),
+    ]
+    imageio.write_image(
+        path,
+        img,
+        "half" if half else "float",
+        attributes,
+        channel_names=("R", "G", "B", "A")[:c],
+        alpha_channel=3 if c == 4 else None,
+    )
 
 
 def write_png(
@@ -264,28 +240,10 @@ def write_png(
     img = np.asarray(display_uint8)
     if img.dtype != np.uint8 or img.ndim != 3 or img.shape[2] not in (3, 4):
         raise ValueError(f"expected an (H, W, 3) uint8 image, not {img.dtype} {img.shape}")
-    h, w, c = img.shape
-    spec = oiio.ImageSpec(w, h, c, "uint8")
-    _attributes(spec, metadata)
-    _write(path, np.ascontiguousarray(img), spec)
+    imageio.write_image(path, img, "uint8", _attributes(metadata))
 
 
 def read_image(path: str | os.PathLike[str]) -> tuple[npt.NDArray[Any], dict[str, str]]:
     """Pixels (H, W, C) in the file's own type (float32 for half/float EXR, uint8 for PNG)
     and the `usdlight:` metadata, keyed as stored (`{"usdlight:camera": ...}`)."""
-    name = os.fspath(path)
-    inp = oiio.ImageInput.open(name)
-    if inp is None:
-        raise OSError(f"{name}: {' '.join(oiio.geterror().split())}")
-    try:
-        spec = inp.spec()
-        fmt = "uint8" if spec.format == oiio.TypeDesc("uint8") else "float"
-        pixels = np.asarray(inp.read_image(fmt))
-        meta = {
-            str(a.name): str(a.value)
-            for a in spec.extra_attribs
-            if str(a.name).startswith(METADATA_PREFIX)
-        }
-    finally:
-        inp.close()
-    return pixels.reshape(spec.height, spec.width, spec.nchannels), meta
+    return imageio.read_image(path, METADATA_PREFIX)

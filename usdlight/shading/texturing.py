@@ -130,12 +130,10 @@ def resolve_wrap(authored: str, metadata: str | None) -> str:
 
 def _tile_size(path: str) -> tuple[int, int]:
     """(width, height) of a texture file's top MIP level."""
-    from usdlight import textures as tx
+    from usdlight.textures import open_texture
 
-    with tx._local_file(path) as local:
-        inp, spec = tx._open(local, path)
-        inp.close()
-    return int(spec.width), int(spec.height)
+    with open_texture(path) as texture:
+        return texture.info.width, texture.info.height
 
 
 def _reduce(band: npt.NDArray[np.float32], factor: int) -> npt.NDArray[np.float32]:
@@ -157,46 +155,43 @@ def _read_tile(
 ) -> tuple[npt.NDArray[np.float32], list[str], str | None]:
     """(h, w, 4) linearized texels, the file's two wrap modes ([] if none), source space.
 
-    The same reading as `usdlight.textures.texture_stats` for the mean (its helpers): bands
-    of rows, colour converted band by band; with `factor` > 1 each band is then reduced by a
-    `factor` x `factor` box (the mean of linearized texels, as the texture's mean is)."""
-    from usdlight import textures as tx
+    The same reading as `usdlight.textures.texture_stats` for the mean (`open_texture`,
+    `channel_layout`): bands of rows, colour converted band by band; with `factor` > 1 each
+    band is then reduced by a `factor` x `factor` box (the mean of linearized texels, as the
+    texture's mean is)."""
     from usdlight.color import canonical_space, convert_pixels, is_data, resolve_texture_space
+    from usdlight.textures import channel_layout, open_texture
 
     target = canonical_space(rendering_space)
-    with tx._local_file(path) as local:
-        inp, spec = tx._open(local, path)
-        try:
-            width, height, nch = int(spec.width), int(spec.height), int(spec.nchannels)
-            file_space = str(spec.get_string_attribute("oiio:ColorSpace")) or None
-            source = resolve_texture_space(source_color_space, file_space, str(spec.format))
-            convert = source != target and not is_data(source) and not is_data(target)
-            wraps = [w for w in str(spec.get_string_attribute("wrapmodes")).split(",") if w]
-            colour, alpha = tx._layout(nch, int(spec.alpha_channel))
-            out = np.ones((-(-height // factor), -(-width // factor), 4), dtype=np.float32)
-            rows = max(factor, READ_ROWS // factor * factor)
-            pending = np.zeros((0, width, 4), dtype=np.float32)  # rows not reduced yet
-            done = 0  # output rows written
-            for first, chunk in tx._chunks(inp, spec, path, rows):
-                band = np.ones((chunk.shape[0], width, 4), dtype=np.float32)
-                band[..., 0:3] = chunk[..., list(colour)]
-                if alpha is not None:
-                    band[..., 3] = chunk[..., alpha]
-                del chunk
-                if convert:
-                    band = convert_pixels(band, source, target, in_place=True)
-                # NaN / infinite texels (left out of the mean) are drawn as 0.
-                np.nan_to_num(band, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
-                if pending.shape[0]:
-                    band = np.concatenate([pending, band])
-                last = first + band.shape[0] - pending.shape[0] >= height
-                take = band.shape[0] if last else band.shape[0] // factor * factor
-                reduced = _reduce(band[:take], factor)
-                out[done : done + reduced.shape[0]] = reduced
-                done += reduced.shape[0]
-                pending = band[take:]
-        finally:
-            inp.close()
+    with open_texture(path) as texture:
+        info = texture.info
+        width, height = info.width, info.height
+        source = resolve_texture_space(source_color_space, info.color_space, info.format)
+        convert = source != target and not is_data(source) and not is_data(target)
+        wraps = [w for w in info.wrap_modes.split(",") if w]
+        colour, alpha = channel_layout(info.channels, info.alpha_channel)
+        out = np.ones((-(-height // factor), -(-width // factor), 4), dtype=np.float32)
+        rows = max(factor, READ_ROWS // factor * factor)
+        pending = np.zeros((0, width, 4), dtype=np.float32)  # rows not reduced yet
+        done = 0  # output rows written
+        for first, chunk in texture.bands(rows):
+            band = np.ones((chunk.shape[0], width, 4), dtype=np.float32)
+            band[..., 0:3] = chunk[..., list(colour)]
+            if alpha is not None:
+                band[..., 3] = chunk[..., alpha]
+            del chunk
+            if convert:
+                band = convert_pixels(band, source, target, in_place=True)
+            # NaN / infinite texels (left out of the mean) are drawn as 0.
+            np.nan_to_num(band, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+            if pending.shape[0]:
+                band = np.concatenate([pending, band])
+            last = first + band.shape[0] - pending.shape[0] >= height
+            take = band.shape[0] if last else band.shape[0] // factor * factor
+            reduced = _reduce(band[:take], factor)
+            out[done : done + reduced.shape[0]] = reduced
+            done += reduced.shape[0]
+            pending = band[take:]
     if len(wraps) == 1:
         wraps = wraps * 2
     return out, wraps, source if convert else None
