@@ -604,7 +604,7 @@ def bb(t: float) -> tuple[float, float, float]:
 
 
 def blackbody_map(*temps: float) -> dict[float, tuple[float, float, float]]:
-    # what scene/extract.py stores: B(T) for the authored T and the 6500 K fallback
+    # what scene/extract/lights.py stores: B(T) for the authored T and the 6500 K fallback
     return {float(t): bb(t) for t in (*temps, 6500.0)}
 
 

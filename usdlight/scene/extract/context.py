@@ -1,0 +1,60 @@
+"""What every extractor needs while it reads one stage at one time code (`Context`), the
+traversal they share, and the one-line reason a failing USD call leaves in a record."""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from pxr import Usd, UsdGeom
+
+from usdlight.scene.extract.values import to_matrix
+from usdlight.stage import layer_label, time_code
+
+if TYPE_CHECKING:
+    from usdlight.scene.extract.skinning import Skinning
+
+
+class Context:
+    """What every extractor needs: the time, a transform cache, the stage's folder."""
+
+    def __init__(self, stage: Usd.Stage, time: float | None, stage_dir: Path | None) -> None:
+        self.stage = stage
+        self.time = time_code(time)
+        self.xforms = UsdGeom.XformCache(self.time)
+        self.stage_dir = stage_dir
+        self.skinning: Skinning | None = None
+        """Set by `scene_from_stage`: skinned meshes are posed."""
+
+    def layer_of(self, prim: Usd.Prim) -> str | None:
+        with contextlib.suppress(Exception):
+            stack = prim.GetPrimStack()
+            if stack:
+                return layer_label(stack[0].layer, self.stage_dir)
+        return None
+
+    def world(self, prim: Usd.Prim) -> np.ndarray[Any, Any]:
+        return to_matrix(self.xforms.GetLocalToWorldTransform(prim))
+
+    def visible(self, prim: Usd.Prim) -> bool:
+        img = UsdGeom.Imageable(prim)
+        if not img:
+            return True
+        return bool(img.ComputeVisibility(self.time) != UsdGeom.Tokens.invisible)
+
+
+def stage_prims(stage: Usd.Stage) -> Iterable[Usd.Prim]:
+    """Every prim extraction visits: the default predicate, through instance proxies."""
+    prims: Iterable[Usd.Prim] = stage.Traverse(
+        Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)
+    )
+    return prims
+
+
+def failure_reason(exc: BaseException) -> str:
+    """What a USD call that raised (a Tf.ErrorException from malformed data) said, on one
+    line of at most 160 characters, for a record that says why it is unposed or undrawn."""
+    return " ".join(str(exc).split())[:160] or type(exc).__name__

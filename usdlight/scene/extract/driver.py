@@ -1,0 +1,153 @@
+"""The stage -> `Scene` driver: one traversal of an opened stage that hands each prim to
+its extractor (meshes and gprims, instancers and native instances, lights, materials,
+cameras), then files the instanced records, reads the `.mtlx` documents the stage
+references, and the stage's metadata (`stage_meta`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from pxr import Usd, UsdGeom, UsdShade
+
+from usdlight.scene.extract.cameras import camera_from_prim
+from usdlight.scene.extract.context import Context, failure_reason, stage_prims
+from usdlight.scene.extract.instancing import (
+    Instances,
+    drawn_once_each,
+    expand_instancer,
+    instanced_records,
+    native_key,
+    native_records,
+    under_instancer,
+)
+from usdlight.scene.extract.lights import is_light_prim, light_from_prim
+from usdlight.scene.extract.materials import material_from_prim, mtlx_documents
+from usdlight.scene.extract.shapes import drawable, file_record, geometry_record, undrawn_record
+from usdlight.scene.extract.skinning import Skinning
+from usdlight.scene.model import (
+    CameraRecord,
+    MeshRecord,
+    RawLight,
+    RawMaterial,
+    Scene,
+    StageMeta,
+    StageRecord,
+    UndrawnGeometry,
+)
+from usdlight.stage import OpenedStage, layer_label, stage_folder, trapped_diagnostics
+from usdlight.usd_checks import validation_records
+
+
+def _meters_per_unit(stage: Usd.Stage) -> tuple[float, str | None]:
+    """UsdGeom's metersPerUnit, and an error when it is authored with a type USD rejects.
+
+    usd-core raises on a metersPerUnit authored as `float` instead of `double`; the value is
+    then read from the root layer so the scene still has a scale.
+    """
+    try:
+        return float(UsdGeom.GetStageMetersPerUnit(stage)), None
+    except Exception:  # Tf.ErrorException: "Requested type double for metersPerUnit ..."
+        raw = stage.GetRootLayer().pseudoRoot.GetInfo("metersPerUnit")
+        message = "metersPerUnit is authored with a type USD rejects (it must be a double)"
+        try:
+            return float(raw), message
+        except (TypeError, ValueError):
+            return float(UsdGeom.LinearUnits.centimeters), message
+
+
+def stage_meta(stage: Usd.Stage) -> StageMeta:
+    """upAxis, metersPerUnit (and whether authored), default prim, time range, colour space."""
+    default_prim = stage.GetDefaultPrim()
+    color_space = None
+    if default_prim:
+        attr = Usd.ColorSpaceAPI(default_prim).GetColorSpaceNameAttr()
+        if attr and attr.HasAuthoredValue():
+            color_space = str(attr.Get())
+    has_range = stage.HasAuthoredTimeCodeRange()
+    meters_per_unit, mpu_error = _meters_per_unit(stage)
+    errors = [mpu_error] if mpu_error else []
+    if not (math.isfinite(meters_per_unit) and meters_per_unit > 0):
+        errors.append(f"metersPerUnit {meters_per_unit} is not a positive number")
+        meters_per_unit = float(UsdGeom.LinearUnits.centimeters)
+    up_axis = str(UsdGeom.GetStageUpAxis(stage))
+    if up_axis not in ("Y", "Z"):
+        errors.append(f"upAxis {up_axis!r} is neither Y nor Z")
+    return StageMeta(
+        up_axis=up_axis,
+        up_axis_authored=bool(stage.HasAuthoredMetadata("upAxis")),
+        meters_per_unit=meters_per_unit,
+        meters_per_unit_authored=bool(stage.HasAuthoredMetadata("metersPerUnit")),
+        default_prim=str(default_prim.GetPath()) if default_prim else None,
+        start_time_code=float(stage.GetStartTimeCode()) if has_range else None,
+        end_time_code=float(stage.GetEndTimeCode()) if has_range else None,
+        time_codes_per_second=float(stage.GetTimeCodesPerSecond()),
+        color_space=color_space,
+        metadata_errors=tuple(errors),
+    )
+
+
+def scene_from_stage(opened: OpenedStage, time: float | None = None) -> Scene:
+    """Extract every mesh, light, material and camera of an opened stage at `time`.
+
+    USD diagnostics raised while reading are appended to the stage record's diagnostics.
+    """
+    stage = opened.stage
+    ctx = Context(stage, time, stage_folder(stage))
+    meshes: list[MeshRecord] = []
+    lights: list[RawLight] = []
+    materials: list[RawMaterial] = []
+    cameras: list[CameraRecord] = []
+    undrawn: list[UndrawnGeometry] = []
+    instanced = Instances()
+    native: dict[tuple[Any, ...], list[Usd.Prim]] = {}
+    instancers: set[str] = set()
+    with trapped_diagnostics() as diags:
+        ctx.skinning = Skinning(stage, ctx)
+        for prim in stage_prims(stage):
+            kind = drawable(prim)
+            if kind is None or under_instancer(prim, instancers):
+                pass  # not geometry, or drawn only through its instancer
+            elif kind == "instancer":
+                path = str(prim.GetPath())
+                instancers.add(path)
+                try:
+                    expand_instancer(prim, ctx.world(prim)[None], ctx, instanced, path, 0)
+                except Exception as exc:  # a Tf.ErrorException from malformed data
+                    reason = failure_reason(exc)
+                    instanced.undrawn.append(undrawn_record(prim, ctx, f"UsdGeom failed: {reason}"))
+            elif kind == "undrawn":
+                undrawn.append(undrawn_record(prim, ctx))
+            elif prim.IsInstanceProxy():
+                native.setdefault(native_key(prim, ctx), []).append(prim)
+            else:
+                file_record(geometry_record(prim, ctx), meshes, undrawn)
+            if prim.IsA(UsdShade.Material):
+                materials.append(material_from_prim(prim, ctx))
+            elif prim.IsA(UsdGeom.Camera):
+                cameras.append(camera_from_prim(prim, ctx))
+            if is_light_prim(prim):
+                lights.append(light_from_prim(prim, ctx))
+        for made in instanced_records(instanced, ctx) + native_records(native, ctx):
+            file_record(made, meshes, undrawn)
+        undrawn += instanced.undrawn
+        meshes = drawn_once_each(meshes)
+        meta = stage_meta(stage)
+    record = StageRecord(
+        path=opened.path,
+        root_layer=layer_label(stage.GetRootLayer(), ctx.stage_dir) or opened.path,
+        meta=meta,
+        diagnostics=opened.diagnostics + tuple(diags),
+    )
+    record, meshes, materials = mtlx_documents(stage, ctx, record, meshes, materials)
+    return Scene(
+        stage=record,
+        time=time,
+        meshes=tuple(meshes),
+        lights=tuple(lights),
+        materials=tuple(materials),
+        cameras=tuple(cameras),
+        undrawn=tuple(sorted(undrawn, key=lambda u: (u.path, u.reason))),
+        usd_validation=validation_records(stage, ctx.stage_dir),
+    )
