@@ -17,6 +17,14 @@ from usdlight.scene.arrays import FloatArray, IntArray
 from usdlight.scene.geometry import face_normals
 from usdlight.scene.model import Diagnostic, MeshRecord, Scene, StageFailure, StageRecord
 from usdlight.scene.mtlx import MTLX_UNREADABLE
+from usdlight.tolerances import (
+    UP_AXIS_DOMINANCE,
+    UP_AXIS_FLAT_DEG,
+    UP_AXIS_LOW_BAND,
+    UP_AXIS_MAX_RISE,
+    UP_AXIS_MIN_GROUND_SHARE,
+    UP_AXIS_MIN_RISE,
+)
 
 _ASSET = re.compile(r"Could not open asset @([^@]+)@")
 _UNSUPPORTED_FORMAT = "Cannot determine file format"
@@ -268,33 +276,14 @@ def usd_diagnostic(stage: StageRecord, ctx: RuleContext) -> Iterator[Finding]:
 
 # --------------------------------------------------------------------------- STG006 up axis
 
-UP_AXIS_FLAT_COS: Final = math.cos(math.radians(10.0))
-"""A face counts as facing up along an axis when its normal is within 10° of it: a ground,
-a roof, a table top, allowing for the slight tilt of real terrain and water meshes."""
-UP_AXIS_LOW_BAND: Final = 0.1
-"""A ground face lies in the lowest 10 % of the bounds' extent along the axis: the floor the
-rest stands on, not a roof or a shelf higher up."""
-UP_AXIS_MIN_GROUND_SHARE: Final = 0.2
-"""STG006 needs at least 20 % of the stage's surface area to be ground along the axis the
-geometry suggests: a plane large enough that it is plainly the ground (a floor, water,
-terrain), not a few coincidental faces."""
-UP_AXIS_DOMINANCE: Final = 4.0
-"""... and at least 4 times the ground share along the tagged axis, so a stage with ground
-evidence both ways (a room: a floor and a back wall at the bounds' edge) is not judged."""
-UP_AXIS_MIN_RISE: Final = 0.05
-"""... and something standing on that ground: the bounds' extent along the suggested axis
-is at least 5 % of their largest extent. A lone plane, card or triangle proves nothing (a
-floor in XY tagged Y-up may just as well be a wall)."""
-UP_AXIS_MAX_RISE: Final = 0.5
-"""... and the bounds agree: along the suggested axis they extend at most half as far as
-along the tagged one, which lies in the ground (a landscape, a city block, a room seen
-whole). A small floor with a tall fin or a plinth under a statue is not judged: with so
-little ground either reading is plausible."""
+UP_AXIS_FLAT_COS: Final = math.cos(math.radians(UP_AXIS_FLAT_DEG))
+"""The cosine of `UP_AXIS_FLAT_DEG`: a face is up along an axis when its unit normal's
+component along it is at least this."""
 UP_AXIS_MAX_FACES: Final = 50_000
-"""Faces examined per mesh, evenly strided beyond that: a ground is a large region, whose
-area share 50k evenly spread faces estimate to a fraction of a percent, and the check then
-costs tens of milliseconds on the 4M-triangle benchmark mesh instead of a second (README,
-"Normals and mesh checks")."""
+"""Faces examined per mesh, evenly strided beyond that (tuning, not a tolerance): a ground
+is a large region, whose area share 50k evenly spread faces estimate to a fraction of a
+percent, so the check's cost stops growing with the mesh (README, "Normals and mesh
+checks")."""
 _AXES: Final = ("X", "Y", "Z")
 
 
@@ -360,7 +349,7 @@ def _world_box(pts: FloatArray, m: FloatArray) -> tuple[FloatArray, FloatArray] 
     """World bounds of a mesh's points, or None when a point is not finite. A transform
     without rotation (scale and translation only) maps the local box exactly, so only its
     8 corners are transformed; any other transform maps every point."""
-    # column by column: numpy's reduction along axis 0 of an (n, 3) array is ~10x slower
+    # column by column: numpy's reduction along axis 0 of an (n, 3) array is much slower
     local_lo = np.array([pts[:, k].min() for k in range(3)], dtype=np.float64)
     local_hi = np.array([pts[:, k].max() for k in range(3)], dtype=np.float64)
     if not (np.all(np.isfinite(local_lo)) and np.all(np.isfinite(local_hi))):
