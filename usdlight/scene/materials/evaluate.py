@@ -153,18 +153,12 @@ class Evaluator:
         sid = node.shader_id or ""
         if sid == "UsdUVTexture":
             return self.uv_texture(node, output, depth)
-        if sid.startswith("UsdPrimvarReader_"):
-            name = self.input_value(node, "varname", depth)
-            fallback = as_vec(self.input_value(node, "fallback", depth))
-            return self.primvar(str(name) if name else "", fallback, _output_width(sid) or 1)
+        if sid.startswith(("UsdPrimvarReader_", "ND_UsdPrimvarReader_")):
+            return self.primvar_reader(node, "varname", "fallback", _output_width(sid) or 1, depth)
         if sid in ("UsdTransform2d", "ND_UsdTransform2d_vector2"):
             return self.input_value(node, "in", depth)
         if sid.startswith("ND_UsdUVTexture"):  # MaterialX's UsdUVTexture, _23 included
             return self.uv_texture(node, output, depth, mtlx=True)
-        if sid.startswith("ND_UsdPrimvarReader_"):
-            name = self.input_value(node, "varname", depth)
-            fallback = as_vec(self.input_value(node, "fallback", depth))
-            return self.primvar(str(name) if name else "", fallback, _output_width(sid) or 1)
         if sid in PASS_THROUGH:
             through, default = PASS_THROUGH[sid]
             value = self.input_value(node, through, depth)
@@ -176,6 +170,15 @@ class Evaluator:
             f"({node.path}), which usdlight does not evaluate: its fallback is used"
         )
         return None
+
+    def primvar_reader(
+        self, node: ShaderNode, name_input: str, fallback_input: str, width: int, depth: int
+    ) -> Vec | None:
+        """A primvar reader node (UsdPrimvarReader, MaterialX geompropvalue): the primvar its
+        `name_input` names, read as its mean, else its `fallback_input`."""
+        name = self.input_value(node, name_input, depth)
+        fallback = as_vec(self.input_value(node, fallback_input, depth))
+        return self.primvar(str(name) if name else "", fallback, width)
 
     def primvar(self, name: str, fallback: Vec | None, width: int) -> Vec | None:
         pv = self.env.primvar(name) if name else None
@@ -351,9 +354,7 @@ class Evaluator:
         if kind in ("image", "tiledimage") or gltf:
             return self.mtlx_image(node, sid, width, depth, gltf, output)
         if kind == "geompropvalue":
-            name = self.input_value(node, "geomprop", depth)
-            fallback = as_vec(self.input_value(node, "default", depth))
-            return self.primvar(str(name) if name else "", fallback, width)
+            return self.primvar_reader(node, "geomprop", "default", width, depth)
         if kind in ("constant", "dot"):
             vec = as_vec(self.input_value(node, "value" if kind == "constant" else "in", depth))
             return fit(vec, width) if vec is not None else None
@@ -568,6 +569,17 @@ class Evaluator:
     def connected(self, node: ShaderNode, name: str) -> bool:
         inp = node.inputs.get(name)
         return bool(inp and inp.connections)
+
+    def ignored_input(self, node: ShaderNode, name: str, what: str) -> None:
+        """A connected surface input the model does not use (a normal map, displacement): its
+        network is still evaluated, so the textures it reads are recorded (MAT203, MAT207),
+        and the omission is noted."""
+        if not self.connected(node, name):
+            return
+        self.feeding = name
+        self.input_value(node, name)
+        self.feeding = ""
+        self.note(f"{what} ignored: the model shades with the mesh normals")
 
 
 def _outside(name: str, vec: Vec, lo: float, hi: float) -> bool:

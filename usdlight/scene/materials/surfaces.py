@@ -168,12 +168,8 @@ def _preview_inputs(ev: Evaluator, node: ShaderNode) -> PreviewInputs:
     )
     if inputs.clearcoat > 0.0:
         ev.note(f"clearcoat {inputs.clearcoat:g} ignored: the model has one specular lobe")
-    for name, what in (("normal", "normal map"), ("displacement", "displacement")):
-        if ev.connected(node, name):
-            ev.feeding = name
-            ev.input_value(node, name)  # records the texture (MAT203, MAT207)
-            ev.feeding = ""
-            ev.note(f"{what} ignored: the model shades with the mesh normals")
+    ev.ignored_input(node, "normal", "normal map")
+    ev.ignored_input(node, "displacement", "displacement")
     return inputs
 
 
@@ -231,11 +227,7 @@ def _gltf_to_preview(ev: Evaluator, node: ShaderNode, g: Mapping[str, Any]) -> P
     mode = GLTF_ALPHA_MODES.get(round(g["alpha_mode"]), "opaque")
     if mode == "opaque" and g["alpha"] < 1.0:
         ev.note(f"alpha {g['alpha']:g} ignored: alpha_mode is opaque")
-    if ev.connected(node, "normal"):
-        ev.feeding = "normal"
-        ev.input_value(node, "normal")  # records the texture (MAT203, MAT207)
-        ev.feeding = ""
-        ev.note("normal map ignored: the model shades with the mesh normals")
+    ev.ignored_input(node, "normal", "normal map")
     return PreviewInputs(
         diffuse_color=g["base_color"],
         emissive_color=tuple(c * g["emissive_strength"] for c in g["emissive"]),
