@@ -122,6 +122,11 @@ matrix, hence the colour's size as the scale). OCIO's sRGB curve is the C1-conti
 of longer chains of transforms. Checked for matrices and the sRGB curve only: OCIO's ACEScc
 decoding of 0.5, for one, differs from ``2 ** (0.5 * 17.52 - 9.72)`` by 3.6e-6 relative."""
 
+VTK_FLOOR_LEVEL: Final = 0.25 / 255.0
+"""The Phong preview's stock route: the largest stray lobe (k_s · c · 1e-5^p, from VTK's
+lobe floor `VTK_SPECULAR_FLOOR`) accepted as exact: a quarter of an 8-bit level, so no
+rounded pixel moves."""
+
 # --- lights, stage ---
 
 LIGHT_SINGULAR_SCALE: Final = 1e-12

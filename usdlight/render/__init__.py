@@ -1,5 +1,16 @@
-"""Images of a RenderScene: the exact float64 reference, VTK previews, cameras and files.
+"""Images of a stage: render preparation, the exact float64 reference, VTK previews, files.
 
-`camera` and `images` are pure numpy / OpenImageIO / OpenColorIO; `gbuffer`, `reference`
-and `preview` use VTK, imported inside their functions only.
+- `prepare`: an `Analysis` -> `RenderScene` (world-space triangles, materials, lights, the
+  camera): what every renderer draws;
+- `camera`: UsdGeomCamera / a framing of the bounds -> VTK's camera model (pure numpy);
+- `gbuffer` + `reference`: the reference image (VTK rasterizes triangle ids, numpy
+  intersects and shades with `usdlight.shading.model` per pixel);
+- `preview`: the VTK previews (flat, Gouraud, Phong);
+- `images`: exposure, the display transform and the PNG / EXR files;
+- `run`: `usdlight render` (all of the above for one stage);
+- `backend`: how VTK is loaded (and whether it is installed).
+
+`camera`, `prepare` and `images` import no VTK; `gbuffer`, `reference` and `preview` import
+it inside their functions only, through `backend`. VTK is imported nowhere outside this
+package (tests/test_layering.py).
 """

@@ -8,18 +8,18 @@ the interpolated and renormalized normal, the material and the mesh. Normals are
 back-facing triangles (seen from behind), as VTK's shaders do whatever `TwoSidedLighting`
 says.
 
-VTK is imported inside the functions only (ruff TID253); `VTK_DEFAULT_OPENGL_WINDOW` is set
-to `vtkEGLRenderWindow` before the first window unless the environment already says.
+VTK is imported inside the functions only (ruff TID253), after `usdlight.render.backend`
+chose the EGL window.
 """
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from typing import Any, Final
 
 import numpy as np
 
+from usdlight.render.backend import use_egl_window
 from usdlight.render.camera import configure_vtk_camera, pixel_rays
 from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
 from usdlight.shading.scene import Camera, RenderScene
@@ -32,7 +32,6 @@ ID_BITS: Final = 24
 """Triangle ids are rendered as float32 values, exact for integers below 2^24; a scene with
 more triangles is rendered once per 24 bits of its ids (rasterization is deterministic, so
 every pass sees the same triangle at each pixel)."""
-_WINDOW_ENV: Final = "VTK_DEFAULT_OPENGL_WINDOW"
 
 
 @dataclass(frozen=True, slots=True)
@@ -69,10 +68,6 @@ class GBuffer:
     """(H, W, 3) unit ray directions."""
     dropped: int = 0
     """Pixels VTK covered whose ray is parallel to the triangle (left uncovered)."""
-
-
-def _ensure_window_env() -> None:
-    os.environ.setdefault(_WINDOW_ENV, "vtkEGLRenderWindow")
 
 
 def scene_triangles(rs: RenderScene) -> tuple[FloatArray, FloatArray, IntArray, IntArray]:
@@ -117,7 +112,7 @@ def triangle_ids(positions: FloatArray, camera: Camera, width: int, height: int)
     n_tri = pos.shape[0]
     if n_tri == 0 or width <= 0 or height <= 0:
         return np.full((max(height, 0), max(width, 0)), -1, dtype=np.int64)
-    _ensure_window_env()
+    use_egl_window()
     import vtkmodules.util.numpy_support as numpy_support
     from vtkmodules.vtkCommonCore import vtkPoints
     from vtkmodules.vtkCommonDataModel import vtkCellArray, vtkPolyData

@@ -3,7 +3,7 @@
 `normalize` reads a texture as its mean; a renderer can instead look it up where each pixel
 (or vertex, or polygon centroid) lands on it. Everything here is pure numpy (the files are
 read with OpenImageIO through `usdlight.textures`), and the Phong preview's fragment shader
-(`usdlight.render.preview`) repeats the same arithmetic in GLSL on the same float texels:
+(`usdlight.render.preview.glsl`) repeats the same arithmetic in GLSL on the same float texels:
 
 * **Texels.** Each file is read once per render (`TextureCache`), whole, at its top MIP level,
   with exactly the linearization `texture_stats` applies for the mean: the source space from

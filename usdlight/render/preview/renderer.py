@@ -1,0 +1,438 @@
+"""The preview renderer: an off-screen VTK window that draws a RenderScene in one mode.
+
+`PreviewRenderer.render` (and `render_preview`, one render in a fresh window) gathers the
+scene's triangles (`usdlight.render.preview.triangles`), picks the route (see the package
+docs) and builds its actors: unlit actors of float64 colours for ``flat`` and ``gouraud``
+(`preview.colours`), stock VTK lights and properties for ``phong-vtk`` when
+`vtk_light_losses` finds nothing they cannot say (`preview.stock`), or the GLSL of
+`preview.glsl` in shader actors for ``phong-shader``, in passes of `SHADER_MAX_LIGHTS`
+lights. It then draws them (RGBA8, or a Float32 framebuffer) and reads the image back.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from types import TracebackType
+from typing import Any, Final, Literal
+
+import numpy as np
+
+from usdlight.render.backend import load_vtk, numpy_support
+from usdlight.render.camera import configure_vtk_camera
+from usdlight.render.preview.colours import cache_for, flat, gouraud
+from usdlight.render.preview.glsl import STRIDE, fragment_lighting, light_table, textured_terms
+from usdlight.render.preview.stock import stock_actor, stock_lights, vtk_light_losses
+from usdlight.render.preview.triangles import (
+    DrawnLight,
+    Gathered,
+    SpecularLobe,
+    View,
+    drawable_lights,
+    gather,
+    groups,
+    has_links,
+    view_of,
+)
+from usdlight.render.preview.vtk_objects import download_float, shader_actor, unlit_actor
+from usdlight.scene.arrays import BoolArray, FloatArray
+from usdlight.shading.model import light_illuminates
+from usdlight.shading.scene import RenderScene
+from usdlight.shading.texturing import TextureCache
+
+__all__ = [
+    "MODES",
+    "SHADER_MAX_LIGHTS",
+    "VTK_STOCK_MAX_LIGHTS",
+    "Mode",
+    "PhongRoute",
+    "PreviewRenderer",
+    "render_preview",
+]
+
+Mode = Literal["flat", "gouraud", "phong"]
+PhongRoute = Literal["auto", "vtk", "shader"]
+
+MODES: tuple[Mode, ...] = ("flat", "gouraud", "phong")
+
+VTK_STOCK_MAX_LIGHTS: Final = 8
+"""``auto`` uses stock lights only up to this many: VTK unrolls its shader per light and
+llvmpipe's compile time grows steeply with the count (minutes for a thousand lights), while
+the replacement loops over a uniform light table and compiles once, whatever the count."""
+SHADER_MAX_LIGHTS: Final = 256
+"""Lights per shader pass. The light table is a uniform array of 20 floats per light and
+llvmpipe's default uniform block holds ~20k floats (1024 lights fail to link); more lights
+are drawn in passes of this many into a Float32 buffer and summed in float64."""
+
+
+class PreviewRenderer:
+    """An off-screen VTK window reused across renders (creating a window and its OpenGL
+    context costs more than drawing a small scene in it).
+
+    ``with PreviewRenderer() as r: image, coverage, info = r.render(rs, "phong")``. Each
+    render builds its own vtkRenderer, actors and lights; compiled shader programs stay
+    cached in the window, so a second render of the same kind of scene is warm. One thread
+    at a time."""
+
+    def __init__(self) -> None:
+        self._window: Any = None
+
+    def __enter__(self) -> PreviewRenderer:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Release the window and its OpenGL context."""
+        if self._window is not None:
+            self._window.Finalize()
+            self._window = None
+
+    def open(self) -> float:
+        """Create the window and its context now; returns the seconds it took (0 if open)."""
+        if self._window is not None:
+            return 0.0
+        t0 = time.perf_counter()
+        vtk = load_vtk()
+        window = vtk.vtkRenderWindow()
+        window.SetOffScreenRendering(1)
+        window.SetMultiSamples(0)
+        window.SetAlphaBitPlanes(1)
+        window.SetBorders(0)
+        window.SetSize(1, 1)
+        window.Initialize()
+        self._window = window
+        return time.perf_counter() - t0
+
+    def render(
+        self,
+        rs: RenderScene,
+        mode: Mode,
+        *,
+        specular: SpecularLobe = "phong",
+        energy_normalized: bool = True,
+        float_output: bool = False,
+        phong_route: PhongRoute = "auto",
+        textures: bool = True,
+        texture_cache: TextureCache | None = None,
+    ) -> tuple[FloatArray, BoolArray, dict[str, Any]]:
+        """See `render_preview`."""
+        if mode not in MODES:
+            raise ValueError(f"unknown shading mode {mode!r}; expected one of {MODES}")
+        if specular not in ("phong", "blinn"):
+            raise ValueError(f"unknown specular lobe {specular!r}; expected 'phong' or 'blinn'")
+        if phong_route not in ("auto", "vtk", "shader"):
+            raise ValueError(f"unknown phong route {phong_route!r}")
+        width, height = int(rs.width), int(rs.height)
+        if width < 1 or height < 1:
+            raise ValueError(f"the image must be at least 1x1, not {width}x{height}")
+        t0 = time.perf_counter()
+        gathered = gather(rs)
+        tris, materials, notes = gathered
+        view = view_of(rs.camera)
+        lights = drawable_lights(rs.lights)
+        timings: dict[str, float] = {}
+        info: dict[str, Any] = {
+            "mode": mode,
+            "route": mode,
+            "specular": specular,
+            "energy_normalized": energy_normalized,
+            "float_output": float_output,
+            "size": (width, height),
+            "triangles": tris.count,
+            "lights": len(lights),
+            "losses": list(notes),
+            "timings": timings,
+        }
+        if any(m.opacity < 1.0 for m in materials):
+            info["losses"].append("opacity below 1 is drawn opaque")
+        cache = cache_for(rs, textures, texture_cache)
+        texture_notes: list[str] = []
+        used = {int(i) for i in np.unique(tris.material)}
+        textured = cache is not None and any(materials[i].textures for i in used)
+        if tris.count == 0:
+            info["route"] = "empty"
+            timings["total"] = time.perf_counter() - t0
+            return np.zeros((height, width, 3)), np.zeros((height, width), bool), info
+
+        actors: list[Any] = []
+        vtk_lights: list[Any] = []
+        passes: list[list[Any]] = []
+        if mode == "flat":
+            colours = flat(rs, gathered, specular, energy_normalized, cache, texture_notes)
+            corners = np.repeat(colours[:, None, :], 3, axis=1)
+            actors.append(unlit_actor(tris.positions, corners, flat=True))
+        elif mode == "gouraud":
+            actors.append(
+                unlit_actor(
+                    tris.positions,
+                    gouraud(rs, gathered, specular, energy_normalized, cache, texture_notes),
+                    False,
+                )
+            )
+        else:
+            losses = vtk_light_losses(rs, specular=specular, energy_normalized=energy_normalized)
+            info["vtk_light_losses"] = losses
+            few = len(lights) <= VTK_STOCK_MAX_LIGHTS
+            stock_ok = not losses and few and not textured
+            if phong_route == "vtk" or (phong_route == "auto" and stock_ok):
+                info["route"] = "phong-vtk"
+                info["losses"].extend(losses)
+                if textured:
+                    info["losses"].append(
+                        "textures drawn as their means (stock vtkLight/vtkProperty cannot look "
+                        "them up)"
+                    )
+                vtk_lights = stock_lights(lights)
+                actors = _stock_actors(rs, gathered, energy_normalized, lit=bool(vtk_lights))
+            else:
+                info["route"] = "phong-shader"
+                passes = _shader_passes(
+                    rs, gathered, lights, view, specular, energy_normalized, cache, texture_notes
+                )
+                info["passes"] = len(passes)
+        info["texture_notes"] = sorted(set(texture_notes))
+        info["losses"].extend(info["texture_notes"])
+        t1 = time.perf_counter()
+        timings["prepare"] = t1 - t0
+
+        timings["window"] = self.open()
+        if not passes:
+            passes = [actors]
+        timings["setup"] = timings["render"] = timings["readback"] = 0.0
+        if len(passes) == 1:
+            rgba = self._draw(passes[0], vtk_lights, rs, float_output, info["route"], timings)
+        else:
+            # light batches: sum the float passes; RGBA8 output rounds the sum as GL would
+            rgba = np.zeros((height, width, 4))
+            for pass_actors in passes:
+                layer = self._draw(pass_actors, [], rs, True, info["route"], timings)
+                rgba[..., :3] += layer[..., :3]
+                rgba[..., 3] = np.maximum(rgba[..., 3], layer[..., 3])
+            if not float_output:
+                rgba[..., :3] = np.round(np.clip(rgba[..., :3], 0.0, 1.0) * 255.0) / 255.0
+        t3 = time.perf_counter()
+        rgba = rgba[::-1]
+        image = np.ascontiguousarray(rgba[..., :3])
+        coverage = np.ascontiguousarray(rgba[..., 3] > 0.0)
+        timings["readback"] += time.perf_counter() - t3
+        timings["total"] = time.perf_counter() - t0
+        return image, coverage, info
+
+    def _draw(
+        self,
+        actors: Sequence[Any],
+        vtk_lights: Sequence[Any],
+        rs: RenderScene,
+        float_output: bool,
+        route: str,
+        timings: dict[str, float],
+    ) -> FloatArray:
+        """One frame of `actors` (and stock lights) -> (H, W, 4) float64, rows bottom-up."""
+        vtk = load_vtk()
+        t0 = time.perf_counter()
+        width, height = int(rs.width), int(rs.height)
+        window = self._window
+        renderer = vtk.vtkRenderer()
+        renderer.SetBackground(0.0, 0.0, 0.0)
+        renderer.SetBackgroundAlpha(0.0)
+        renderer.AutomaticLightCreationOff()
+        renderer.SetUseFXAA(False)
+        for lt in vtk_lights:
+            renderer.AddLight(lt)
+        errors: list[str] = []
+
+        def on_error(caller: Any, event: str, *args: Any) -> None:
+            errors.append(f"{caller.GetClassName()}: {event}")
+
+        for actor in actors:
+            actor.GetMapper().AddObserver("ErrorEvent", on_error)
+            renderer.AddActor(actor)
+        camera = vtk.vtkCamera()
+        configure_vtk_camera(rs.camera, camera)
+        renderer.SetActiveCamera(camera)
+        fb_pass = None
+        if float_output:
+            fb_pass = vtk.vtkFramebufferPass()
+            fb_pass.SetColorFormat(vtk.vtkTextureObject.Float32)
+            fb_pass.SetDelegatePass(vtk.vtkRenderStepsPass())
+            renderer.SetPass(fb_pass)
+        window.AddRenderer(renderer)
+        window.SetSize(width, height)
+        t1 = time.perf_counter()
+        timings["setup"] += t1 - t0
+        try:
+            window.Render()
+            if errors:
+                raise RuntimeError(
+                    f"VTK could not draw the {route} preview ({errors[0]}); "
+                    "the shader log is on stderr"
+                )
+            t2 = time.perf_counter()
+            timings["render"] += t2 - t1
+            if fb_pass is not None:
+                rgba = download_float(vtk, fb_pass, width, height)
+            else:
+                vtk_to_numpy = numpy_support().vtk_to_numpy
+                buf = vtk.vtkUnsignedCharArray()
+                window.GetRGBACharPixelData(0, 0, width - 1, height - 1, 0, buf)
+                rgba = vtk_to_numpy(buf).reshape(height, width, 4).astype(np.float64) / 255.0
+        finally:
+            if fb_pass is not None:
+                fb_pass.ReleaseGraphicsResources(window)
+            window.RemoveRenderer(renderer)
+        timings["readback"] += time.perf_counter() - t2
+        return rgba
+
+
+def render_preview(
+    rs: RenderScene,
+    mode: Mode,
+    *,
+    specular: SpecularLobe = "phong",
+    energy_normalized: bool = True,
+    float_output: bool = False,
+    phong_route: PhongRoute = "auto",
+    textures: bool = True,
+    texture_cache: TextureCache | None = None,
+) -> tuple[FloatArray, BoolArray, dict[str, Any]]:
+    """Draw `rs` off-screen with VTK at ``rs.width`` x ``rs.height`` in a fresh window.
+
+    Parameters
+    ----------
+    rs : RenderScene
+    mode : "flat" | "gouraud" | "phong"
+        Flat: one colour per source polygon. Gouraud: float64 per-corner lighting,
+        interpolated. Phong: per-fragment lighting (see `phong_route`).
+    specular : "phong" | "blinn"
+        The lobe, ``max(0, R·e)^p`` or ``max(0, n·h)^p_blinn``.
+    energy_normalized : bool
+        Multiply k_s by (p + 2)/2 (Phong) or (p_blinn + 8)/8 (Blinn).
+    float_output : bool
+        Read a Float32 framebuffer (unclamped, no 8-bit rounding) instead of RGBA8.
+    phong_route : "auto" | "vtk" | "shader"
+        ``auto`` draws with stock VTK lights only when `vtk_light_losses` is empty and there
+        are at most `VTK_STOCK_MAX_LIGHTS` lights, else with the docs/model.md §5 fragment
+        shader; ``vtk`` forces stock lights (what they cannot say is listed in
+        ``info["losses"]``); ``shader`` forces the shader. A scene with a textured material
+        always takes the shader under ``auto``.
+    textures : bool
+        Look textured terms up per fragment (phong), per vertex (gouraud) or per polygon
+        (flat) with `usdlight.shading.texturing`; False draws every term at its texture's
+        mean (what `normalize` reports).
+    texture_cache : TextureCache or None
+        Textures already read (e.g. by the reference of the same run); None reads them.
+
+    Returns
+    -------
+    image : (H, W, 3) float64
+        Linear RGB, row 0 at the top; the RGBA8 framebuffer / 255 unless `float_output`.
+    coverage : (H, W) bool
+        Where a triangle was drawn.
+    info : dict
+        ``route`` (``flat``, ``gouraud``, ``phong-vtk``, ``phong-shader``, ``empty``),
+        ``losses`` (what the drawing could not say), ``vtk_light_losses`` (phong),
+        ``timings`` in seconds (``prepare``: numpy shading and VTK data; ``window``;
+        ``setup``; ``render``: the frame, shader compilation included; ``readback``;
+        ``total``), counts and options.
+
+    Use `PreviewRenderer` to draw many scenes in one window.
+    """
+    with PreviewRenderer() as renderer:
+        return renderer.render(
+            rs,
+            mode,
+            specular=specular,
+            energy_normalized=energy_normalized,
+            float_output=float_output,
+            phong_route=phong_route,
+            textures=textures,
+            texture_cache=texture_cache,
+        )
+
+
+def _stock_actors(
+    rs: RenderScene, gathered: Gathered, energy_normalized: bool, lit: bool
+) -> list[Any]:
+    """Route ``phong-vtk``: one stock actor per material."""
+    tris, materials, _ = gathered
+    return [
+        stock_actor(
+            tris.positions[sel], tris.normals[sel], materials[mat], rs, energy_normalized, lit=lit
+        )
+        for mat, _, sel in groups(tris, by_mesh=False)
+    ]
+
+
+def _shader_passes(
+    rs: RenderScene,
+    gathered: Gathered,
+    lights: Sequence[DrawnLight],
+    view: View,
+    specular: SpecularLobe,
+    energy_normalized: bool,
+    cache: TextureCache | None,
+    texture_notes: list[str],
+) -> list[list[Any]]:
+    """Route ``phong-shader``: the actors of each pass of at most `SHADER_MAX_LIGHTS` lights.
+
+    One actor per material (and per mesh where light links or textures differ per mesh);
+    an actor's rows of the light table are switched off for lights whose link leaves its
+    mesh out. Only the first pass adds emission and ambient."""
+    tris, materials, _ = gathered
+    used = {int(i) for i in np.unique(tris.material)}
+    textured = cache is not None and any(materials[i].textures for i in used)
+    table = light_table(lights, view)
+    batch = min(len(lights), SHADER_MAX_LIGHTS)  # 0: ambient and emission only
+    code = fragment_lighting(batch, view, specular)
+    linked = has_links([lt.source for lt in lights])
+    actor_groups = []
+    for mat, mesh, sel in groups(tris, by_mesh=linked or textured):
+        path = tris.paths[mesh] if mesh >= 0 else None
+        on = np.array([light_illuminates(lt.source, path) for lt in lights], float)
+        actor_groups.append((mat, mesh, sel, on))
+    passes = []
+    for first in range(0, len(lights), batch) if batch else [0]:
+        part = slice(first, first + batch)
+        rows = np.zeros((batch, STRIDE))  # padding rows are off (column 19 = 0)
+        rows[: len(table[part])] = table[part]
+        pass_actors = []
+        for mat, mesh, sel, on in actor_groups:
+            actor_rows = rows.copy()
+            actor_rows[: len(on[part]), 19] *= on[part]
+            terms = None
+            if cache is not None and materials[mat].textures and mesh >= 0:
+                terms = textured_terms(
+                    materials[mat],
+                    tris.meshes[mesh],
+                    tris.local[sel],
+                    cache,
+                    rs,
+                    specular,
+                    energy_normalized,
+                    first == 0,
+                    texture_notes,
+                )
+            pass_actors.append(
+                shader_actor(
+                    tris.positions[sel],
+                    tris.normals[sel],
+                    materials[mat],
+                    rs,
+                    view,
+                    specular,
+                    energy_normalized,
+                    code,
+                    actor_rows,
+                    with_base=first == 0,
+                    texturing=terms,
+                )
+            )
+        passes.append(pass_actors)
+    return passes

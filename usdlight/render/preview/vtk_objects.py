@@ -1,0 +1,200 @@
+"""The preview's VTK objects: triangles as vtkPolyData, the unlit and shader actors, textures.
+
+Everything VTK the previews build, lazily imported through `usdlight.render.backend`:
+`polydata` (unrolled triangles, three points each), `unlit_actor` (flat / Gouraud: float
+colours per corner passed to the fragment shader as a varying, so values above 1 survive),
+`shader_actor` (route ``phong-shader``: the GLSL of `usdlight.render.preview.glsl` with its
+uniforms), `float_texture` (an atlas as RGBA32F texels, no filtering: the shader filters) and
+`download_float` (the Float32 framebuffer read back).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from usdlight.render.backend import load_vtk, numpy_support
+from usdlight.render.preview.glsl import TexturedTerms
+from usdlight.render.preview.triangles import SpecularLobe, View, base_colour, energy_factor
+from usdlight.scene.arrays import FloatArray
+from usdlight.shading.scene import RenderScene, ShadingMaterial
+from usdlight.shading.texturing import TextureAtlas
+
+__all__ = [
+    "download_float",
+    "float_texture",
+    "new_actor",
+    "pass_through",
+    "polydata",
+    "shader_actor",
+    "unlit_actor",
+    "vtk_array",
+]
+
+
+def vtk_array(values: FloatArray, name: str) -> Any:
+    numpy_to_vtk = numpy_support().numpy_to_vtk
+    clean = np.nan_to_num(np.asarray(values, dtype=np.float64), nan=0.0)
+    arr = numpy_to_vtk(np.ascontiguousarray(clean, dtype=np.float32), deep=True)
+    arr.SetName(name)
+    return arr
+
+
+def polydata(positions: FloatArray) -> Any:
+    """Unrolled triangles (t, 3, 3) -> vtkPolyData with 3t points and t triangles."""
+    vtk = load_vtk()
+    numpy_to_vtk = numpy_support().numpy_to_vtk
+    count = positions.shape[0]
+    points = vtk.vtkPoints()
+    points.SetData(numpy_to_vtk(np.ascontiguousarray(positions.reshape(-1, 3)), deep=True))
+    cells = vtk.vtkCellArray()
+    offsets = numpy_to_vtk(np.arange(0, 3 * count + 1, 3, dtype=np.int64), deep=True)
+    connectivity = numpy_to_vtk(np.arange(3 * count, dtype=np.int64), deep=True)
+    cells.SetData(offsets, connectivity)
+    poly = vtk.vtkPolyData()
+    poly.SetPoints(points)
+    poly.SetPolys(cells)
+    return poly
+
+
+def new_actor(poly: Any) -> tuple[Any, Any]:
+    vtk = load_vtk()
+    mapper = vtk.vtkPolyDataMapper()
+    mapper.SetInputData(poly)
+    mapper.ScalarVisibilityOff()
+    actor = vtk.vtkActor()
+    actor.SetMapper(mapper)
+    prop = actor.GetProperty()
+    prop.BackfaceCullingOff()
+    prop.FrontfaceCullingOff()
+    return actor, mapper
+
+
+def pass_through(actor: Any, names: Sequence[str], qualifier: str = "", fs_extra: str = "") -> None:
+    """Vertex attributes ``<name>In`` -> varyings ``<name>`` in the fragment shader.
+
+    One replacement per tag and shader: a second one for the same tag would replace it."""
+    sp = actor.GetShaderProperty()
+    vs_dec = "".join(f"in vec3 {n}In;\n{qualifier}out vec3 {n};\n" for n in names)
+    vs_impl = "".join(f"  {n} = {n}In;\n" for n in names)
+    fs_dec = "".join(f"{qualifier}in vec3 {n};\n" for n in names) + fs_extra
+    tag_dec, tag_impl = "//VTK::Normal::Dec", "//VTK::Normal::Impl"
+    sp.AddVertexShaderReplacement(tag_dec, True, f"{tag_dec}\n{vs_dec}", False)
+    sp.AddVertexShaderReplacement(tag_impl, True, f"{tag_impl}\n{vs_impl}", False)
+    sp.AddFragmentShaderReplacement(tag_dec, True, f"{tag_dec}\n{fs_dec}", False)
+
+
+def unlit_actor(positions: FloatArray, colours: FloatArray, flat: bool) -> Any:
+    """Triangles (t, 3, 3) with float colours per corner (t, 3, 3), drawn unlit.
+
+    ``flat`` uses a flat varying: one colour per triangle, bit-exact (no interpolation)."""
+    poly = polydata(positions)
+    poly.GetPointData().AddArray(vtk_array(colours.reshape(-1, 3), "ulColour"))
+    actor, mapper = new_actor(poly)
+    mapper.MapDataArrayToVertexAttribute("ulColourIn", "ulColour", 0, -1)
+    actor.GetProperty().LightingOff()
+    pass_through(actor, ["ulColour"], "flat " if flat else "")
+    actor.GetShaderProperty().AddFragmentShaderReplacement(
+        "//VTK::Light::Impl", True, "  gl_FragData[0] = vec4(ulColour, 1.0);\n", False
+    )
+    return actor
+
+
+def shader_actor(
+    positions: FloatArray,
+    normals: FloatArray,
+    material: ShadingMaterial,
+    rs: RenderScene,
+    view: View,
+    lobe: SpecularLobe,
+    energy_normalized: bool,
+    code: tuple[str, str],
+    table: FloatArray,
+    with_base: bool = True,
+    texturing: TexturedTerms | None = None,
+) -> Any:
+    """Triangles of one material (and mesh) lit per fragment by the §5 replacement.
+
+    `table` holds the lights (`light_table`); without `with_base` the emission and ambient
+    are left out (the later passes of a scene drawn in light batches). With `texturing`
+    (`textured_terms`) the material's terms are computed per fragment from its textures."""
+    poly = polydata(positions)
+    pd = poly.GetPointData()
+    pd.AddArray(vtk_array(positions.reshape(-1, 3) - view.eye[None, :], "ulRel"))
+    pd.AddArray(vtk_array(normals.reshape(-1, 3), "ulNormal"))
+    names = ["ulRel", "ulNormal"]
+    for name, corners in texturing.uvs if texturing is not None else ():
+        uvw = np.zeros((corners.shape[0] * 3, 3))
+        uvw[:, :2] = corners.reshape(-1, 2)
+        pd.AddArray(vtk_array(uvw, name))
+        names.append(name)
+    actor, mapper = new_actor(poly)
+    for name in names:
+        mapper.MapDataArrayToVertexAttribute(f"{name}In", name, 0, -1)
+    actor.GetProperty().LightingOff()
+    decl, body = code
+    pass_through(actor, names, fs_extra=decl)
+    sp = actor.GetShaderProperty()
+    if texturing is not None:
+        for sampler, atlas in texturing.textures:
+            actor.GetProperty().SetTexture(sampler, float_texture(atlas))
+        sp.AddFragmentShaderReplacement(
+            "//VTK::TMap::Dec", True, f"//VTK::TMap::Dec\n{texturing.functions}", False
+        )
+        sp.AddFragmentShaderReplacement(
+            "//VTK::Light::Impl", True, texturing.prologue + body, False
+        )
+        if table.size:
+            uniforms = sp.GetFragmentCustomUniforms()
+            uniforms.SetUniform1fv("ulL", int(table.size), [float(x) for x in table.reshape(-1)])
+        return actor
+    sp.AddFragmentShaderReplacement("//VTK::Light::Impl", True, body, False)
+    uniforms = sp.GetFragmentCustomUniforms()
+    ks = np.asarray(material.ks, float) * energy_factor(material, lobe, energy_normalized)
+    exponent = material.p_blinn if lobe == "blinn" else material.p
+    exponent = 0.0 if not exponent > 0.0 else min(exponent, float(np.finfo(np.float32).max))
+    base = base_colour(material, rs.ambient) if with_base else np.zeros(3)
+    uniforms.SetUniform3f("ulBase", [float(x) for x in base])
+    uniforms.SetUniform3f("ulKd", [float(x) for x in material.kd])
+    uniforms.SetUniform3f("ulKs", [float(x) for x in ks])
+    uniforms.SetUniformf("ulP", float(exponent))
+    if table.size:
+        uniforms.SetUniform1fv("ulL", int(table.size), [float(x) for x in table.reshape(-1)])
+    return actor
+
+
+def float_texture(atlas: TextureAtlas) -> Any:
+    """The atlas as an RGBA float32 vtkTexture: direct scalars (no 8-bit mapping, no sRGB
+    decode), no interpolation, no mipmaps; the shader fetches texels and filters them."""
+    vtk = load_vtk()
+    numpy_to_vtk = numpy_support().numpy_to_vtk
+    rows, cols = atlas.texels.shape[:2]
+    image = vtk.vtkImageData()
+    image.SetDimensions(cols, rows, 1)
+    scalars = numpy_to_vtk(np.ascontiguousarray(atlas.texels.reshape(-1, 4)), deep=True)
+    scalars.SetName("ulTexels")
+    image.GetPointData().SetScalars(scalars)
+    texture = vtk.vtkTexture()
+    texture.SetInputData(image)
+    texture.SetColorModeToDirectScalars()
+    texture.InterpolateOff()
+    texture.RepeatOff()
+    texture.MipmapOff()
+    return texture
+
+
+def download_float(vtk: Any, fb_pass: Any, width: int, height: int) -> FloatArray:
+    """(height, width, 4) float64, bottom-up, from the Float32 colour texture."""
+    texture = fb_pass.GetColorTexture()
+    if texture.GetWidth() != width or texture.GetHeight() != height:
+        raise RuntimeError("the float colour buffer has the wrong size")
+    comps = int(texture.GetComponents())
+    pbo = texture.Download()
+    out = np.zeros((height, width, comps), dtype=np.float32)
+    if not pbo.Download2D(vtk.VTK_FLOAT, out, [width, height], comps, [0, 0]):
+        raise RuntimeError("could not download the float colour buffer")
+    if comps < 4:
+        out = np.concatenate([out, np.ones((height, width, 4 - comps), np.float32)], axis=2)
+    return out.astype(np.float64)
