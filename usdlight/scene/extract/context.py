@@ -46,11 +46,14 @@ class Context:
         return bool(img.ComputeVisibility(self.time) != UsdGeom.Tokens.invisible)
 
 
+PREDICATE = Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)
+"""The prims extraction visits: USD's default predicate (active, loaded, defined, not
+abstract), through instance proxies."""
+
+
 def stage_prims(stage: Usd.Stage) -> Iterable[Usd.Prim]:
-    """Every prim extraction visits: the default predicate, through instance proxies."""
-    prims: Iterable[Usd.Prim] = stage.Traverse(
-        Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)
-    )
+    """Every prim of `stage` extraction visits (`PREDICATE`), in traversal order."""
+    prims: Iterable[Usd.Prim] = stage.Traverse(PREDICATE)
     return prims
 
 

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from pxr import Usd, UsdGeom
 
-from usdlight.scene.extract.context import Context
+from usdlight.scene.extract.context import PREDICATE, Context
 from usdlight.scene.extract.meshes import binding_of
 from usdlight.scene.extract.shapes import drawable, geometry_record, undrawn_record
 from usdlight.scene.extract.values import int_values, numeric_array, to_matrix
@@ -116,7 +116,7 @@ def expand_instancer(
         chosen = rows[indices == p]
         # (m instances) x (k places of the instancer): instance @ to_world
         placed = np.einsum("mij,kjl->mkil", chosen, to_world).reshape(-1, 4, 4)
-        it = iter(Usd.PrimRange(root, Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)))
+        it = iter(Usd.PrimRange(root, PREDICATE))
         for sub in it:
             kind = drawable(sub)
             if kind is None:

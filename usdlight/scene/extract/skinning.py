@@ -6,16 +6,36 @@ each skinned mesh's skeleton animation for `TimeSampler`.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
 from pxr import Usd, UsdGeom, UsdSkel
 
-from usdlight.scene.extract.context import Context, failure_reason
+from usdlight.scene.extract.context import PREDICATE, Context, failure_reason
 from usdlight.scene.extract.values import to_matrix
 from usdlight.scene.model import MeshRecord
 from usdlight.tolerances import SKIN_RIGID_ATOL, SKIN_RIGID_RTOL
 from usdlight.vectors import unit_rows
+
+
+def _skel_bindings(stage: Usd.Stage) -> Iterator[tuple[Usd.Prim, Any, list[Any] | None]]:
+    """Every SkelRoot prim of `stage`, with the `UsdSkel.Cache` populated for it and its
+    skeleton bindings, or None for the bindings when UsdSkel raises reading them (a
+    Tf.ErrorException from a malformed skeleton). No cache is made for a stage without one."""
+    roots = [p for p in stage.Traverse(PREDICATE) if p.IsA(UsdSkel.Root)]
+    if not roots:
+        return
+    cache = UsdSkel.Cache()
+    for root in roots:
+        skel_root = UsdSkel.Root(root)
+        try:
+            cache.Populate(skel_root, PREDICATE)
+            bindings = list(cache.ComputeSkelBindings(skel_root, PREDICATE))
+        except Exception:  # Tf.ErrorException from a malformed skeleton
+            yield root, cache, None
+            continue
+        yield root, cache, bindings
 
 
 class Skinning:
@@ -23,18 +43,9 @@ class Skinning:
 
     def __init__(self, stage: Usd.Stage, ctx: Context) -> None:
         self.targets: dict[str, tuple[Any, Any, np.ndarray[Any, Any] | None, str | None]] = {}
-        predicate = Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)
-        roots = [p for p in stage.Traverse(predicate) if p.IsA(UsdSkel.Root)]
-        if not roots:
-            return
-        cache = UsdSkel.Cache()
-        for root in roots:
-            skel_root = UsdSkel.Root(root)
-            try:
-                cache.Populate(skel_root, predicate)
-                bindings = list(cache.ComputeSkelBindings(skel_root, predicate))
-            except Exception:  # Tf.ErrorException from a malformed skeleton
-                for p in Usd.PrimRange(root, predicate):
+        for root, cache, bindings in _skel_bindings(stage):
+            if bindings is None:
+                for p in Usd.PrimRange(root, PREDICATE):
                     if p.HasAPI(UsdSkel.BindingAPI) and p.IsA(UsdGeom.Mesh):
                         self.targets[str(p.GetPath())] = (
                             None,
@@ -196,18 +207,8 @@ def skinned_times(stage: Usd.Stage) -> dict[str, set[float]]:
     """Skinned mesh path -> the time samples of its skeleton's animation (joint transforms
     and blend shape weights), for the meshes UsdSkel binds to an animated skeleton."""
     out: dict[str, set[float]] = {}
-    predicate = Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)
-    roots = [p for p in stage.Traverse(predicate) if p.IsA(UsdSkel.Root)]
-    if not roots:
-        return out
-    cache = UsdSkel.Cache()
-    for root in roots:
-        try:
-            cache.Populate(UsdSkel.Root(root), predicate)
-            bindings = list(cache.ComputeSkelBindings(UsdSkel.Root(root), predicate))
-        except Exception:  # Tf.ErrorException: the base read says why it stays unposed
-            continue
-        for binding in bindings:
+    for _, cache, bindings in _skel_bindings(stage):
+        for binding in bindings or ():  # None: the base read says why it stays unposed
             query = cache.GetSkelQuery(binding.GetSkeleton())
             anim = query.GetAnimQuery() if query else None
             if not anim:
