@@ -13,6 +13,7 @@ from pxr import Usd, UsdGeom
 
 from usdlight.scene.extract.values import to_matrix
 from usdlight.stage import layer_label, time_code
+from usdlight.wording import one_line
 
 if TYPE_CHECKING:
     from usdlight.scene.extract.skinning import Skinning
@@ -60,4 +61,4 @@ def stage_prims(stage: Usd.Stage) -> Iterable[Usd.Prim]:
 def failure_reason(exc: BaseException) -> str:
     """What a USD call that raised (a Tf.ErrorException from malformed data) said, on one
     line of at most 160 characters, for a record that says why it is unposed or undrawn."""
-    return " ".join(str(exc).split())[:160] or type(exc).__name__
+    return one_line(str(exc))[:160] or type(exc).__name__
