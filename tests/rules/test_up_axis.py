@@ -124,9 +124,7 @@ def test_winding_and_orientation_decide_what_faces_up(lint_text: Lint) -> None:
     assert finding.data["ground_share"]["Y"] == round(400 / 456, 4)
 
 
-def test_large_meshes_are_sampled_evenly(
-    lint_text: Lint, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_large_meshes_are_sampled_evenly(lint_text: Lint, monkeypatch: pytest.MonkeyPatch) -> None:
     # A 10 x 10 grid of unit quads (area 100) at y = 0 facing +Y and a 2 x 3 x 2 box (area 32).
     # With at most 10 faces examined per mesh the grid is strided by 10: 10 faces stand for
     # 100, the box's 6 faces are all examined: share 100 / 132 exactly as without sampling.
