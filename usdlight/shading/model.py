@@ -79,6 +79,11 @@ _FINITE_MAX: Final = float(np.finfo(np.float64).max)
 class MaterialArrays:
     """The material terms of N shading points (docs/model.md §4), float64.
 
+    Why a type of its own, beside `ShadingMaterial` (one material's constants): the equation
+    is evaluated on arrays, one row per shading point, so the terms are held as columns
+    (struct of arrays) that a point's material (`from_materials`) or a texture looked up at
+    that point (`shading.texturing.material_arrays`: `k_d`, `k_s`, `p` per pixel) fill in.
+
     Attributes
     ----------
     kd, ks, ka, emission : (N, 3)

@@ -1,8 +1,9 @@
 """What a renderer draws: world-space triangles, materials, lights and a camera, as numpy.
 
-Built from a stage's analysis by `usdlight.render.prepare.render_scene`; drawn by the exact reference
-renderer and by the VTK previews alike, so every image of a stage starts from the same
-numbers. Everything is float64, world space, stage units.
+Built from a stage's analysis by `usdlight.render.prepare.render_scene`; drawn by the exact
+reference renderer and by the VTK previews alike, so every image of a stage starts from the
+same numbers. Everything is float64, world space, stage units. The model's types: nothing
+here knows a renderer.
 """
 
 from __future__ import annotations
@@ -22,7 +23,17 @@ RGB = tuple[float, float, float]
 
 @dataclass(frozen=True, slots=True)
 class ShadingMaterial:
-    """The lecture's material: `k_a, k_d, k_s` (RGB), Phong and Blinn exponents, emission."""
+    """The lecture's material: `k_a, k_d, k_s` (RGB), Phong and Blinn exponents, emission.
+
+    Why a type of its own, beside `usdlight.scene.materials.NormalizedMaterial` (which
+    carries the same terms): that one is `normalize`'s record of a stage's material (its
+    source and workflow, shader ids, opacity mode, the textures it read, the approximations
+    made), serialized in the `usdlight.scene/1` document; this one is only what drawing
+    reads (the terms, opacity and the per-pixel texture lookups), under a name. Render
+    preparation builds one from each normalized material a mesh uses
+    (`render.prepare.shading_material`); the preview's out-of-range fallback, the tests and
+    the benchmarks build them without any stage. The renderers read this type alone, so
+    normalize's record can change without touching them."""
 
     name: str
     ka: RGB
