@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import functools
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -88,3 +89,45 @@ def corpus_entry_stages() -> list[str]:
         if line.startswith("### `") and line.endswith("`"):
             out.append(line[5:-1])
     return out
+
+
+@functools.cache
+def _vtk_renders() -> bool:
+    """Whether off-screen VTK rendering works here: a 4x4 flat preview of a quad that covers
+    the image draws something (probed once per session)."""
+    import numpy as np
+
+    from usdlight.render.preview import render_preview
+    from usdlight.shading.scene import Camera, RenderMesh, RenderScene, ShadingMaterial
+
+    corners = np.array([[[-1, -1, 0], [1, -1, 0], [1, 1, 0]], [[-1, -1, 0], [1, 1, 0], [-1, 1, 0]]])
+    up = np.array([0.0, 0.0, 1.0])
+    quad = RenderMesh(
+        path="/Quad",
+        positions=corners.astype(np.float64),
+        normals=np.tile(up, (2, 3, 1)),
+        face_normals=np.tile(up, (2, 1)),
+        face_centroids=np.zeros((2, 3)),
+        material=np.zeros(2, dtype=np.int64),
+        face=np.zeros(2, dtype=np.int64),
+    )
+    grey = ShadingMaterial("/M", (0.5,) * 3, (0.5,) * 3, (0.0,) * 3, 0.0, 0.0)
+    camera = Camera((0.0, 0.0, 3.0), (0.0, 0.0, 0.0), (0.0, 1.0, 0.0), 60.0, 0.1, 10.0)
+    rs = RenderScene("probe", (quad,), (grey,), (), (0.2, 0.2, 0.2), camera, 4, 4)
+    try:
+        _image, covered, _ = render_preview(rs, "flat")
+    except Exception:
+        return False
+    return bool(covered.any())
+
+
+@pytest.fixture(scope="module")
+def renderer() -> Iterator[Any]:
+    """A `usdlight.render.preview.PreviewRenderer` (one off-screen window per test module);
+    the test is skipped where off-screen VTK rendering is not available."""
+    if not _vtk_renders():
+        pytest.skip("off-screen VTK rendering is not available")
+    from usdlight.render.preview import PreviewRenderer
+
+    with PreviewRenderer() as r:
+        yield r

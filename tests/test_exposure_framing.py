@@ -32,7 +32,7 @@ CLIP_LIMIT = 0.05
 
 HEADER = '#usda 1.0\n(\n    upAxis = "Y"\n    metersPerUnit = 1\n)\n'
 TRIANGLE = (
-    "    uniform token subdivisionScheme = \"none\"\n"
+    '    uniform token subdivisionScheme = "none"\n'
     "    int[] faceVertexCounts = [3]\n    int[] faceVertexIndices = [0, 1, 2]\n"
 )
 
@@ -116,10 +116,10 @@ def test_bright_stage_is_visible_at_the_default_exposure(tmp_path: Path) -> None
 
 @pytest.mark.render
 def test_exposure_zero_reproduces_the_unexposed_image(tmp_path: Path) -> None:
+    from usdlight.render.prepare import render_scene
     from usdlight.render.preview import render_preview
     from usdlight.render.reference import render_reference
     from usdlight.scene.extract import scene_from_stage
-    from usdlight.render.prepare import render_scene
     from usdlight.stage import open_stage
 
     result = render_stage(BRIGHT, str(tmp_path), ("reference", "phong"), width=64, height=48,
@@ -137,9 +137,9 @@ def test_exposure_zero_reproduces_the_unexposed_image(tmp_path: Path) -> None:
 
 @pytest.mark.render
 def test_exr_holds_the_exposed_values_and_says_so(tmp_path: Path) -> None:
+    from usdlight.render.prepare import render_scene
     from usdlight.render.reference import render_reference
     from usdlight.scene.extract import scene_from_stage
-    from usdlight.render.prepare import render_scene
     from usdlight.stage import open_stage
 
     result = render_stage(BRIGHT, str(tmp_path), ("reference",), width=32, height=24,
@@ -268,8 +268,8 @@ def test_auto_camera_of_degenerate_bounds_frames_a_unit_cube(
 @pytest.mark.render
 def test_framing_sample_fills_the_frame(tmp_path: Path) -> None:
     """The rendered asset spans the frame where its corners project (~40 % before the fix)."""
-    from usdlight.scene.extract import scene_from_stage
     from usdlight.render.prepare import render_scene
+    from usdlight.scene.extract import scene_from_stage
     from usdlight.stage import open_stage
 
     stage = str(SAMPLES / "clean/framing_wide.usda")
@@ -312,12 +312,12 @@ CAM_AWAY = (
 )
 CAM_ASIDE = (
     'def Camera "Cam"\n{\n    float2 clippingRange = (0.1, 100)\n'
-    '    double3 xformOp:translate = (10, 0, 5)\n    uniform token[] xformOpOrder = '
+    "    double3 xformOp:translate = (10, 0, 5)\n    uniform token[] xformOpOrder = "
     '["xformOp:translate"]\n}\n'
 )
 CAM_NEAR = (
     'def Camera "Cam"\n{\n    float2 clippingRange = (10, 100)\n'
-    '    double3 xformOp:translate = (0.3, 0.3, 5)\n    uniform token[] xformOpOrder = '
+    "    double3 xformOp:translate = (0.3, 0.3, 5)\n    uniform token[] xformOpOrder = "
     '["xformOp:translate"]\n}\n'
 )
 TRI = "(0, 0, 0), (1, 0, 0), (0, 1, 0)"

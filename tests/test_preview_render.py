@@ -9,10 +9,8 @@ with the model at each polygon's centroid. 8-bit images agree within one level o
 
 from __future__ import annotations
 
-import math
 import time
-from collections.abc import Iterator, Sequence
-from typing import Any
+from collections.abc import Sequence
 
 import numpy as np
 import pytest
@@ -348,26 +346,8 @@ def agreement(
     return float((diff <= 1).mean()), int(diff.max()), mismatch
 
 
-# --------------------------------------------------------------------------- fixtures
-
-
-def _can_render() -> bool:
-    try:
-        _img, cov, _ = render_preview(scene([quad()], width=4, height=4), "flat")
-    except Exception:
-        return False
-    return bool(cov.any())
-
-
-@pytest.fixture(scope="module")
-def renderer() -> Iterator[PreviewRenderer]:
-    if not _can_render():
-        pytest.skip("off-screen VTK rendering is not available")
-    with PreviewRenderer() as r:
-        yield r
-
-
 # --------------------------------------------------------------------------- phong
+# (the `renderer` fixture, one PreviewRenderer per module, is in conftest.py)
 
 
 @pytest.mark.parametrize("shape", sorted(SHAPES))
@@ -714,51 +694,3 @@ def test_bad_arguments(renderer: PreviewRenderer) -> None:
         renderer.render(rs, "phong", specular="cook")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="1x1"):
         renderer.render(scene([quad()], width=0, height=3), "flat")
-
-
-# --------------------------------------------------------------------------- timings
-
-
-def benchmark(
-    renderer: PreviewRenderer, triangles: int, size: int = 512, repeats: int = 3
-) -> dict[str, dict[str, float]]:
-    """Timings (ms) per mode for a sphere of about `triangles` triangles at `size`².
-
-    ``cold``: the first render of the kind (shader compilation); the rest: warm medians.
-    ``phong-shader`` lights the sphere with all four forms (the 90° disk needs the shader),
-    ``phong-vtk`` with the stock-expressible three."""
-    nu = max(4, round(math.sqrt(triangles)))
-    nv = max(3, round(triangles / (2 * nu)) + 1)
-    sphere = uv_sphere(nu, nv)
-    cases: list[tuple[str, RenderScene, Any]] = [
-        ("flat", scene([sphere], ALL_FORMS, width=size, height=size), "flat"),
-        ("gouraud", scene([sphere], ALL_FORMS, width=size, height=size), "gouraud"),
-        ("phong-shader", scene([sphere], ALL_FORMS, width=size, height=size), "phong"),
-        ("phong-vtk", scene([sphere], STOCK_FORMS, width=size, height=size), "phong"),
-    ]
-    out: dict[str, dict[str, float]] = {}
-    for name, rs, mode in cases:
-        cold = renderer.render(rs, mode)[2]
-        assert cold["route"] == name
-        runs = [renderer.render(rs, mode)[2]["timings"] for _ in range(repeats)]
-        out[name] = {
-            k: 1e3 * float(np.median([r[k] for r in runs]))
-            for k in ("prepare", "render", "readback", "total")
-        }
-        out[name]["cold"] = 1e3 * cold["timings"]["total"]
-        out[name]["triangles"] = float(sphere.n_triangles)
-    return out
-
-
-def test_benchmark_timings(renderer: PreviewRenderer, capsys: pytest.CaptureFixture[str]) -> None:
-    lines = []
-    for n in (1_000, 10_000):
-        for name, t in benchmark(renderer, n).items():
-            lines.append(
-                f"{int(t['triangles']):>6} tris 512² {name:<12} warm {t['total']:6.1f} ms"
-                f" (prepare {t['prepare']:5.1f}, render {t['render']:5.1f},"
-                f" readback {t['readback']:4.1f}), cold {t['cold']:6.1f} ms"
-            )
-    with capsys.disabled():
-        print("\npreview timings (one window, warm = median of 3):\n  " + "\n  ".join(lines))
-    assert len(lines) == 8

@@ -26,10 +26,10 @@ from usdlight.render.camera import (
     project,
 )
 from usdlight.render.images import read_image, to_display, write_exr, write_png
+from usdlight.render.prepare import render_scene
 from usdlight.scene.lights import Falloff, NormalizedLight
 from usdlight.scene.model import CameraRecord, Scene
 from usdlight.scene.triangulate import triangulate
-from usdlight.render.prepare import render_scene
 from usdlight.shading.scene import Camera, RenderMesh, RenderScene, ShadingMaterial
 
 REPO = Path(__file__).resolve().parent.parent

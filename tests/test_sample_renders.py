@@ -18,9 +18,9 @@ from pxr import Usd, UsdGeom
 from test_exposure_framing import _corners, _pinhole
 
 from usdlight.render.images import read_image
+from usdlight.render.prepare import render_scene
 from usdlight.render.run import render_stage
 from usdlight.scene.extract import scene_from_stage
-from usdlight.render.prepare import render_scene
 from usdlight.stage import open_stage
 
 pytestmark = pytest.mark.render

@@ -11,7 +11,7 @@ off-screen VTK are marked `render`.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -20,12 +20,12 @@ import OpenImageIO as oiio
 import pytest
 
 from usdlight.render.camera import pixel_rays
+from usdlight.render.prepare import render_mesh
 from usdlight.render.preview import PreviewRenderer, flat_colours, gouraud_colours
 from usdlight.render.reference import render_reference
 from usdlight.scene.lights import NormalizedLight
 from usdlight.scene.model import MeshRecord, PrimvarData
 from usdlight.scene.texture_map import TermTexture, TextureLookup
-from usdlight.render.prepare import render_mesh
 from usdlight.shading.scene import (
     Camera,
     MeshTexcoords,
@@ -213,23 +213,6 @@ def kd_term(file: str, **kw: Any) -> TermTexture:
 
 def to8(img: np.ndarray) -> np.ndarray:
     return np.round(np.clip(img, 0.0, 1.0) * 255.0).astype(np.int16)
-
-
-def _can_render() -> bool:
-    try:
-        with PreviewRenderer() as r:
-            _img, cov, _ = r.render(scene([quad_mesh()], [material("m", [])], size=(4, 4)), "flat")
-    except Exception:
-        return False
-    return bool(cov.any())
-
-
-@pytest.fixture(scope="module")
-def renderer() -> Iterator[PreviewRenderer]:
-    if not _can_render():
-        pytest.skip("off-screen VTK rendering is not available")
-    with PreviewRenderer() as r:
-        yield r
 
 
 def hit_points(rs: RenderScene) -> np.ndarray:
@@ -593,8 +576,8 @@ def Xform "World"
 
 @pytest.mark.render
 def test_a_textured_stage_end_to_end(renderer: PreviewRenderer, tmp_path: Path) -> None:
-    from usdlight.scene.extract import scene_from_stage
     from usdlight.render.prepare import render_scene
+    from usdlight.scene.extract import scene_from_stage
     from usdlight.stage import open_stage
 
     smooth_colour(tmp_path)
@@ -635,9 +618,9 @@ def test_corpus_textured_stages_phong_matches_the_reference(
 
     from conftest import corpus_or_skip
 
+    from usdlight.render.prepare import render_scene
     from usdlight.render.run import _camera_light
     from usdlight.scene.extract import scene_from_stage
-    from usdlight.render.prepare import render_scene
     from usdlight.stage import open_stage
 
     path = corpus_or_skip() / rel
