@@ -170,7 +170,7 @@ def fragment_lighting(count: int, view: View, lobe: SpecularLobe) -> tuple[str, 
     Inputs: the ``ulRel`` (position − eye) and ``ulNormal`` varyings; the uniforms ``ulBase``
     (emission + c_a k_a), ``ulKd``, ``ulKs`` (energy factor included), ``ulP`` and the light
     table ``ulL[count * STRIDE]`` (`light_table`). The lights are uniforms, not constants:
-    llvmpipe compiles a loop over a uniform array in a fraction of a second, while constant
+    llvmpipe compiles a loop over a uniform array once, whatever the count, while constant
     arrays (and VTK's own shader, unrolled per light) take far longer, growing with the count."""
     if count == 0:  # emission and ambient only
         return "", "\n  gl_FragData[0] = vec4(ulBase, 1.0);\n"

@@ -57,8 +57,8 @@ MODES: tuple[Mode, ...] = ("flat", "gouraud", "phong")
 
 VTK_STOCK_MAX_LIGHTS: Final = 8
 """``auto`` uses stock lights only up to this many: VTK unrolls its shader per light and
-llvmpipe's compile time grows steeply with the count (minutes for a thousand lights), while
-the replacement loops over a uniform light table and compiles once, whatever the count."""
+llvmpipe's compile time grows steeply with the number of lights, while the replacement
+loops over a uniform light table and compiles once, whatever the count."""
 SHADER_MAX_LIGHTS: Final = 256
 """Lights per shader pass. The light table is a uniform array of 20 floats per light and
 llvmpipe's default uniform block holds ~20k floats (1024 lights fail to link); more lights
