@@ -21,7 +21,6 @@ from __future__ import annotations
 import os
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from types import TracebackType
 from typing import Any
 
 import numpy as np
@@ -96,7 +95,7 @@ class ImageInfo:
 
 
 class ImageReader:
-    """An image open for reading (see `open_image`); `close` it, or use it in ``with``."""
+    """An image open for reading (see `open_image`); `close` it (``contextlib.closing``)."""
 
     def __init__(self, inp: Any, spec: Any) -> None:
         self._inp = inp
@@ -111,17 +110,6 @@ class ImageReader:
             color_space=str(spec.get_string_attribute("oiio:ColorSpace")) or None,
             wrap_modes=str(spec.get_string_attribute("wrapmodes")),
         )
-
-    def __enter__(self) -> ImageReader:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     def close(self) -> None:
         self._inp.close()

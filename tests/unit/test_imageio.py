@@ -3,6 +3,7 @@ and `channel_layout`, `usdlight.color.apply_display`, on files written here."""
 
 from __future__ import annotations
 
+from contextlib import closing
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +22,7 @@ def _write(path: Path, pixels: np.ndarray, pixel_type: str, **kw: object) -> Pat
 def test_info_and_bands_of_a_scanline_file(tmp_path: Path) -> None:
     pix = (np.arange(5 * 4 * 3, dtype=np.uint8).reshape(5, 4, 3) * 4).astype(np.uint8)
     path = _write(tmp_path / "a.png", pix, "uint8")
-    with open_image(str(path)) as reader:
+    with closing(open_image(str(path))) as reader:
         info = reader.info
         assert (info.width, info.height, info.channels) == (4, 5, 3)
         assert info.alpha_channel == -1
@@ -45,7 +46,7 @@ def test_float_exr_attributes_in_order_and_read_back_by_prefix(tmp_path: Path) -
         channel_names=("R", "G", "B", "A"),
         alpha_channel=3,
     )
-    with open_image(str(path)) as reader:
+    with closing(open_image(str(path))) as reader:
         assert reader.info.format == "float"
         assert not reader.info.integer
         assert reader.info.alpha_channel == 3

@@ -37,7 +37,12 @@ from usdlight.render.camera import auto_camera, camera_from_record
 from usdlight.scene.arrays import FloatArray, IntArray
 from usdlight.scene.geometry import expand_to_corners, face_normals, vertex_average_normals
 from usdlight.scene.lights import NormalizedLight, scene_ambient
-from usdlight.scene.materials import DEFAULT_DIFFUSE, MeshShading, NormalizedMaterial
+from usdlight.scene.materials import (
+    DEFAULT_DIFFUSE,
+    MeshShading,
+    NormalizedMaterial,
+    fallback_material,
+)
 from usdlight.scene.model import MAX_DRAWN_INSTANCE_TRIANGLES, MeshRecord, Scene
 from usdlight.scene.triangulate import triangulate
 from usdlight.shading.scene import (
@@ -241,18 +246,7 @@ def _face_materials(
             fm[rest] = index(shading.fallback)
         else:
             grey = (DEFAULT_DIFFUSE, DEFAULT_DIFFUSE, DEFAULT_DIFFUSE)
-            fallback = NormalizedMaterial(
-                path=mesh.path,
-                source="fallback",
-                ka=grey,
-                kd=grey,
-                ks=(0.0, 0.0, 0.0),
-                p=0.0,
-                p_blinn=0.0,
-                emission=(0.0, 0.0, 0.0),
-                opacity=1.0,
-            )
-            fm[rest] = index(fallback)
+            fm[rest] = index(fallback_material(mesh.path, "fallback", grey, 1.0))
     return fm
 
 
