@@ -308,7 +308,7 @@ def _light_arrival(
     d2 = _dot3(v, v)
     f = np.maximum(d2 + offset, floor)
     ok = (d2 > 0.0) & np.isfinite(d2) & (f > 0.0) & np.isfinite(f)
-    l_dir = v * (1.0 / np.sqrt(np.where(ok, d2, 1.0)))
+    l_dir = unit_columns(v).unit  # where `ok`: v / |v| (d² alone decides the light's reach)
     atten = np.where(ok, 1.0 / np.where(ok, f, 1.0), 0.0)
     if axis is not None:
         cos_to_axis = np.clip(-_dot3(l_dir, axis), -1.0, 1.0)
