@@ -497,10 +497,8 @@ _COMMANDS = {
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
-    from usdlight.allocator import tune
     from usdlight.config import ConfigError
 
-    tune()
     try:
         args = build_parser().parse_args(argv)
         return _COMMANDS[args.command](args)
