@@ -47,7 +47,9 @@ def _unit(v: FloatArray, axis: int, min_length: float | FloatArray) -> UnitVecto
         direct = (d2 >= _SAFE_LOW) & (d2 < _SAFE_HIGH)
         length = np.sqrt(np.where(direct, d2, 0.0))
         ok = (length > min_length) & direct
-        unit: FloatArray = v * np.where(ok, 1.0 / np.where(ok, length, 1.0), 0.0)[rows]
+        # a division, not a product with 1/|v|: v / |v| is what every caller computed before
+        # the helper existed, to the last bit (the product differs in the last place)
+        unit: FloatArray = np.where(ok[rows], v / np.where(ok, length, 1.0)[rows], 0.0)
         if not bool(direct.all()):
             slow = np.flatnonzero(~direct)
             part = v[slow] if axis == 1 else v[:, slow]
@@ -65,8 +67,6 @@ def _unit(v: FloatArray, axis: int, min_length: float | FloatArray) -> UnitVecto
                 unit[slow] = fixed
             else:
                 unit[:, slow] = fixed
-        if not bool(ok.all()):
-            unit = np.where(ok[rows], unit, 0.0)
     return UnitVectors(unit, length, ok)
 
 
