@@ -3,8 +3,8 @@
 - `usdlight.shading` (the model) imports nothing from `usdlight.render` (the renderers);
 - `pxr` only at the USD edges: `stage.py`, `scene/extract` (a module or a package),
   `usd_validation.py`, `fix.py`, `usd_checks.py`;
-- VTK (`vtkmodules`, `vtk`, `pyvista`) only inside `usdlight/render/`, plus the CLI's
-  availability probe while it stays there (`CLI_VTK_PROBE`);
+- VTK (`vtkmodules`, `vtk`, `pyvista`) only inside `usdlight/render/` (the CLI asks
+  `usdlight.render.backend.vtk_available` whether the render extra is installed);
 - OpenImageIO only in `usdlight/imageio.py`, OpenColorIO only in `usdlight/color.py`.
 
 Every import counts: at module level or inside a function, absolute or relative (resolved),
@@ -27,9 +27,6 @@ PXR_EDGES = frozenset(
     {"usdlight/stage.py", "usdlight/usd_validation.py", "usdlight/fix.py", "usdlight/usd_checks.py"}
 )
 """The modules that may import pxr, with `scene/extract` (`_pxr_edge`)."""
-CLI_VTK_PROBE = ("usdlight/cli.py", "vtkmodules.vtkRenderingCore")
-"""The CLI's "is the render extra installed?" import; `usdlight.render.backend.vtk_available`
-is the same probe inside render/, and once cli.py calls it this exception goes."""
 
 
 def module_name(path: str) -> tuple[str, bool]:
@@ -108,7 +105,7 @@ def _pxr_edge(path: str, name: str) -> bool:
 
 
 def _vtk_place(path: str, name: str) -> bool:
-    return path.startswith("usdlight/render/") or (path, name) == CLI_VTK_PROBE
+    return path.startswith("usdlight/render/")
 
 
 def _only(module_path: str) -> Callable[[str, str], bool]:
@@ -193,6 +190,7 @@ def f():
         ("usdlight/scene/geometry.py", "def f():\n    import vtkmodules.all\n", "vtkmodules"),
         ("usdlight/report/html.py", "import vtk\n", "vtk"),
         ("usdlight/cli.py", "import vtkmodules.vtkRenderingOpenGL2\n", "vtkmodules"),
+        ("usdlight/cli.py", "import vtkmodules.vtkRenderingCore\n", "vtkmodules"),
         ("usdlight/shading/gl.py", "import pyvista as pv\n", "pyvista"),
         ("usdlight/textures.py", "import OpenImageIO as oiio\n", "OpenImageIO"),
         ("usdlight/render/images.py", "import PyOpenColorIO as ocio\n", "PyOpenColorIO"),
@@ -214,7 +212,6 @@ def test_each_rule_reports_a_violation(path: str, source: str, prefix: str) -> N
         ("usdlight/scene/extract/meshes.py", "from pxr import UsdGeom\n", "pxr"),
         ("usdlight/stage.py", "from pxr import Sdf\n", "pxr"),
         ("usdlight/render/preview/renderer.py", "import vtkmodules.all\n", "vtkmodules"),
-        ("usdlight/cli.py", "import vtkmodules.vtkRenderingCore\n", "vtkmodules"),
         ("usdlight/imageio.py", "import OpenImageIO as oiio\n", "OpenImageIO"),
         ("usdlight/color.py", "import PyOpenColorIO\n", "PyOpenColorIO"),
         ("usdlight/engine.py", "import vtkmodules_extra\n", "vtkmodules"),  # not a submodule

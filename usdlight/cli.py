@@ -446,10 +446,10 @@ def _cmd_plugin_path(args: argparse.Namespace) -> int:
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    try:
-        import vtkmodules.vtkRenderingCore  # noqa: F401  (the render extra)
-    except ImportError:
-        raise UsageError(RENDER_EXTRA) from None
+    from usdlight.render.backend import vtk_available
+
+    if not vtk_available():
+        raise UsageError(RENDER_EXTRA)
     from usdlight.render.run import MODES, render_stage
     from usdlight.stage import StageOpenError
 

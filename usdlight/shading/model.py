@@ -38,7 +38,7 @@ import numpy as np
 import numpy.typing as npt
 
 from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
-from usdlight.scene.lights import NormalizedLight
+from usdlight.scene.lights import PHOTOMETRIC_MAX, NormalizedLight
 from usdlight.shading.scene import ShadingMaterial
 from usdlight.tolerances import HALF_VECTOR_MIN, NORMAL_MIN_LENGTH
 from usdlight.vectors import unit_columns
@@ -59,11 +59,12 @@ __all__ = [
 Specular = Literal["phong", "blinn"]
 
 # The model's limits (facts of the equation's guards, not tolerances of a measurement):
-LIGHT_COLOR_MAX: Final = 1e30
+LIGHT_COLOR_MAX: Final = PHOTOMETRIC_MAX
 """`c_i` is capped so that its largest channel is at most this (the light normalizer's
-PHOTOMETRIC_MAX; the hue is kept): near the floor of a falloff with `d2_min = 0` the ratio
-`c_src / d²` could overflow, and `inf · 0` would then make NaN. A limit of the model (where
-the guard cuts), not a tolerance: no comparison of two numbers depends on it."""
+`PHOTOMETRIC_MAX`, the same limit; the hue is kept): near the floor of a falloff with
+`d2_min = 0` the ratio `c_src / d²` could overflow, and `inf · 0` would then make NaN. A
+limit of the model (where the guard cuts), not a tolerance: no comparison of two numbers
+depends on it."""
 EXPONENT_MAX: Final = 1e300
 """An infinite exponent is used as this: `base^1e300` is 0 for every base below 1. A limit
 of the model, like `LIGHT_COLOR_MAX`."""
