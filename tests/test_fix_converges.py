@@ -594,4 +594,3 @@ def _assert_written_normals_unit(out: Path, failures: list[str], stage: Path) ->
     layer.Traverse(Sdf.Path.absoluteRootPath, visit)
     if bad:
         failures.append(f"{stage.relative_to(CORPUS)}: non-unit normals written at {bad}")
-

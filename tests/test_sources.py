@@ -270,9 +270,9 @@ def test_broken_instancer_is_one_warning(
 
 def test_prototype_checked_once_and_findings_count_instances(lint_text: Any) -> None:
     text = INSTANCER.replace(
-        'color3f[] primvars:displayColor = [(0.5, 0.5, 0.5)]',
-        'color3f[] primvars:displayColor = [(0.5, 0.5, 0.5)]\n'
-        '                    float3[] extent = [(-1, -1, -1), (1, 1, 1)]',
+        "color3f[] primvars:displayColor = [(0.5, 0.5, 0.5)]",
+        "color3f[] primvars:displayColor = [(0.5, 0.5, 0.5)]\n"
+        "                    float3[] extent = [(-1, -1, -1), (1, 1, 1)]",
     )
     result = lint_text(text)
     (f,) = [f for f in result.findings if f.code == "GEO314"]  # one, not three
@@ -525,13 +525,13 @@ def test_skinned_mesh_is_placed_by_its_skeleton_not_its_own_transform(make_scene
 
 def test_blend_shapes_keep_the_bind_pose_and_say_so(make_scene: Any) -> None:
     text = SKINNED.replace(
-        'rel skel:skeleton = </Root/Skel>',
-        'rel skel:skeleton = </Root/Skel>\n'
+        "rel skel:skeleton = </Root/Skel>",
+        "rel skel:skeleton = </Root/Skel>\n"
         '        uniform token[] skel:blendShapes = ["Smile"]\n'
-        '        rel skel:blendShapeTargets = </Root/Box/Smile>\n'
+        "        rel skel:blendShapeTargets = </Root/Box/Smile>\n"
         '        def BlendShape "Smile"\n        {\n'
-        '            uniform vector3f[] offsets = [(0, 1, 0)]\n'
-        '            uniform int[] pointIndices = [0]\n        }',
+        "            uniform vector3f[] offsets = [(0, 1, 0)]\n"
+        "            uniform int[] pointIndices = [0]\n        }",
     )
     (box,) = make_scene(text).meshes
     assert box.skinning == "unposed: blend shapes are not evaluated"
@@ -541,19 +541,18 @@ def test_blend_shapes_keep_the_bind_pose_and_say_so(make_scene: Any) -> None:
     assert document["meshes"][0]["skinning"] == box.skinning
 
 
-
 @pytest.mark.render
 def test_render_says_a_skinned_mesh_is_drawn_unposed(tmp_path: Path) -> None:
     from usdlight.render.run import render_stage
 
     text = SKINNED.replace(
-        'rel skel:skeleton = </Root/Skel>',
-        'rel skel:skeleton = </Root/Skel>\n'
+        "rel skel:skeleton = </Root/Skel>",
+        "rel skel:skeleton = </Root/Skel>\n"
         '        uniform token[] skel:blendShapes = ["Smile"]\n'
-        '        rel skel:blendShapeTargets = </Root/Box/Smile>\n'
+        "        rel skel:blendShapeTargets = </Root/Box/Smile>\n"
         '        def BlendShape "Smile"\n        {\n'
-        '            uniform vector3f[] offsets = [(0, 1, 0)]\n'
-        '            uniform int[] pointIndices = [0]\n        }',
+        "            uniform vector3f[] offsets = [(0, 1, 0)]\n"
+        "            uniform int[] pointIndices = [0]\n        }",
     )
     stage = tmp_path / "blend.usda"
     stage.write_text(text if text.startswith("#usda") else "#usda 1.0\n" + text)
@@ -690,8 +689,11 @@ def test_corpus_gprims_are_drawn_or_said() -> None:
         drawn = {m.path for m in scene.meshes}
         assert gprim_paths <= drawn | said, (rel, sorted(gprim_paths - drawn - said)[:5])
         checked += len(gprim_paths)
-        bad = [(f.code, f.location.prim) for f in result.findings
-               if f.code == "GEO314" or (f.code == "GEO313" and str(f.severity) != "info")]
+        bad = [
+            (f.code, f.location.prim)
+            for f in result.findings
+            if f.code == "GEO314" or (f.code == "GEO313" and str(f.severity) != "info")
+        ]
         assert bad == [], rel
     assert checked > 0
 

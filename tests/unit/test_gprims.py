@@ -106,10 +106,20 @@ def test_every_geo_check_passes(case: tuple[str, dict[str, Any]], left_handed: b
     c = check_mesh(_record(gprims.tessellate(type_name, params, left_handed), left_handed))
     facts = {
         name: getattr(c, name)
-        for name in ("small_faces", "bad_indices", "zero_area", "repeated_vertex",
-                     "nonmanifold_edges", "nonmanifold_vertices", "winding_flips",
-                     "unused_points", "normals_not_unit", "normals_zero", "flipped_faces",
-                     "smoothing_outliers")
+        for name in (
+            "small_faces",
+            "bad_indices",
+            "zero_area",
+            "repeated_vertex",
+            "nonmanifold_edges",
+            "nonmanifold_vertices",
+            "winding_flips",
+            "unused_points",
+            "normals_not_unit",
+            "normals_zero",
+            "flipped_faces",
+            "smoothing_outliers",
+        )
         if getattr(c, name)
     }
     assert facts == {}
