@@ -309,3 +309,13 @@ texture's output and still be called affine, and the smallest gain that counts a
 feeding it. The terms are O(1) sums and products of float64s, so an affine chain agrees to
 ~1e-15; a non-affine one (metallic inside F0, a product of two textures) misses by >= 1e-3
 at the midpoint for any texture that actually changes the term."""
+
+# --- display ---
+
+RELATIVE_ERROR_FLOOR: Final = 1.0 / (255.0 * 12.92)
+"""`render.compare`'s max relative error divides by ``max(|reference|, this)``: the linear
+value of one display step at black on the sRGB curve (its linear toe is 12.92 v, so code
+value 1 of 255 is v ≈ 3.0e-4, for the exposed image the PNG encodes). A gap below it is
+under one step of what the display shows, so a black pixel's relative error is not blown up
+by a division by almost zero, and every pixel brighter than one display step keeps its true
+relative error."""
