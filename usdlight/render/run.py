@@ -2,9 +2,26 @@
 
 For each mode asked for (flat, gouraud, phong, reference) one display PNG (OpenColorIO's sRGB
 display) and, with `exr=True`, one linear EXR carrying the shading mode, camera, stage, time
-and exposure in its metadata. The previews are compared with the reference on the same
-pixels, and the agreement (share of covered pixels within 1 LSB of 8 bits, worst difference)
-and the timings are returned: the speed/accuracy trade the user makes by picking a mode.
+and exposure in its metadata; an `output` naming a ``.png`` or ``.exr`` file writes that one
+image of the one mode asked for. The previews are compared with the reference on the same
+pixels and the timings are returned: the speed/accuracy trade the user makes by picking a mode.
+
+Agreement is measured where the user looks (`usdlight.render.compare`): on the display-encoded
+8-bit images the PNGs hold (share of common pixels within 1 display LSB, worst and mean
+difference in code values), plus the RMSE and the largest relative error of the exposed
+linear float images (what the EXRs hold). Every preview is read back from a Float32
+framebuffer and encoded by the same numpy/OpenColorIO path as the reference
+(`usdlight.render.images.to_display`), so nothing is rounded to 8 bits before the display
+transform.
+
+Timings. The previews share one off-screen window (`PreviewRenderer`): its creation (the EGL
+window and the OpenGL context) is `RenderResult.startup_seconds`, counted once. Each preview
+mode then has a *first image* (`first_image_seconds`: its shader programs compiled, its data
+built and drawn, read back) and a *warm* time (`seconds`: the median of up to
+`WARM_REPEATS` re-renders in the warm window, the per-frame cost a user pays once the
+renderer is up), so the first mode drawn no longer carries the start-up and modes compare
+fairly. The reference is drawn once (numpy, and a G-buffer window of its own every time):
+its `seconds` and `first_image_seconds` are that one render.
 
 Exposure. Every image of one run is multiplied by the same ``2^EV`` before it is encoded
 (PNG) or written (EXR), and the agreement figures compare the exposed images, so the
@@ -28,24 +45,36 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import statistics
 import time as _time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Final
+from typing import TYPE_CHECKING, Any, Final
 
 import numpy as np
 
+from usdlight.render.compare import ImageError, image_error
 from usdlight.tolerances import EMPTY_COVERED_SHARE
 from usdlight.vectors import unit_vector
+
+if TYPE_CHECKING:
+    from usdlight.shading.scene import RenderScene
 
 __all__ = [
     "EMPTY_COVERED_SHARE",
     "EXPOSURE_PROBE_PIXELS",
+    "IMAGE_SUFFIXES",
     "MODES",
+    "WARM_BUDGET_SECONDS",
+    "WARM_REPEATS",
     "RenderResult",
     "agreement",
     "empty_reason",
+    "exposure_note",
+    "prepare_stage",
     "render_stage",
+    "warm_seconds",
 ]
 
 MODES = ("flat", "gouraud", "phong", "reference")
@@ -53,6 +82,15 @@ EXPOSURE_PROBE_PIXELS: Final = 128
 """Long side of the reference rendered only to measure the automatic exposure when no
 reference is asked for (128x128 is 1/16 of the 512x512 default, so the probe costs a small
 part of a render, and 16k pixels are plenty for a log-average and a 99th percentile)."""
+WARM_REPEATS: Final = 3
+"""Re-renders per preview mode after its first image; the warm time is their median (three
+are enough for a median that one slow frame on a loaded machine does not move)."""
+WARM_BUDGET_SECONDS: Final = 1.0
+"""No further re-render of a mode once its re-renders took this long together (at least one
+is always made): a heavy scene's warm time is the median of fewer frames rather than a run
+that takes four times as long."""
+IMAGE_SUFFIXES: Final = (".png", ".exr")
+"""An `output` ending in one of these is one image file, not a folder."""
 
 
 @dataclass
@@ -63,7 +101,17 @@ class RenderResult:
     camera: str
     files: dict[str, list[str]] = field(default_factory=dict)
     seconds: dict[str, float] = field(default_factory=dict)
-    agreement: dict[str, dict[str, float]] = field(default_factory=dict)
+    """Warm seconds per mode: the median re-render of a preview in the warm window; the
+    reference's one render."""
+    first_image_seconds: dict[str, float] = field(default_factory=dict)
+    """Seconds to each mode's first image (a preview's shader compilation included; not the
+    window's creation, which is `startup_seconds`)."""
+    startup_seconds: float | None = None
+    """Creating the previews' off-screen window and OpenGL context, once per run (None when
+    no preview is drawn)."""
+    agreement: dict[str, ImageError] = field(default_factory=dict)
+    """Each preview's error against the reference (`usdlight.render.compare`): display LSB
+    of the PNGs, linear RMSE and max relative error of the exposed images."""
     excluded: tuple[str, ...] = ()
     notes: list[str] = field(default_factory=list)
     exposure: float = 0.0
@@ -86,46 +134,85 @@ class RenderResult:
                  f"exposure {self.exposure:+.2f} EV ({self.exposure_source})"]  # fmt: skip
         if self.empty_reason is not None:
             lines.append(f"  EMPTY IMAGE: {self.empty_reason}")
+        if self.startup_seconds is not None:
+            lines.append(f"  VTK start-up {self.startup_seconds * 1000:.1f} ms (the previews' "
+                         "off-screen window and OpenGL context, once)")  # fmt: skip
         for mode in MODES:
             if mode not in self.files:
                 continue
-            line = f"  {mode:<9} {self.seconds[mode] * 1000:8.1f} ms  {', '.join(self.files[mode])}"
+            warm, first = self.seconds[mode] * 1000, self.first_image_seconds[mode] * 1000
+            if mode == "reference":
+                times = f"{warm:8.1f} ms one render{'':13}"  # as wide as a preview's
+            else:
+                times = f"{warm:8.1f} ms warm, {first:8.1f} ms first"
+            line = f"  {mode:<9} {times}  {', '.join(self.files[mode])}"
             clipped = self.clipped.get(mode, 0.0)
             if clipped > 0.0:
-                line += f"  ({clipped * 100:.1f} % clipped white)"
+                share = f"{clipped * 100:.1f}" if clipped >= 1e-3 else f"{clipped * 100:.2g}"
+                line += f"  ({share} % clipped white)"
             if mode in self.agreement:
-                a = self.agreement[mode]
+                e = self.agreement[mode]
                 if self.empty_reason is not None:
                     line += "  (no agreement figure: the image is empty)"
-                elif not a["pixels"] > 0:
+                elif not e.pixels > 0:
                     line += "  (no agreement figure: no pixel is covered by both images)"
                 else:
-                    line += (f"  ({a['within_1_lsb'] * 100:.2f} % of pixels within 1 LSB of the "
-                             f"reference, worst {a['worst_lsb']:.0f} LSB)")  # fmt: skip
+                    line += f"  ({agreement_text(e)})"
             lines.append(line)
         lines.extend(f"  excluded {e}" for e in self.excluded)
         lines.extend(f"  note: {n}" for n in self.notes)
         return "\n".join(lines) + "\n"
 
 
-def _lsb(image: Any) -> Any:
-    return np.rint(np.clip(np.asarray(image, dtype=np.float64), 0.0, 1.0) * 255.0)
+def _floor_percent(share: float) -> str:
+    """A share as a percentage with two decimals, rounded down: "100.00" only when every
+    pixel agrees, never for 99.996 %."""
+    return f"{math.floor(share * 10000.0) / 100.0:.2f}"
 
 
-def agreement(image: Any, covered: Any, reference: Any, ref_covered: Any) -> dict[str, float]:
-    """Share of pixels covered by both within 1 LSB (8-bit, linear) and the worst gap.
+def agreement_text(e: ImageError) -> str:
+    """The summary's words for one preview's error against the reference."""
+    return (f"{_floor_percent(e.within_1lsb)} % within 1 display LSB, worst {e.max_lsb:.0f}; "
+            f"linear RMSE {e.rmse_linear:.1e}, max rel {e.max_rel_linear:.1e}")  # fmt: skip
 
-    With no pixel covered by both there is nothing to agree on: `within_1_lsb` and
-    `worst_lsb` are NaN and `pixels` is 0 (never a "100 %" for an empty image)."""
-    both = np.asarray(covered, bool) & np.asarray(ref_covered, bool)
-    if not bool(np.any(both)):
-        return {"within_1_lsb": math.nan, "worst_lsb": math.nan, "pixels": 0.0}
-    diff = np.abs(_lsb(image) - _lsb(reference)).max(axis=2)[both]
-    return {
-        "within_1_lsb": float(np.mean(diff <= 1.0)),
-        "worst_lsb": float(diff.max()),
-        "pixels": float(both.sum()),
-    }
+
+def agreement(
+    image: Any,
+    covered: Any,
+    reference: Any,
+    ref_covered: Any,
+    *,
+    ev: float = 0.0,
+    view: str = "un-tone-mapped",
+) -> dict[str, float]:
+    """Two linear images' agreement as the user sees it: both exposed by ``2^ev``, encoded
+    for display (`images.to_display`, what the PNGs hold) and compared by
+    `usdlight.render.compare.image_error`.
+
+    Returns `ImageError.to_dict()` plus `within_1_lsb` (share of the common pixels within 1
+    display LSB), `worst_lsb` (= `max_lsb`) and `pixels`. With no pixel covered by both
+    there is nothing to agree on: every figure is NaN and `pixels` is 0 (never a "100 %"
+    for an empty image)."""
+    from usdlight.render.images import apply_exposure, to_display
+
+    a, r = apply_exposure(image, ev), apply_exposure(reference, ev)
+    display_view: Any = view
+    e = image_error(to_display(a, display_view), to_display(r, display_view), a, r,
+                    covered, ref_covered)  # fmt: skip
+    return {**e.to_dict(), "within_1_lsb": e.within_1lsb, "worst_lsb": e.max_lsb,
+            "pixels": float(e.pixels)}  # fmt: skip
+
+
+def warm_seconds(render: Callable[[], object]) -> float:
+    """Median seconds of up to `WARM_REPEATS` calls of `render` (at least one; no more once
+    they took `WARM_BUDGET_SECONDS` together): a warm frame's time, once the first image
+    has paid for the start-up."""
+    times: list[float] = []
+    while len(times) < WARM_REPEATS and sum(times) < WARM_BUDGET_SECONDS:
+        start = _time.perf_counter()
+        render()
+        times.append(_time.perf_counter() - start)
+    return statistics.median(times)
 
 
 def empty_reason(rs: Any, covered: int) -> str | None:
@@ -188,6 +275,65 @@ def _probe_size(width: int, height: int) -> tuple[int, int]:
     return max(1, round(width * scale)), max(1, round(height * scale))
 
 
+def prepare_stage(
+    stage_path: str,
+    width: int,
+    height: int,
+    *,
+    camera: str | None = None,
+    time: float | None = None,
+    default_light: bool = True,
+) -> tuple[RenderScene, list[str]]:
+    """The RenderScene `usdlight render` (and `usdlight bench`) draws of a stage, and the
+    notes it says about it.
+
+    The stage's own camera (the first by path) unless `camera` names one, else a framing of
+    the bounds; with no modelled light and `default_light`, a white directional light along
+    the view (`_camera_light`). The notes: meshes drawn in their bind pose, and the light
+    added (or its absence). Raises `usdlight.stage.StageOpenError` for a stage that does not
+    open and ValueError for an unknown camera or a bad size."""
+    from usdlight.analysis import stage_analysis
+    from usdlight.render.prepare import render_scene
+    from usdlight.stage import open_stage
+
+    opened = open_stage(stage_path)
+    # A value USD cannot read is a StageOpenError (one line); the analysis is released, as
+    # `stage_analysis` says, before `opened` goes.
+    with stage_analysis(opened, time) as analysis:
+        cameras = sorted(c.path for c in analysis.scene.cameras)
+        if camera is None and cameras:  # the stage's own camera, else a framing of bounds
+            camera = cameras[0]
+        rs = render_scene(analysis, width, height, camera)
+        notes = sorted(f"{m.path}: drawn in its bind pose ({m.skinning})"
+                       for m in analysis.scene.meshes
+                       if (m.skinning or "").startswith("unposed"))  # fmt: skip
+    del opened
+    if not rs.lights and default_light:
+        rs = dataclasses.replace(rs, lights=(_camera_light(rs),))
+        notes.append(
+            "the stage has no modelled light: a white directional light along the view "
+            "(irradiance π, so c = 1) was added, as usdview's camera light does; "
+            "--no-default-light renders emission and ambient only"
+        )
+    elif not rs.lights:
+        notes.append(
+            "no modelled light: only emission and the ambient term "
+            f"({', '.join(f'{c:.3g}' for c in rs.ambient)}) light the scene "
+            "(emissive meshes do not light others in local illumination)"
+        )
+    return rs, notes
+
+
+def exposure_note(note: str, ref_info: dict[str, Any]) -> str:
+    """`auto_exposure`'s note (no exposure could be measured), with the reason when the
+    reference (`ref_info`, `render_reference`'s report) saw only back faces."""
+    back = int(ref_info.get("back_facing_pixels", 0))
+    if back and back == int(ref_info.get("covered_pixels", -1)):
+        note += (": every covered pixel sees the back of a surface, which local "
+                 "illumination leaves unlit (is the camera behind it?)")  # fmt: skip
+    return note
+
+
 def render_stage(
     stage_path: str,
     output: str,
@@ -204,11 +350,12 @@ def render_stage(
     default_light: bool = True,
     exposure: float | str = "auto",
 ) -> RenderResult:
-    """Render `stage_path` in each of `modes` into the folder `output` (created).
+    """Render `stage_path` in each of `modes` into the folder `output` (created), or, when
+    `output` ends in ``.png`` or ``.exr`` (`IMAGE_SUFFIXES`), into that one file: then
+    `modes` must be one mode and `exr` False (the file's suffix says which kind is written).
 
     `exposure` is "auto" (see the module docs) or a finite number of stops applied to
     every mode alike."""
-    from usdlight.analysis import stage_analysis
     from usdlight.render.images import (
         apply_exposure,
         auto_exposure,
@@ -216,45 +363,28 @@ def render_stage(
         write_exr,
         write_png,
     )
-    from usdlight.render.prepare import render_scene
-    from usdlight.render.preview import render_preview
+    from usdlight.render.preview import PreviewRenderer
     from usdlight.render.reference import mean_cost, mean_cost_note, render_reference
     from usdlight.shading.texturing import TextureCache
-    from usdlight.stage import open_stage
 
     if exposure != "auto" and not (isinstance(exposure, int | float)
                                    and math.isfinite(float(exposure))):  # fmt: skip
         raise ValueError(f"exposure must be 'auto' or a finite number of stops, not {exposure!r}")
-    opened = open_stage(stage_path)
-    # A value USD cannot read is a StageOpenError (one line); the analysis is released, as
-    # `stage_analysis` says, before `opened` goes.
-    with stage_analysis(opened, time) as analysis:
-        cameras = sorted(c.path for c in analysis.scene.cameras)
-        if camera is None and cameras:  # the stage's own camera, else a framing of bounds
-            camera = cameras[0]
-        rs = render_scene(analysis, width, height, camera)
-        unposed = sorted(f"{m.path}: drawn in its bind pose ({m.skinning})"
-                         for m in analysis.scene.meshes
-                         if (m.skinning or "").startswith("unposed"))  # fmt: skip
-    del opened
-    folder = Path(output)
+    single = Path(output).suffix.lower() in IMAGE_SUFFIXES
+    if single and len(modes) != 1:
+        raise ValueError(f"--output {output} is one image: give exactly one --mode, "
+                         f"not {', '.join(modes) or 'none'}")  # fmt: skip
+    if single and exr:
+        raise ValueError(f"--output {output} is one image: --exr writes EXRs beside the PNGs "
+                         "of a folder (name a .exr file to write one EXR)")  # fmt: skip
+    rs, prepared_notes = prepare_stage(
+        stage_path, width, height, camera=camera, time=time, default_light=default_light
+    )
+    folder = Path(output).parent if single else Path(output)
     folder.mkdir(parents=True, exist_ok=True)
     stem = Path(stage_path).name.split(".")[0] or "stage"
     result = RenderResult(stage_path, width, height, rs.camera.source, excluded=rs.excluded)
-    result.notes.extend(unposed)
-    if not rs.lights and default_light:
-        rs = dataclasses.replace(rs, lights=(_camera_light(rs),))
-        result.notes.append(
-            "the stage has no modelled light: a white directional light along the view "
-            "(irradiance π, so c = 1) was added, as usdview's camera light does; "
-            "--no-default-light renders emission and ambient only"
-        )
-    elif not rs.lights:
-        result.notes.append(
-            "no modelled light: only emission and the ambient term "
-            f"({', '.join(f'{c:.3g}' for c in rs.ambient)}) light the scene "
-            "(emissive meshes do not light others in local illumination)"
-        )
+    result.notes.extend(prepared_notes)
     lobe: Any = specular
     textures = TextureCache(rs.rendering_space) if rs.textured else None  # read once per run
     rendered: dict[str, tuple[Any, Any, float]] = {}
@@ -285,11 +415,7 @@ def render_stage(
             covered_share = max(covered_share, float(np.count_nonzero(p_covered)) / p_covered.size)
             result.exposure_source = f"auto from a {pw}x{ph} reference"
         if note is not None:
-            back = int(ref_info.get("back_facing_pixels", 0))
-            if back and back == int(ref_info.get("covered_pixels", -1)):
-                note += (": every covered pixel sees the back of a surface, which local "
-                         "illumination leaves unlit (is the camera behind it?)")  # fmt: skip
-            result.notes.append(note)
+            result.notes.append(exposure_note(note, ref_info))
     else:
         ev = float(exposure)
     result.exposure = ev
@@ -301,52 +427,60 @@ def render_stage(
         result.texture_mean_cost = cost
         result.notes.append(mean_cost_note(cost, ev))
         del mean_image
-    for mode in modes:
-        if mode == "reference" or mode in rendered:
-            continue
-        start = _time.perf_counter()
-        shading: Any = mode
-        image, covered, info = render_preview(
-            rs,
-            shading,
-            specular=lobe,
-            energy_normalized=energy_normalized,
-            float_output=True,
-            texture_cache=textures,
-        )
-        rendered[mode] = (image, covered, _time.perf_counter() - start)
-        covered_share = max(covered_share, float(np.count_nonzero(covered)) / covered.size)
-        for loss in info.get("losses", ()):
-            result.notes.append(f"{mode}: {loss}")
+    previews = [m for m in dict.fromkeys(modes) if m != "reference"]
+    with PreviewRenderer() as renderer:
+        if previews:
+            result.startup_seconds = renderer.open()
+        for mode in previews:
+            shading: Any = mode
+
+            def draw(shading: Any = shading) -> tuple[Any, Any, dict[str, Any]]:
+                # float_output: the Float32 framebuffer, encoded for display in numpy below
+                return renderer.render(rs, shading, specular=lobe,
+                                       energy_normalized=energy_normalized,
+                                       float_output=True, texture_cache=textures)  # fmt: skip
+
+            start = _time.perf_counter()
+            image, covered, info = draw()
+            rendered[mode] = (image, covered, _time.perf_counter() - start)
+            result.seconds[mode] = warm_seconds(draw)
+            covered_share = max(covered_share, float(np.count_nonzero(covered)) / covered.size)
+            for loss in info.get("losses", ()):
+                result.notes.append(f"{mode}: {loss}")
     reference = None
     for mode in sorted(rendered, key=lambda m: (m != "reference", MODES.index(m))):
         image, covered, seconds = rendered[mode]
-        result.seconds[mode] = seconds
+        result.first_image_seconds[mode] = seconds
+        result.seconds.setdefault(mode, seconds)  # the reference: its one render
         exposed = apply_exposure(image, ev)
         meta = {"usdlight:mode": mode, "usdlight:camera": rs.camera.source,
                 "usdlight:stage": stage_path, "usdlight:time": "default" if time is None
                 else repr(time), "usdlight:specular": specular,
                 "usdlight:exposure": repr(ev)}  # fmt: skip
-        png = folder / f"{stem}.{mode}.png"
         display_view: Any = view
-        code = to_display(exposed, display_view)
-        write_png(png, code, meta)
+        code = to_display(exposed, display_view)  # the PNG's pixels, and what is compared
+        files = []
+        if not single or Path(output).suffix.lower() == ".png":
+            png = Path(output) if single else folder / f"{stem}.{mode}.png"
+            write_png(png, code, meta)
+            files.append(str(png))
         result.clipped[mode] = float(np.count_nonzero(np.all(code == 255, axis=2))) / (
             code.shape[0] * code.shape[1]
         )
         result.covered_pixels[mode] = int(np.count_nonzero(covered))
-        files = [str(png)]
-        if exr:
-            path = folder / f"{stem}.{mode}.exr"
+        if exr or (single and Path(output).suffix.lower() == ".exr"):
+            path = Path(output) if single else folder / f"{stem}.{mode}.exr"
             exr_meta = {**meta, "usdlight:pixel_values":
                         "exposed: scene-linear radiance times 2^usdlight:exposure"}  # fmt: skip
             write_exr(path, exposed, exr_meta, alpha=covered.astype(np.float64))
             files.append(str(path))
         result.files[mode] = files
         if mode == "reference":
-            reference = (exposed, covered)
+            reference = (code, exposed, covered)
         elif reference is not None:
-            result.agreement[mode] = agreement(exposed, covered, *reference)
+            ref_code, ref_exposed, ref_covered = reference
+            result.agreement[mode] = image_error(code, ref_code, exposed, ref_exposed,
+                                                 covered, ref_covered)  # fmt: skip
     covered_px = round(covered_share * width * height)
     result.empty_reason = empty_reason(rs, covered_px)
     return result
