@@ -283,6 +283,7 @@ def prepare_stage(
     camera: str | None = None,
     time: float | None = None,
     default_light: bool = True,
+    flag_hint: bool = True,
 ) -> tuple[RenderScene, list[str]]:
     """The RenderScene `usdlight render` (and `usdlight bench`) draws of a stage, and the
     notes it says about it.
@@ -290,7 +291,8 @@ def prepare_stage(
     The stage's own camera (the first by path) unless `camera` names one, else a framing of
     the bounds; with no modelled light and `default_light`, a white directional light along
     the view (`_camera_light`). The notes: meshes drawn in their bind pose, and the light
-    added (or its absence). Raises `usdlight.stage.StageOpenError` for a stage that does not
+    added (or its absence; with `flag_hint`, how render's --no-default-light turns it
+    off). Raises `usdlight.stage.StageOpenError` for a stage that does not
     open and ValueError for an unknown camera or a bad size."""
     from usdlight.analysis import stage_analysis
     from usdlight.render.prepare import render_scene
@@ -312,8 +314,8 @@ def prepare_stage(
         rs = dataclasses.replace(rs, lights=(_camera_light(rs),))
         notes.append(
             "the stage has no modelled light: a white directional light along the view "
-            "(irradiance π, so c = 1) was added, as usdview's camera light does; "
-            "--no-default-light renders emission and ambient only"
+            "(irradiance π, so c = 1) was added, as usdview's camera light does"
+            + ("; --no-default-light renders emission and ambient only" if flag_hint else "")
         )
     elif not rs.lights:
         notes.append(
