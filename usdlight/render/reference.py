@@ -23,7 +23,14 @@ import numpy as np
 from usdlight.render.camera import camera_frame
 from usdlight.render.gbuffer import GBuffer, gbuffer
 from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
-from usdlight.shading.model import MaterialArrays, Specular, bad_normal_mask, shade
+from usdlight.shading.model import (
+    MaterialArrays,
+    ShadingNeeds,
+    Specular,
+    bad_normal_mask,
+    scene_needs,
+    shade,
+)
 from usdlight.shading.scene import RenderScene
 from usdlight.shading.texturing import TextureCache, material_arrays
 
@@ -85,6 +92,7 @@ def render_reference(
     measure_mean: bool = True,
     keep_mean_image: bool = False,
     texture_cache: TextureCache | None = None,
+    needs: ShadingNeeds | None = None,
 ) -> tuple[FloatArray, BoolArray, dict[str, Any]]:
     """Render `rs` with the reference evaluation.
 
@@ -102,6 +110,8 @@ def render_reference(
         into `rs.rendering_space`); None reads them.
     keep_mean_image : also return that image as `report["mean_image"]` ((H, W, 3) float64,
         not JSON: pop it), to measure the cost again after an exposure.
+    needs : the parts of the model evaluated; None: what the scene uses (`scene_needs`),
+        `ShadingNeeds.general(specular)` forces every part (the same image).
 
     Returns
     -------
@@ -137,6 +147,7 @@ def render_reference(
         names = np.array([m.path for m in rs.meshes], dtype=object)
         paths = names[mesh_idx]
     textured = textures and rs.textured
+    evaluated = scene_needs(rs, specular) if needs is None else needs
     cache = None
     if textured:
         shared = texture_cache is not None and texture_cache.rendering_space == rs.rendering_space
@@ -164,6 +175,7 @@ def render_reference(
             energy_normalized=energy_normalized,
             eye_is_direction=cam.orthographic,
             mesh_paths=paths,
+            needs=evaluated,
         )
 
     if positions.shape[0]:

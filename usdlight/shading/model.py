@@ -25,6 +25,20 @@ Every guard of docs/model.md §5 is here, each with a test in `tests/unit/test_s
   shaped by its exponent when that is > 0); inside the cone the factor is
   `max(0, −l·d)^f`, cut hard at `−l·d <= cos θ_max`;
 * exponents up to 1e6 (and beyond) stay finite; no input makes numpy warn or return NaN.
+
+Only what a scene uses is evaluated. `ShadingNeeds` says which parts of the equation that
+is (the light forms present and how many lights of each, any specular lobe, any ambient,
+any light link, the lobe); `scene_needs` computes it once from a RenderScene and both this
+model and the Phong preview's shader generator (`render.preview.glsl`) read it. `shade`
+then leaves out the lobe (no eye vector, no `R·e`, no power) when no material has a `k_s`
+or no light a specular scale, `c_a k_a` when `c_a` is 0, and a directional light's
+attenuation; each light is evaluated by its form's own arrival (`_directional_arrival`,
+`_point_arrival`, `_spot_arrival`: no distance for the first, no cone for the second).
+`ShadingNeeds.general` forces every part on: the same pixels, bit for bit, which the tests
+check per part (`tests/test_specialised_shading.py`). One input tells them apart: a
+non-finite `k_a` under `c_a = 0`, where the general `0 · inf` is NaN and its guard zeroes
+the channel, while the specialised evaluation has no `c_a k_a` to be NaN (the normalizers
+never give such a `k_a`).
 """
 
 from __future__ import annotations
@@ -39,24 +53,33 @@ import numpy.typing as npt
 
 from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
 from usdlight.scene.lights import PHOTOMETRIC_MAX, NormalizedLight
-from usdlight.shading.scene import ShadingMaterial
+from usdlight.shading.scene import RenderScene, ShadingMaterial
 from usdlight.tolerances import HALF_VECTOR_MIN, NORMAL_MIN_LENGTH
 from usdlight.vectors import unit_columns
 
 __all__ = [
+    "FORMS",
     "HALF_VECTOR_MIN",
     "LIGHT_COLOR_MAX",
     "NORMAL_MIN_LENGTH",
+    "LightForm",
     "MaterialArrays",
+    "ShadingNeeds",
     "Specular",
     "bad_normal_mask",
+    "light_form",
     "light_illuminates",
+    "scene_needs",
     "shade",
     "shade_material",
+    "shading_needs",
     "specular_normalization",
 ]
 
 Specular = Literal["phong", "blinn"]
+LightForm = Literal["directional", "point", "spot"]
+FORMS: Final[tuple[LightForm, ...]] = ("directional", "point", "spot")
+"""The forms a light lights with, in the order the Phong shader's light table keeps them."""
 
 # The model's limits (facts of the equation's guards, not tolerances of a measurement):
 LIGHT_COLOR_MAX: Final = PHOTOMETRIC_MAX
@@ -228,6 +251,118 @@ def light_illuminates(light: NormalizedLight, mesh_path: str | None) -> bool:
         path = parent or "/"
 
 
+@dataclass(frozen=True, slots=True)
+class ShadingNeeds:
+    """What one scene's evaluation must compute: the parts of docs/model.md §5 it uses.
+
+    Computed once, by `scene_needs` (a RenderScene) or `shading_needs` (lights, `k_s` values
+    and `c_a`), and read by `shade` and by the Phong preview's shader generator
+    (`render.preview.glsl.fragment_lighting`). `general` asks for every part, every light
+    through one dispatch over the forms: the path the specialised one must equal.
+
+    Attributes
+    ----------
+    lobe : "phong" or "blinn", the lobe `shade` is asked for.
+    by_form : the number of lights that light something (`light_form` is not None), per form
+        in `FORMS` order; None for the general evaluation (any lights, every form).
+    specular : some material has a `k_s` (or a `k_s` texture) and some light a specular scale.
+    ambient : the ambient `c_a` is not 0.
+    linked : some light has a light link (whether it reaches a point is then tested).
+    """
+
+    lobe: Specular
+    by_form: tuple[int, int, int] | None
+    specular: bool
+    ambient: bool
+    linked: bool
+
+    @classmethod
+    def general(cls, lobe: Specular = "phong") -> ShadingNeeds:
+        """Everything on: the unspecialised evaluation."""
+        return cls(lobe=lobe, by_form=None, specular=True, ambient=True, linked=True)
+
+    @property
+    def forms(self) -> tuple[LightForm, ...]:
+        """The forms evaluated (all three for the general evaluation)."""
+        if self.by_form is None:
+            return FORMS
+        return tuple(f for f, n in zip(FORMS, self.by_form, strict=True) if n)
+
+    @property
+    def light_count(self) -> int | None:
+        """How many lights light something; None for the general evaluation."""
+        return None if self.by_form is None else sum(self.by_form)
+
+    @property
+    def attenuation(self) -> bool:
+        """Whether any light's arrival depends on the distance (a point or spot light)."""
+        return "point" in self.forms or "spot" in self.forms
+
+    @property
+    def cone(self) -> bool:
+        """Whether any light has a cone and a spot exponent (a spot)."""
+        return "spot" in self.forms
+
+    def covers(self, other: ShadingNeeds) -> bool:
+        """Whether evaluating with these needs computes everything `other` needs."""
+        return (
+            self.lobe == other.lobe
+            and (self.by_form is None or self.by_form == other.by_form)
+            and (self.specular or not other.specular)
+            and (self.ambient or not other.ambient)
+            and (self.linked or not other.linked)
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: the lobe, the lights per form (None: general) and the three flags."""
+        return {
+            "lobe": self.lobe,
+            "lights": None if self.by_form is None else dict(zip(FORMS, self.by_form, strict=True)),
+            "specular": self.specular,
+            "ambient": self.ambient,
+            "linked": self.linked,
+        }
+
+
+def light_form(light: NormalizedLight) -> LightForm | None:
+    """The form `light` lights with, or None when it lights nothing anywhere.
+
+    None for form ``none``, a colour without a finite non-zero channel, a directional light
+    without a direction, a point or spot light without a finite position, and a spot whose
+    cone is <= 0 or that has no axis: the lights `shade` skips (and the previews drop)."""
+    src = _source(light)
+    return None if src is None else src.form
+
+
+def shading_needs(
+    lights: Sequence[NormalizedLight],
+    ks: npt.ArrayLike,
+    ambient: Sequence[float] | npt.ArrayLike,
+    lobe: Specular = "phong",
+    *,
+    textured_ks: bool = False,
+) -> ShadingNeeds:
+    """What the evaluation of `lights` on materials whose specular colours are `ks` (any
+    shape, e.g. (m, 3) or (N, 3)) under the ambient `c_a` needs: the one place that decides.
+
+    `textured_ks`: some material's `k_s` comes from a texture whose values are not in `ks`
+    (the lobe is then needed wherever a light has a specular scale)."""
+    return _needs(_sources(lights), ks, ambient, lobe, textured_ks)
+
+
+def scene_needs(rs: RenderScene, lobe: Specular = "phong") -> ShadingNeeds:
+    """`shading_needs` of a RenderScene: its lights, its materials' `k_s` (a `k_s` texture
+    counts as specular) and its ambient. The needs the reference, the flat and Gouraud
+    colours and the Phong shader of that scene are evaluated with."""
+    return shading_needs(
+        rs.lights,
+        [m.ks for m in rs.materials],
+        rs.ambient,
+        lobe,
+        textured_ks=any(t.term == "ks" for m in rs.materials for t in m.textures),
+    )
+
+
 # --------------------------------------------------------------------------- internals
 
 
@@ -241,6 +376,10 @@ def _exponent(p: FloatArray) -> FloatArray:
 def _rgb(value: Sequence[float] | npt.ArrayLike) -> FloatArray:
     out = np.asarray(value, dtype=np.float64).reshape(3)
     return np.where(np.isfinite(out), out, 0.0)
+
+
+def _finite(x: float | None, default: float = 0.0) -> float:
+    return float(x) if x is not None and math.isfinite(x) else default
 
 
 def _points(a: npt.ArrayLike, n: int, what: str) -> FloatArray:
@@ -267,111 +406,202 @@ def _direction(value: Sequence[float] | None) -> FloatArray | None:
     return d if ok[0] else None
 
 
-def _light_arrival(
-    light: NormalizedLight, x: FloatArray
-) -> tuple[FloatArray, FloatArray | float, BoolArray | None] | None:
-    """Unit `l` towards the light, the attenuation `c_i / c_src` and where the light arrives.
+@dataclass(frozen=True, slots=True)
+class _Source:
+    """One light that lights something, its constants read once for every chunk."""
 
-    Parameters
-    ----------
-    light : a directional, point or spot light.
-    x : (3, n) planar shading points.
+    light: NormalizedLight
+    form: LightForm
+    color: FloatArray
+    """(3,) finite `c_src`, at least one channel non-zero."""
+    cap: float
+    """`LIGHT_COLOR_MAX / peak`: the attenuation's upper bound (the colour cap)."""
+    scale_d: float
+    scale_s: float
+    axis: FloatArray
+    """(3, 1) unit: the way a directional light travels, a spot's axis (zeros for a point)."""
+    position: FloatArray
+    """(3, 1) finite (zeros for a directional light)."""
+    d2_offset: float = 0.0
+    d2_min: float = 0.0
+    cos_cut: float | None = None
+    """A spot's cos θ_max, None for no cut (θ_max >= 180°)."""
+    exponent: float = 0.0
+    """A spot's exponent (0: no factor)."""
 
-    Returns
-    -------
-    None for a light that lights nothing anywhere (no direction, no position, cone 0), else
-    l : (3, n) or (3, 1)
-    attenuation : (n,) or a float (directional: 1)
-    arrives : (n,) bool, or None for everywhere
-    """
+
+def _source(light: NormalizedLight) -> _Source | None:
+    """`light`'s constants, or None when it lights nothing anywhere (see `light_form`)."""
+    color = _rgb(light.color)
+    peak = float(np.max(np.abs(color)))
+    if peak == 0.0 or light.form not in FORMS:
+        return None
+    scale_d, scale_s = _finite(light.diffuse_scale), _finite(light.specular_scale)
+    cap = LIGHT_COLOR_MAX / peak
+    none = np.zeros((3, 1))
     if light.form == "directional":
         d = _direction(light.direction)
-        return None if d is None else (-d, 1.0, None)
-    if light.form not in ("point", "spot") or light.position is None:
+        if d is None:
+            return None
+        return _Source(light, "directional", color, cap, scale_d, scale_s, d, none)
+    if light.position is None:
         return None
     pos = np.asarray(light.position, dtype=np.float64).reshape(3, 1)
     if not np.all(np.isfinite(pos)):
         return None
-    axis = None
-    cone = 180.0
-    if light.form == "spot":
-        authored = light.cone_angle_deg
-        cone = 180.0 if authored is None or not math.isfinite(authored) else float(authored)
-        axis = _direction(light.direction)
-        if cone <= 0.0 or axis is None:
-            return None
     fo = light.falloff
-    offset = float(fo.d2_offset) if fo is not None and math.isfinite(fo.d2_offset) else 0.0
-    floor = float(fo.d2_min) if fo is not None and math.isfinite(fo.d2_min) else 0.0
+    offset = _finite(fo.d2_offset) if fo is not None else 0.0
+    floor = _finite(fo.d2_min) if fo is not None else 0.0
+    if light.form == "point":
+        return _Source(light, "point", color, cap, scale_d, scale_s, none, pos, offset, floor)
+    cone = _finite(light.cone_angle_deg, 180.0)
+    axis = _direction(light.direction)
+    if cone <= 0.0 or axis is None:
+        return None
+    cos_cut = math.cos(math.radians(cone)) if cone < 180.0 else None
+    exponent = _finite(light.falloff_exponent)
+    return _Source(
+        light, "spot", color, cap, scale_d, scale_s, axis, pos, offset, floor, cos_cut, exponent
+    )
+
+
+def _sources(lights: Sequence[NormalizedLight]) -> list[_Source]:
+    """The lights that light something, in order."""
+    return [s for s in (_source(light) for light in lights) if s is not None]
+
+
+def _needs(
+    sources: Sequence[_Source],
+    ks: npt.ArrayLike,
+    ambient: Sequence[float] | npt.ArrayLike,
+    lobe: Specular,
+    textured_ks: bool,
+) -> ShadingNeeds:
+    """`shading_needs` of lights already read (`_sources`)."""
+    glossy = textured_ks or bool(np.any(np.asarray(ks, dtype=np.float64) != 0.0))
+    return ShadingNeeds(
+        lobe=lobe,
+        by_form=(
+            sum(s.form == "directional" for s in sources),
+            sum(s.form == "point" for s in sources),
+            sum(s.form == "spot" for s in sources),
+        ),
+        specular=glossy and any(s.scale_s != 0.0 for s in sources),
+        ambient=bool(np.any(_rgb(ambient) != 0.0)),
+        linked=any(s.light.light_link is not None for s in sources),
+    )
+
+
+_Arrival = tuple[FloatArray, FloatArray | None, BoolArray | None]
+"""Unit `l` towards the light ((3, n) or (3, 1)), the attenuation `c_i / c_src` ((n,), None
+for 1) and where the light arrives ((n,) bool, None for everywhere)."""
+
+
+def _directional_arrival(src: _Source, x: FloatArray) -> _Arrival:
+    """A directional light: the same `l` everywhere, no distance, no cone."""
+    return -src.axis, None, None
+
+
+def _point_arrival(src: _Source, x: FloatArray) -> _Arrival:
+    """A point light at the (3, n) planar points `x`: `1 / f(d²)`, no cone."""
+    return _positional(src, x)
+
+
+def _positional(src: _Source, x: FloatArray) -> tuple[FloatArray, FloatArray, BoolArray]:
+    """`l`, `1 / f(d²)` and where `f` is usable, for a light at `src.position`."""
     # d² underflowing to 0 (|v| < 1e-154) is the light at the point: no direction, no light;
     # d² overflowing is a light infinitely far away: its attenuation is 0 anyway.
-    v = pos - x
+    v = src.position - x
     d2 = _dot3(v, v)
-    f = np.maximum(d2 + offset, floor)
+    f = np.maximum(d2 + src.d2_offset, src.d2_min)
     ok = (d2 > 0.0) & np.isfinite(d2) & (f > 0.0) & np.isfinite(f)
     l_dir = unit_columns(v).unit  # where `ok`: v / |v| (d² alone decides the light's reach)
     atten = np.where(ok, 1.0 / np.where(ok, f, 1.0), 0.0)
-    if axis is not None:
-        cos_to_axis = np.clip(-_dot3(l_dir, axis), -1.0, 1.0)
-        if cone < 180.0:
-            ok &= cos_to_axis > math.cos(math.radians(cone))
-        exponent = light.falloff_exponent
-        exponent = float(exponent) if exponent is not None and math.isfinite(exponent) else 0.0
-        if exponent > 0.0:
-            atten = atten * np.power(np.maximum(cos_to_axis, 0.0), exponent)
     return l_dir, atten, ok
+
+
+def _spot_arrival(src: _Source, x: FloatArray) -> _Arrival:
+    """A spot: the point light's arrival, cut by the cone and shaped by the exponent."""
+    l_dir, atten, ok = _positional(src, x)
+    cos_to_axis = np.clip(-_dot3(l_dir, src.axis), -1.0, 1.0)
+    if src.cos_cut is not None:
+        ok &= cos_to_axis > src.cos_cut
+    if src.exponent > 0.0:
+        atten = atten * np.power(np.maximum(cos_to_axis, 0.0), src.exponent)
+    return l_dir, atten, ok
+
+
+_ARRIVALS: Final = {
+    "directional": _directional_arrival,
+    "point": _point_arrival,
+    "spot": _spot_arrival,
+}
+
+
+def _general_arrival(src: _Source, x: FloatArray) -> _Arrival:
+    """Every form through one dispatch, a directional light's attenuation a 1 that the
+    general evaluation multiplies by (the path `ShadingNeeds.general` forces)."""
+    l_dir, atten, arrives = _ARRIVALS[src.form](src, x)
+    return l_dir, np.ones(1) if atten is None else atten, arrives
 
 
 def _shade_chunk(
     xt: FloatArray,
     nrm_t: FloatArray,
-    et: FloatArray,
-    e_ok: BoolArray,
+    et: FloatArray | None,
+    e_ok: BoolArray | None,
     mat: MaterialArrays,
-    lights: Sequence[NormalizedLight],
+    sources: Sequence[_Source],
     lit_by: Sequence[BoolArray | None],
     ambient: FloatArray,
-    specular: Specular,
+    needs: ShadingNeeds,
     energy_normalized: bool,
 ) -> FloatArray:
-    """`shade` on one chunk: `xt`, `nrm_t`, `et` (unit, towards the eye) are planar (3, n);
-    the result is planar too. Planar columns make every dot product three contiguous
-    multiply-adds, much cheaper than row-wise reductions over (n, 3) rows."""
+    """`shade` on one chunk: `xt`, `nrm_t`, `et` (unit, towards the eye; None without a
+    lobe) are planar (3, n); the result is planar too. Planar columns make every dot product
+    three contiguous multiply-adds, much cheaper than row-wise reductions over (n, 3) rows.
+    Only the parts `needs` asks for are evaluated."""
+    specular = needs.lobe
+    arrival = _general_arrival if needs.by_form is None else None
     with np.errstate(all="ignore"):
         nt, _, n_ok = unit_columns(nrm_t, NORMAL_MIN_LENGTH)
         ok_pt = n_ok & np.isfinite(xt[0]) & np.isfinite(xt[1]) & np.isfinite(xt[2])
         kd = np.ascontiguousarray(mat.kd.T)
-        exponent = _exponent(mat.p if specular == "phong" else mat.p_blinn)
-        ks = np.ascontiguousarray(mat.ks.T)
-        if energy_normalized:
-            ks = ks * specular_normalization(exponent, specular)[None, :]
-        has_spec = np.any(ks != 0.0, axis=0) & e_ok
-        ne = _dot3(nt, et)
-        out = np.ascontiguousarray((mat.emission + ambient[None, :] * mat.ka).T)
-        for light, linked in zip(lights, lit_by, strict=True):
-            arrival = _light_arrival(light, xt)
-            if arrival is None:
-                continue
-            l_dir, atten, arrives = arrival
+        if needs.ambient:
+            out = np.ascontiguousarray((mat.emission + ambient[None, :] * mat.ka).T)
+        else:  # c_a = 0: the emission alone (a copy: `out` is accumulated into)
+            out = np.array(mat.emission.T, order="C")
+        lobe = None
+        if needs.specular and et is not None and e_ok is not None:
+            exponent = _exponent(mat.p if specular == "phong" else mat.p_blinn)
+            ks = np.ascontiguousarray(mat.ks.T)
+            if energy_normalized:
+                ks = ks * specular_normalization(exponent, specular)[None, :]
+            lobe = (exponent, ks, np.any(ks != 0.0, axis=0) & e_ok, _dot3(nt, et), et)
+        for src, linked in zip(sources, lit_by, strict=True):
+            l_dir, atten, arrives = (arrival or _ARRIVALS[src.form])(src, xt)
             lit = ok_pt if arrives is None else ok_pt & arrives
             if linked is not None:
                 lit = lit & linked
-            color = _rgb(light.color)
-            peak = float(np.max(np.abs(color)))
-            if peak == 0.0 or not lit.any():
+            if not lit.any():
                 continue
-            atten = np.minimum(atten, LIGHT_COLOR_MAX / peak)
+            color = src.color
+            if atten is not None:
+                atten = np.minimum(atten, src.cap)
+            elif src.cap < 1.0:  # a directional light brighter than the cap
+                atten = np.full(xt.shape[1], src.cap)
             ndl = np.clip(_dot3(nt, l_dir), -1.0, 1.0)
             front = lit & (ndl > 0.0)
-            scale_d = float(light.diffuse_scale) if math.isfinite(light.diffuse_scale) else 0.0
-            scale_s = float(light.specular_scale) if math.isfinite(light.specular_scale) else 0.0
-            if scale_d != 0.0:
-                w = np.where(front, (scale_d * ndl) * atten, 0.0)
-                out += kd * (color[:, None] * w[None, :])
-            spec_pts = front & has_spec
-            if scale_s == 0.0 or not spec_pts.any():
+            if src.scale_d != 0.0:
+                w = src.scale_d * ndl if atten is None else (src.scale_d * ndl) * atten
+                out += kd * (color[:, None] * np.where(front, w, 0.0)[None, :])
+            if lobe is None or src.scale_s == 0.0:
                 continue
-            le = _dot3(l_dir, et)
+            exponent, ks, has_spec, ne, e_t = lobe
+            spec_pts = front & has_spec
+            if not spec_pts.any():
+                continue
+            le = _dot3(l_dir, e_t)
             if specular == "phong":
                 # R·e with R = 2(n·l)n − l
                 base = np.clip(2.0 * ndl * ne - le, -1.0, 1.0)
@@ -384,7 +614,8 @@ def _shade_chunk(
                 valid = spec_pts & defined & (base > 0.0)
             s = np.zeros_like(base)
             np.power(base, exponent, out=s, where=valid)
-            out += ks * (color[:, None] * ((scale_s * s) * atten)[None, :])
+            s = src.scale_s * s if atten is None else (src.scale_s * s) * atten
+            out += ks * (color[:, None] * s[None, :])
         out[np.isnan(out)] = 0.0
         np.clip(out, -_FINITE_MAX, _FINITE_MAX, out=out)
     return out
@@ -430,6 +661,7 @@ def shade(
     eye_is_direction: bool = False,
     mesh_paths: Sequence[str | None] | npt.ArrayLike | None = None,
     mesh_path: str | None = None,
+    needs: ShadingNeeds | None = None,
 ) -> FloatArray:
     """docs/model.md §5 at N shading points: linear RGB radiance, float64.
 
@@ -455,11 +687,21 @@ def shade(
     mesh_path : str, optional
         One prim path for all N points (when `mesh_paths` is not given). Without either,
         linked lights light every point.
+    needs : ShadingNeeds, optional
+        The parts of the equation to evaluate: `scene_needs` of the scene the points belong
+        to, or `ShadingNeeds.general(specular)` for the general path (the same pixels).
+        None: `shading_needs` of these arguments.
 
     Returns
     -------
     color : (N, 3) float64
         Finite everywhere (never NaN, never ±inf); no numpy warning is raised.
+
+    Raises
+    ------
+    ValueError
+        Shapes disagree, or `needs` leaves out a part these arguments use (a lobe, the
+        ambient, a light link, a light of some form).
     """
     x_all = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
     n = x_all.shape[0]
@@ -476,26 +718,35 @@ def shade(
         if getattr(materials, name).shape != (n,):
             raise ValueError(f"materials.{name} must have shape ({n},)")
     amb = _rgb(ambient)
-    active = [light for light in lights if light.form in ("directional", "point", "spot")]
-    links = _link_masks(active, n, mesh_paths, mesh_path)
+    sources = _sources(lights)
+    used = _needs(sources, materials.ks, amb, specular, False)
+    if needs is None:
+        needs = used
+    elif not needs.covers(used):
+        raise ValueError(
+            f"shading needs {needs.to_dict()} leave out parts these points use: {used.to_dict()}"
+        )
+    links = _link_masks([s.light for s in sources], n, mesh_paths, mesh_path)
     out = np.zeros((n, 3), dtype=np.float64)
     for start in range(0, n, CHUNK):
         sl = slice(start, min(start + CHUNK, n))
         xt = np.ascontiguousarray(x_all[sl].T)
-        with np.errstate(all="ignore"):
-            eye_t = np.ascontiguousarray(eye_all[sl].T)
-            toward = eye_t if eye_is_direction else eye_t - xt
-        et, _, e_ok = unit_columns(toward, NORMAL_MIN_LENGTH)
+        et = e_ok = None
+        if needs.specular:  # the eye is only in the lobe
+            with np.errstate(all="ignore"):
+                eye_t = np.ascontiguousarray(eye_all[sl].T)
+                toward = eye_t if eye_is_direction else eye_t - xt
+            et, _, e_ok = unit_columns(toward, NORMAL_MIN_LENGTH)
         out[sl] = _shade_chunk(
             xt,
             np.ascontiguousarray(n_all[sl].T),
             et,
             e_ok,
             materials.take(sl),
-            active,
+            sources,
             [None if m is None else m[sl] for m in links],
             amb,
-            specular,
+            needs,
             energy_normalized,
         ).T
     return out
@@ -515,6 +766,7 @@ def shade_material(
     eye_is_direction: bool = False,
     mesh_paths: Sequence[str | None] | npt.ArrayLike | None = None,
     mesh_path: str | None = None,
+    needs: ShadingNeeds | None = None,
 ) -> FloatArray:
     """`shade` with the material of point k being `materials[material_index[k]]`.
 
@@ -537,4 +789,5 @@ def shade_material(
         eye_is_direction=eye_is_direction,
         mesh_paths=mesh_paths,
         mesh_path=mesh_path,
+        needs=needs,
     )

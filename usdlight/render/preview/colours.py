@@ -23,7 +23,7 @@ from usdlight.render.preview.triangles import (
     view_of,
 )
 from usdlight.scene.arrays import FloatArray
-from usdlight.shading.model import shade
+from usdlight.shading.model import ShadingNeeds, scene_needs, shade
 from usdlight.shading.scene import RenderScene, ShadingMaterial
 from usdlight.shading.texturing import TextureCache, material_arrays
 
@@ -59,9 +59,11 @@ def shade_points(
     energy_normalized: bool,
     cache: TextureCache | None = None,
     notes: list[str] | None = None,
+    needs: ShadingNeeds | None = None,
 ) -> FloatArray:
     """`shade` at `points`/`normals` (n, 3), `per_point` points per triangle (1: the source
-    polygon's centroid, 3: the corners); textured terms looked up there through `cache`."""
+    polygon's centroid, 3: the corners); textured terms looked up there through `cache`.
+    `needs`: the parts of the model evaluated (None: `scene_needs` of `rs`)."""
     view = view_of(rs.camera)
     paths = None
     if has_links(rs.lights):
@@ -91,6 +93,7 @@ def shade_points(
         energy_normalized=energy_normalized,
         eye_is_direction=view.orthographic,
         mesh_paths=paths,
+        needs=scene_needs(rs, lobe) if needs is None else needs,
     )
 
 
@@ -101,6 +104,7 @@ def flat(
     normalized: bool,
     cache: TextureCache | None = None,
     notes: list[str] | None = None,
+    needs: ShadingNeeds | None = None,
 ) -> FloatArray:
     tris, materials, _ = g
     if tris.count == 0:
@@ -108,7 +112,7 @@ def flat(
     sign = facing_sign(tris.face_normals, tris.face_centroids, view_of(rs.camera))
     normals = tris.face_normals * sign[:, None]
     return shade_points(
-        rs, tris, materials, tris.face_centroids, normals, 1, lobe, normalized, cache, notes
+        rs, tris, materials, tris.face_centroids, normals, 1, lobe, normalized, cache, notes, needs
     )
 
 
@@ -119,6 +123,7 @@ def gouraud(
     normalized: bool,
     cache: TextureCache | None = None,
     notes: list[str] | None = None,
+    needs: ShadingNeeds | None = None,
 ) -> FloatArray:
     tris, materials, _ = g
     if tris.count == 0:
@@ -128,7 +133,7 @@ def gouraud(
     sign = facing_sign(geometric, p[:, 0], view_of(rs.camera))
     normals = (tris.normals * sign[:, None, None]).reshape(-1, 3)
     colours = shade_points(
-        rs, tris, materials, p.reshape(-1, 3), normals, 3, lobe, normalized, cache, notes
+        rs, tris, materials, p.reshape(-1, 3), normals, 3, lobe, normalized, cache, notes, needs
     )
     return colours.reshape(-1, 3, 3)
 
@@ -151,19 +156,22 @@ def flat_colours(
     specular: SpecularLobe = "phong",
     energy_normalized: bool = True,
     textures: bool = True,
+    needs: ShadingNeeds | None = None,
 ) -> FloatArray:
     """The flat-shaded colour of every triangle: its source polygon's, float64.
 
     The model at the polygon centroid with the polygon normal (flipped when the polygon is
     seen from behind), so all triangles of one polygon share one colour. A textured term is
     looked up once per polygon, at the mean of its corners' texture coordinates (the
-    centroid's, for a planar polygon); `textures=False` uses the texture's mean.
+    centroid's, for a planar polygon); `textures=False` uses the texture's mean. `needs`:
+    the parts of the model evaluated (None: `scene_needs`; `ShadingNeeds.general` forces all).
 
     Returns
     -------
     colours : (t, 3) float64, the triangles of `rs.meshes` in order.
     """
-    return flat(rs, gather(rs), specular, energy_normalized, cache_for(rs, textures))
+    cache = cache_for(rs, textures)
+    return flat(rs, gather(rs), specular, energy_normalized, cache, None, needs)
 
 
 def gouraud_colours(
@@ -172,15 +180,18 @@ def gouraud_colours(
     specular: SpecularLobe = "phong",
     energy_normalized: bool = True,
     textures: bool = True,
+    needs: ShadingNeeds | None = None,
 ) -> FloatArray:
     """The model at every triangle corner, float64 (what ``gouraud`` interpolates).
 
     Normals are flipped on triangles the camera sees from behind. A textured term is looked
     up at each corner's texture coordinates (lighting per vertex with the vertex's `k_d`,
     `k_s`, `p`; the texture's detail between vertices is lost, as the highlight's is).
+    `needs`: as `flat_colours`.
 
     Returns
     -------
     colours : (t, 3, 3) float64, corner c of triangle t.
     """
-    return gouraud(rs, gather(rs), specular, energy_normalized, cache_for(rs, textures))
+    cache = cache_for(rs, textures)
+    return gouraud(rs, gather(rs), specular, energy_normalized, cache, None, needs)

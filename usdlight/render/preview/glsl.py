@@ -28,6 +28,7 @@ from usdlight.render.preview.triangles import (
 from usdlight.scene.arrays import FloatArray, IntArray
 from usdlight.scene.materials import MAX_BLINN_EXPONENT, ROUGHNESS_FLOOR
 from usdlight.scene.texture_map import TermTexture
+from usdlight.shading.model import FORMS, ShadingNeeds, scene_needs
 from usdlight.shading.scene import RenderMesh, RenderScene, ShadingMaterial
 from usdlight.shading.texturing import (
     OUTPUT_CHANNELS,
@@ -106,11 +107,53 @@ _FS_LIGHTING = """
   {
     vec3 n = ulNormal / ulLen;
     if (!gl_FrontFacing) { n = -n; }
-    vec3 e = @EYE@;
-    for (int i = 0; i < @COUNT@; ++i)
+@EYE@@LOOPS@  }
+  gl_FragData[0] = vec4(ulCol, 1.0);
+"""
+"""The fragment's lighting: the base (emission + c_a k_a), then the lights' loops."""
+
+_LOOP = """\
+    for (int i = @FIRST@; i < @LAST@; ++i)
     {
       int b = @STRIDE@ * i;
-      if (!(ulL[b + 19] > 0.5)) { continue; }
+@ON@@ARRIVAL@\
+      float nl = min(dot(n, l), 1.0);
+      if (!(nl > 0.0)) { continue; }
+      ulCol += @NL@ * vec3(ulL[b + 8], ulL[b + 9], ulL[b + 10]) * ulKd;
+@LOBE@\
+    }
+"""
+"""One loop over the light table's rows FIRST..LAST (`light_table`'s columns)."""
+
+_ON = "      if (!(ulL[b + 19] > 0.5)) { continue; }\n"
+"""A row switched off: a light whose link leaves the actor's mesh out, a padding row."""
+
+_DIRECTIONAL = """\
+      vec3 l = -vec3(ulL[b + 4], ulL[b + 5], ulL[b + 6]);
+"""
+
+_POINT = """\
+      vec3 tl = vec3(ulL[b], ulL[b + 1], ulL[b + 2]) - ulRel;
+      float d2 = dot(tl, tl);
+      float f = max(d2 + ulL[b + 11], ulL[b + 15]);
+      if (!(d2 > 0.0) || !(f > 0.0)) { continue; }
+      vec3 l = tl * inversesqrt(d2);
+      float att = 1.0 / f;
+"""
+
+_CONE = """\
+      vec3 axis = vec3(ulL[b + 4], ulL[b + 5], ulL[b + 6]);
+      float cd = clamp(dot(-l, axis), -1.0, 1.0);
+      if (cd <= ulL[b + 7]) { continue; }
+      float ex = ulL[b + 16];
+      if (ex > 0.0)
+      {
+        if (!(cd > 0.0)) { continue; }
+        att *= pow(cd, ex);
+      }
+"""
+
+_ANY_FORM = """\
       vec3 axis = vec3(ulL[b + 4], ulL[b + 5], ulL[b + 6]);
       vec3 l = -axis;
       float att = 1.0;
@@ -135,21 +178,23 @@ _FS_LIGHTING = """
           }
         }
       }
-      float nl = min(dot(n, l), 1.0);
-      if (!(nl > 0.0)) { continue; }
-      ulCol += (att * nl) * vec3(ulL[b + 8], ulL[b + 9], ulL[b + 10]) * ulKd;
-@LOBE@
-    }
-  }
-  gl_FragData[0] = vec4(ulCol, 1.0);
 """
+"""The general arrival: every form through the row's kind (a directional light's `att` is 1)."""
+
+_ARRIVALS: Final = {
+    "directional": _DIRECTIONAL,
+    "point": _POINT,
+    "spot": _POINT + _CONE,
+}
+"""Each form's own arrival: no distance for a directional light, no cone for a point."""
 
 _LOBE_PHONG = """\
       float sb = min(dot(2.0 * nl * n - l, e), 1.0);
       if (sb > 0.0)
       {
-        ulCol += (att * pow(sb, ulP)) * vec3(ulL[b + 12], ulL[b + 13], ulL[b + 14]) * ulKs;
-      }"""
+        ulCol += (@ATT@pow(sb, ulP)) * vec3(ulL[b + 12], ulL[b + 13], ulL[b + 14]) * ulKs;
+      }
+"""
 
 _LOBE_BLINN = """\
       vec3 h = l + e;
@@ -159,28 +204,78 @@ _LOBE_BLINN = """\
         float sb = min(dot(n, h) / hl, 1.0);
         if (sb > 0.0)
         {
-          ulCol += (att * pow(sb, ulP)) * vec3(ulL[b + 12], ulL[b + 13], ulL[b + 14]) * ulKs;
+          ulCol += (@ATT@pow(sb, ulP)) * vec3(ulL[b + 12], ulL[b + 13], ulL[b + 14]) * ulKs;
         }
-      }"""
+      }
+"""
 
 
-def fragment_lighting(count: int, view: View, lobe: SpecularLobe) -> tuple[str, str]:
+def _light_loop(
+    first: int, last: int, arrival: str, attenuated: bool, lobe: str | None, on: bool
+) -> str:
+    """The loop over rows `first`..`last` with `arrival`'s arithmetic, the lobe (None: none)
+    and the on/off test of column 19 when `on`."""
+    att = "att * " if attenuated else ""
+    return (
+        _LOOP.replace("@FIRST@", str(first))
+        .replace("@LAST@", str(last))
+        .replace("@STRIDE@", str(STRIDE))
+        .replace("@ON@", _ON if on else "")
+        .replace("@ARRIVAL@", arrival)
+        .replace("@NL@", f"({att}nl)")
+        .replace("@LOBE@", "" if lobe is None else lobe.replace("@ATT@", att))
+    )
+
+
+def fragment_lighting(
+    count: int, view: View, lobe: SpecularLobe, needs: ShadingNeeds | None = None
+) -> tuple[str, str]:
     """(declarations, body): the code replacing //VTK::Light::Impl, docs/model.md §5 per fragment.
 
     Inputs: the ``ulRel`` (position − eye) and ``ulNormal`` varyings; the uniforms ``ulBase``
     (emission + c_a k_a), ``ulKd``, ``ulKs`` (energy factor included), ``ulP`` and the light
     table ``ulL[count * STRIDE]`` (`light_table`). The lights are uniforms, not constants:
     llvmpipe compiles a loop over a uniform array once, whatever the count, while constant
-    arrays (and VTK's own shader, unrolled per light) take far longer, growing with the count."""
+    arrays (and VTK's own shader, unrolled per light) take far longer, growing with the count.
+
+    `needs` (`shading.model.scene_needs` of the scene drawn) specialises the shader to what
+    the scene uses: without a lobe it has no eye vector and no `pow`; without light links no
+    on/off test per row; and when the `count` rows are all its lights (one pass), one loop per
+    form present over that form's rows (`drawable_lights` orders them by form), each with
+    only its form's arithmetic (a directional light: no distance, no attenuation; a point:
+    no cone). Drawn in passes (more lights than one pass holds), one loop over the `count`
+    rows, through the kind of each row unless a single form is present. None: the general
+    shader (one loop, every form through the row's kind, the lobe and the on/off test)."""
     if count == 0:  # emission and ambient only
         return "", "\n  gl_FragData[0] = vec4(ulBase, 1.0);\n"
     eye = "UL_BACK" if view.orthographic else "normalize(-ulRel)"
+    lobe_code = _LOBE_BLINN if lobe == "blinn" else _LOBE_PHONG
+    if needs is None or needs.by_form is None:
+        loops = _light_loop(0, count, _ANY_FORM, True, lobe_code, True)
+        specular = True
+    else:
+        specular = needs.specular
+        lobe_part = lobe_code if specular else None
+        if needs.light_count == count:
+            loops, first = "", 0
+            for form, n_form in zip(FORMS, needs.by_form, strict=True):
+                if n_form:
+                    attenuated = form != "directional"
+                    arrival = _ARRIVALS[form]
+                    loops += _light_loop(
+                        first, first + n_form, arrival, attenuated, lobe_part, needs.linked
+                    )
+                first += n_form
+        elif len(needs.forms) == 1:
+            form = needs.forms[0]
+            arrival = _ARRIVALS[form]
+            loops = _light_loop(0, count, arrival, form != "directional", lobe_part, True)
+        else:
+            loops = _light_loop(0, count, _ANY_FORM, True, lobe_part, True)
     body = (
-        _FS_LIGHTING.replace("@EYE@", eye)
-        .replace("@NMIN@", glsl_float(NORMAL_MIN_LENGTH))
-        .replace("@COUNT@", str(count))
-        .replace("@STRIDE@", str(STRIDE))
-        .replace("@LOBE@", _LOBE_BLINN if lobe == "blinn" else _LOBE_PHONG)
+        _FS_LIGHTING.replace("@NMIN@", glsl_float(NORMAL_MIN_LENGTH))
+        .replace("@EYE@", f"    vec3 e = {eye};\n" if specular else "")
+        .replace("@LOOPS@", loops)
     )
     return f"const vec3 UL_BACK = {glsl_vec(view.back)};\n", body
 
@@ -298,7 +393,8 @@ def textured_terms(
 
     A term whose primvar the mesh lacks stays at the texture's mean (noted); an unreadable
     texture gives its fallback (noted). `k_a` follows a textured `k_d` when the material's
-    `k_a` is its `k_d` (docs/model.md §4); the energy factor follows a textured roughness."""
+    `k_a` is its `k_d` (docs/model.md §4); the energy factor follows a textured roughness.
+    Without an ambient (`scene_needs`), the base is the emission alone."""
     exponent = material.p_blinn if lobe == "blinn" else material.p
     exponent = 0.0 if not exponent > 0.0 else min(exponent, float(np.finfo(np.float32).max))
     lines = [
@@ -352,9 +448,11 @@ def textured_terms(
         lines.append(
             "  ulKs *= (ulP + 8.0) / 8.0;" if lobe == "blinn" else "  ulKs *= (ulP + 2.0) / 2.0;"
         )
-    if with_base:
+    if with_base and scene_needs(rs, lobe).ambient:
         emission = glsl_vec(material.emission)
         lines.append(f"  vec3 ulBase = {emission} + {glsl_vec(rs.ambient)} * ulKa;")
+    elif with_base:  # c_a = 0: no c_a k_a
+        lines.append(f"  vec3 ulBase = {glsl_vec(material.emission)};")
     else:
         lines.append("  vec3 ulBase = vec3(0.0);")
     return TexturedTerms(

@@ -20,7 +20,7 @@ import numpy as np
 from usdlight.scene.arrays import FloatArray, IntArray
 from usdlight.scene.lights import NormalizedLight
 from usdlight.scene.materials import DEFAULT_DIFFUSE
-from usdlight.shading.model import Specular, specular_normalization
+from usdlight.shading.model import Specular, light_form, specular_normalization
 from usdlight.shading.scene import Camera, RenderMesh, RenderScene, ShadingMaterial
 from usdlight.tolerances import NORMAL_MIN_LENGTH
 from usdlight.vectors import unit_vector
@@ -54,7 +54,8 @@ FALLBACK_KD: Final = DEFAULT_DIFFUSE
 the fallback grey of every material that cannot be read (`scene.materials.DEFAULT_DIFFUSE`)."""
 
 KIND_DIRECTIONAL, KIND_POINT, KIND_SPOT = 0, 1, 2
-"""`DrawnLight.kind`, as the fragment shader's light table stores it."""
+"""`DrawnLight.kind`, as the fragment shader's light table stores it (`shading.model.FORMS`'
+order, which `drawable_lights` sorts by)."""
 NO_CUT: Final = -2.0
 """cos θ_max stand-in for "no cone cut" (a spot of 180° or more)."""
 
@@ -179,40 +180,36 @@ def finite(x: float | None, default: float = 0.0) -> float:
 
 
 def drawable_lights(lights: Sequence[NormalizedLight]) -> list[DrawnLight]:
-    """The lights that can light something, as `shading.model` reads them.
+    """The lights that can light something, as `shading.model` reads them, ordered by form.
 
-    Dropped like the model drops them: form ``none``, a directional light without direction,
-    a point/spot without (finite) position, a spot with cone <= 0 or without axis, black."""
+    Dropped where `shading.model.light_form` is None (form ``none``, black, a directional
+    light without direction, a point/spot without a finite position, a spot with cone <= 0
+    or without axis). Directional lights first, then point lights, then spots, each in the
+    scene's order: the specialised shader loops over each form's rows of the light table
+    (`glsl.fragment_lighting`)."""
     out: list[DrawnLight] = []
     zero = np.zeros(3)
     for light in lights:
-        color = np.asarray(light.color, dtype=np.float64)
-        if not np.any(np.isfinite(color) & (color != 0.0)):
+        form = light_form(light)
+        if form is None:
             continue
-        if light.form == "directional":
-            d = _axis(light.direction)
-            if d is not None:
-                out.append(DrawnLight(light, KIND_DIRECTIONAL, zero, d, NO_CUT, 0.0, 0.0, 0.0))
-            continue
-        if light.form not in ("point", "spot") or light.position is None:
+        axis = _axis(light.direction)
+        direction = zero if axis is None else axis  # a directional light or spot has one
+        if form == "directional":
+            out.append(DrawnLight(light, KIND_DIRECTIONAL, zero, direction, NO_CUT, 0.0, 0.0, 0.0))
             continue
         pos = np.asarray(light.position, dtype=np.float64).reshape(3)
-        if not np.all(np.isfinite(pos)):
-            continue
         fo = light.falloff
         offset = finite(fo.d2_offset) if fo is not None else 0.0
         floor = finite(fo.d2_min) if fo is not None else 0.0
-        if light.form == "point":
+        if form == "point":
             out.append(DrawnLight(light, KIND_POINT, pos, zero, NO_CUT, 0.0, offset, floor))
             continue
         cone = finite(light.cone_angle_deg, 180.0)
-        axis = _axis(light.direction)
-        if cone <= 0.0 or axis is None:
-            continue
         cos_max = math.cos(math.radians(cone)) if cone < 180.0 else NO_CUT
         exponent = max(finite(light.falloff_exponent), 0.0)
-        out.append(DrawnLight(light, KIND_SPOT, pos, axis, cos_max, exponent, offset, floor))
-    return out
+        out.append(DrawnLight(light, KIND_SPOT, pos, direction, cos_max, exponent, offset, floor))
+    return sorted(out, key=lambda lt: lt.kind)
 
 
 def energy_factor(material: ShadingMaterial, lobe: SpecularLobe, normalized: bool) -> float:
