@@ -118,14 +118,14 @@ def _cube_mesh(stage: Usd.Stage, path: str) -> UsdGeom.Mesh:
 
 
 def _preview_material(
-    stage: Usd.Stage, path: str, color: tuple[float, float, float]
+    stage: Usd.Stage, path: str, color: tuple[float, float, float], roughness: float = 0.4
 ) -> UsdShade.Material:
-    """A UsdPreviewSurface material: `color` diffuse, roughness 0.4, metallic 0."""
+    """A UsdPreviewSurface material: `color` diffuse, `roughness`, metallic 0."""
     material = UsdShade.Material.Define(stage, path)
     shader = UsdShade.Shader.Define(stage, f"{path}/PreviewSurface")
     shader.CreateIdAttr("UsdPreviewSurface")
     shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*color))
-    shader.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(0.4)
+    shader.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(roughness)
     shader.CreateInput("metallic", Sdf.ValueTypeNames.Float).Set(0.0)
     surface = shader.CreateOutput("surface", Sdf.ValueTypeNames.Token)
     material.CreateSurfaceOutput().ConnectToSource(surface)
@@ -134,55 +134,6 @@ def _preview_material(
 
 def _bind(prim: Usd.Prim, material: UsdShade.Material) -> None:
     UsdShade.MaterialBindingAPI.Apply(prim).Bind(material)
-
-
-def clean_showcase(out: Path) -> None:
-    """A cube under a spot, a sun and a dome, framed by a camera: zero findings."""
-    stage = _new_stage(out / "clean" / "showcase.usda")
-    _set_metadata(stage)
-    _world(stage)
-
-    UsdGeom.Scope.Define(stage, "/World/Geo")
-    cube = _cube_mesh(stage, "/World/Geo/Cube")
-    UsdGeom.Scope.Define(stage, "/World/Looks")
-    _bind(cube.GetPrim(), _preview_material(stage, "/World/Looks/Clay", (0.8, 0.35, 0.2)))
-
-    UsdGeom.Scope.Define(stage, "/World/Lights")
-    # Key: a spot at (0, 3, 3) aimed at the origin (rotateX -45 turns its -Z axis there).
-    key = UsdLux.SphereLight.Define(stage, "/World/Lights/Key")
-    key.CreateIntensityAttr(60.0)
-    key.CreateRadiusAttr(0.25)
-    key.CreateColorAttr(Gf.Vec3f(1.0, 0.95, 0.9))
-    key_xf = UsdGeom.Xformable(key)
-    key_xf.AddTranslateOp().Set(Gf.Vec3d(0.0, 3.0, 3.0))
-    key_xf.AddRotateXOp().Set(-45.0)
-    shaping = UsdLux.ShapingAPI.Apply(key.GetPrim())
-    shaping.CreateShapingConeAngleAttr(40.0)
-    shaping.CreateShapingConeSoftnessAttr(0.0)
-
-    # Fill: a sun from the upper left.
-    sun = UsdLux.DistantLight.Define(stage, "/World/Lights/Sun")
-    sun.CreateIntensityAttr(1.0)
-    sun.CreateAngleAttr(0.53)
-    sun.CreateColorAttr(Gf.Vec3f(0.9, 0.95, 1.0))
-    UsdGeom.Xformable(sun).AddRotateXYZOp().Set(Gf.Vec3f(-50.0, -30.0, 0.0))
-
-    # Ambient: an untextured dome.
-    dome = UsdLux.DomeLight.Define(stage, "/World/Lights/Sky")
-    dome.CreateIntensityAttr(0.2)
-    dome.CreateColorAttr(Gf.Vec3f(0.6, 0.7, 1.0))
-
-    # Camera at (0, 2, 6) looking at the origin; vertical field of view 24 degrees.
-    camera = UsdGeom.Camera.Define(stage, "/World/Camera")
-    camera.CreateProjectionAttr(UsdGeom.Tokens.perspective)
-    camera.CreateFocalLengthAttr(50.0)
-    camera.CreateHorizontalApertureAttr(20.955)
-    camera.CreateVerticalApertureAttr(15.2908)
-    camera.CreateClippingRangeAttr(Gf.Vec2f(0.1, 100.0))
-    cam_xf = UsdGeom.Xformable(camera)
-    cam_xf.AddTranslateOp().Set(Gf.Vec3d(0.0, 2.0, 6.0))
-    cam_xf.AddRotateXOp().Set(-18.434948822922)  # atan(2 / 6)
-    _save(stage)
 
 
 def clean_minimal_triangle(out: Path) -> None:
@@ -320,7 +271,6 @@ def clean_mtlx_reference(out: Path) -> None:
 
 
 GENERATORS: tuple[Callable[[Path], None], ...] = (
-    clean_showcase,
     clean_minimal_triangle,
     stg_bad_empty,
     stg_bad_garbage,
@@ -1751,12 +1701,157 @@ TIMES_GENERATORS: tuple[Callable[[Path], None], ...] = (
 )
 
 
+# --------------------------------------------------------------------------- showcase: the speed/accuracy trade at a glance (issue 16)
+
+
+def _aim(xf: UsdGeom.Xformable, frm: Vec3, to: Vec3, *, translate: bool = True) -> None:
+    """Turn the prim's -Z axis from `frm` towards `to` (a yaw about Y, then a pitch about X;
+    angles rounded to 1e-3 degrees), moved to `frm` unless `translate` is False (a distant
+    light has a direction only)."""
+    dx, dy, dz = (b - a for a, b in zip(frm, to, strict=True))
+    if translate:
+        xf.AddTranslateOp().Set(Gf.Vec3d(*frm))
+    xf.AddRotateYOp().Set(round(math.degrees(math.atan2(-dx, -dz)), 3))
+    xf.AddRotateXOp().Set(round(math.degrees(math.atan2(dy, math.hypot(dx, dz))), 3))
+
+
+def _showcase_mesh(
+    stage: Usd.Stage,
+    path: str,
+    mesh: tuple[list[Vec3], list[int], list[int]],
+    normals: list[Vec3],
+    look: tuple[UsdShade.Material, tuple[float, float, float]],
+) -> None:
+    """A mesh with vertex normals, its extent, and `look` (a material and its diffuse
+    colour, which is also the mesh's displayColor, for viewers without materials)."""
+    points, counts, indices = mesh
+    material, color = look
+    prim = _geo_mesh(stage, path, points, counts, indices, normals, "vertex")
+    prim.GetDisplayColorPrimvar().Set(Vt.Vec3fArray([Gf.Vec3f(*color)]))
+    prim.CreateOrientationAttr(UsdGeom.Tokens.rightHanded)
+    lo = [min(p[i] for p in points) for i in range(3)]
+    hi = [max(p[i] for p in points) for i in range(3)]
+    prim.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(*lo), Gf.Vec3f(*hi)]))
+    _bind(prim.GetPrim(), material)
+
+
+def _showcase_ball(
+    stage: Usd.Stage, path: str, rings: int, segments: int, centre: Vec3,
+    look: tuple[UsdShade.Material, tuple[float, float, float]],
+) -> None:  # fmt: skip
+    """A UV sphere of radius 0.8 at `centre`, poles along +-Y, with its exact (smooth)
+    vertex normals."""
+    points, counts, indices = _uv_sphere(rings, segments)
+    normals = [(x, z, -y) for x, y, z in points]  # a rotation: the winding stays outward
+    cx, cy, cz = centre
+    placed = [(cx + 0.8 * x, cy + 0.8 * y, cz + 0.8 * z) for x, y, z in normals]
+    _showcase_mesh(stage, path, (placed, counts, indices), normals, look)
+
+
+def _showcase_ground(
+    stage: Usd.Stage, path: str, look: tuple[UsdShade.Material, tuple[float, float, float]]
+) -> None:
+    """A 12 x 12 floor at y = 0 of 24 x 24 quads (0.5 wide: the grid that Gouraud and flat
+    shading draw the spot's pool on), facing +Y."""
+    cells, half = 24, 6.0
+    step = 2.0 * half / cells
+    points = [(-half + i * step, 0.0, half - j * step)
+              for j in range(cells + 1) for i in range(cells + 1)]  # fmt: skip
+    indices: list[int] = []
+    for j in range(cells):
+        for i in range(cells):
+            a = j * (cells + 1) + i
+            indices += [a, a + 1, a + cells + 2, a + cells + 1]
+    mesh = (points, [4] * (cells * cells), indices)
+    _showcase_mesh(stage, path, mesh, [(0.0, 1.0, 0.0)] * len(points), look)
+
+
+def clean_showcase(out: Path) -> None:
+    """The stage the README renders first: the trade between flat, Gouraud and Phong
+    shading at a glance. Zero findings.
+
+    A coarse ball (6 rings x 12 segments) and a fine one (32 x 64) of glossy plastic
+    (roughness 0.25: Phong exponent p = 127, a highlight a few pixels wide) stand on a floor
+    of 0.5-unit quads, lit by the three light forms of the lecture's model:
+
+    - Key, a spot (SphereLight, radius 0.1, intensity 3000, 22 degree cone) at (2, 5, 4)
+      aimed between the balls: c_src = L r^2 = 30, about 0.76 at the balls (d^2 = 39.6);
+    - Fill, a point light (radius 0.1, intensity 400) at (-4, 2.5, 2.5): c_src = 4, about
+      0.23 at the coarse ball;
+    - Sun, a directional light (angle 0.53, `normalize` on, intensity 1): its intensity is
+      then the irradiance it delivers, c = 1/pi ~ 0.32;
+    - Sky, an untextured dome of 0.05: a faint ambient c_a.
+
+    Flat shading shows the coarse ball's facets and the pool in steps; Gouraud misses the
+    coarse ball's highlights and smears the fine one's and the pool's edge; Phong is crisp.
+    The auto exposure is about 0 EV: the values are well exposed as authored.
+    """
+    stage = _new_stage(out / "clean" / "showcase.usda")
+    _set_metadata(stage)
+    _world(stage)
+
+    UsdGeom.Scope.Define(stage, "/World/Looks")
+    looks = {}
+    for name, color, roughness in (("RedPlastic", (0.6, 0.08, 0.05), 0.25),
+                                   ("BluePlastic", (0.06, 0.18, 0.6), 0.25),
+                                   ("Floor", (0.35, 0.35, 0.33), 0.7)):  # fmt: skip
+        looks[name] = (_preview_material(stage, f"/World/Looks/{name}", color, roughness), color)
+    red, blue, floor = looks["RedPlastic"], looks["BluePlastic"], looks["Floor"]
+    UsdGeom.Scope.Define(stage, "/World/Geo")
+    _showcase_ground(stage, "/World/Geo/Ground", floor)
+    _showcase_ball(stage, "/World/Geo/CoarseBall", 6, 12, (-1.1, 0.8, 0.0), red)
+    _showcase_ball(stage, "/World/Geo/FineBall", 32, 64, (1.1, 0.8, 0.0), blue)
+
+    UsdGeom.Scope.Define(stage, "/World/Lights")
+    key = UsdLux.SphereLight.Define(stage, "/World/Lights/Key")
+    key.CreateIntensityAttr(3000.0)
+    key.CreateRadiusAttr(0.1)
+    key.CreateColorAttr(Gf.Vec3f(1.0, 0.96, 0.9))
+    shaping = UsdLux.ShapingAPI.Apply(key.GetPrim())
+    shaping.CreateShapingConeAngleAttr(22.0)
+    shaping.CreateShapingConeSoftnessAttr(0.0)
+    _aim(UsdGeom.Xformable(key), (2.0, 5.0, 4.0), (0.0, 0.4, 0.2))
+
+    fill = UsdLux.SphereLight.Define(stage, "/World/Lights/Fill")
+    fill.CreateIntensityAttr(400.0)
+    fill.CreateRadiusAttr(0.1)
+    fill.CreateColorAttr(Gf.Vec3f(1.0, 0.9, 0.8))
+    UsdGeom.Xformable(fill).AddTranslateOp().Set(Gf.Vec3d(-4.0, 2.5, 2.5))
+
+    sun = UsdLux.DistantLight.Define(stage, "/World/Lights/Sun")
+    sun.CreateIntensityAttr(1.0)
+    sun.CreateAngleAttr(0.53)
+    sun.CreateNormalizeAttr(True)
+    sun.CreateColorAttr(Gf.Vec3f(0.85, 0.9, 1.0))
+    _aim(UsdGeom.Xformable(sun), (-3.0, 4.0, 1.0), (0.0, 0.0, 0.0), translate=False)
+
+    dome = UsdLux.DomeLight.Define(stage, "/World/Lights/Sky")
+    dome.CreateIntensityAttr(0.05)
+    dome.CreateColorAttr(Gf.Vec3f(0.6, 0.7, 1.0))
+
+    # A square 24 mm aperture behind a 35 mm lens (37.8 degrees across) at (0, 4.4, 6.6),
+    # looking down at the balls.
+    camera = UsdGeom.Camera.Define(stage, "/World/Camera")
+    camera.CreateProjectionAttr(UsdGeom.Tokens.perspective)
+    camera.CreateFocalLengthAttr(35.0)
+    camera.CreateHorizontalApertureAttr(24.0)
+    camera.CreateVerticalApertureAttr(24.0)
+    camera.CreateClippingRangeAttr(Gf.Vec2f(0.1, 100.0))
+    _aim(UsdGeom.Xformable(camera), (0.0, 4.4, 6.6), (0.0, 0.4, 0.0))
+    _save(stage)
+
+
+SHOWCASE_GENERATORS: tuple[Callable[[Path], None], ...] = (
+    clean_showcase,
+)
+
+
 def generate(out: Path = HERE) -> None:
     """Write every sample stage under `out`."""
     for make in (*GENERATORS, *LUX_GENERATORS, *MAT_GENERATORS, *GEO_GENERATORS,
                  *SOURCE_GENERATORS, *PROD_MAT_GENERATORS, *FIX_GENERATORS,
                  *PREVIEW_GENERATORS, *DAYONE_GENERATORS, *USDVAL_GENERATORS,
-                 *TIMES_GENERATORS):  # fmt: skip
+                 *TIMES_GENERATORS, *SHOWCASE_GENERATORS):  # fmt: skip
         make(out)
 
 

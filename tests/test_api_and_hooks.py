@@ -53,11 +53,14 @@ def test_lint_stage_reads_the_config_above_the_stage(tmp_path: Path) -> None:
 
 def test_normalize_returns_typed_objects() -> None:
     scene = usdlight.normalize(SAMPLES / "clean/showcase.usda")
-    assert {light.form for light in scene.lights} == {"spot", "directional"}
-    (material,) = scene.materials
-    assert material.path == "/World/Looks/Clay"
-    assert material.kd == pytest.approx((0.8 * 0.96, 0.35 * 0.96, 0.2 * 0.96), rel=1e-6)
-    assert scene.meshes[0].material == "/World/Looks/Clay"
+    assert {light.form for light in scene.lights} == {"spot", "point", "directional"}
+    materials = {m.path: m for m in scene.materials}
+    names = ("BluePlastic", "Floor", "RedPlastic")
+    assert sorted(materials) == [f"/World/Looks/{n}" for n in names]
+    # MODEL.md §4: a dielectric of ior 1.5 keeps (1 - 0.04) of its diffuse colour
+    red = materials["/World/Looks/RedPlastic"]
+    assert red.kd == pytest.approx((0.6 * 0.96, 0.08 * 0.96, 0.05 * 0.96), rel=1e-6)
+    assert {m.path: m.material for m in scene.meshes}["/World/Geo/CoarseBall"] == red.path
     validate(scene.to_dict(), "scene")
 
 

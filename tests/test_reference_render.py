@@ -642,14 +642,37 @@ def test_build_showcase_and_camera_errors() -> None:
 
     sc = _scene_of(open_stage(SHOWCASE))
     rs = render_scene(sc, 320, 240, "/World/Camera")
-    assert [m.path for m in rs.meshes] == ["/World/Geo/Cube"]
-    assert [m.name for m in rs.materials] == ["/World/Looks/Clay"]
-    assert sorted((light.path, light.form) for light in rs.lights) == [
+    # 6 rings x 12 segments: 2 x 12 pole triangles + 4 x 12 quads; 32 x 64: 2 x 64 + 30 x 64 x 2;
+    # the floor: 24 x 24 quads
+    assert [(m.path, m.n_triangles) for m in rs.meshes] == [
+        ("/World/Geo/CoarseBall", 24 + 4 * 12 * 2),
+        ("/World/Geo/FineBall", 2 * 64 + 30 * 64 * 2),
+        ("/World/Geo/Ground", 24 * 24 * 2),
+    ]
+    assert [m.name for m in rs.materials] == [
+        "/World/Looks/RedPlastic", "/World/Looks/BluePlastic", "/World/Looks/Floor",
+    ]  # fmt: skip
+    lights = {light.path: light for light in rs.lights}
+    assert sorted((path, light.form) for path, light in lights.items()) == [
+        ("/World/Lights/Fill", "point"),
         ("/World/Lights/Key", "spot"),
         ("/World/Lights/Sun", "directional"),
     ]
-    np.testing.assert_allclose(rs.ambient, [0.12, 0.14, 0.2], rtol=1e-6)  # 0.2 · (0.6, 0.7, 1)
+    # MODEL.md §3: a sphere light's c_src = L r² · colour; a normalized distant light's L/π
+    np.testing.assert_allclose(lights["/World/Lights/Key"].color, [30.0, 28.8, 27.0], rtol=1e-6)
+    np.testing.assert_allclose(lights["/World/Lights/Fill"].color, [4.0, 3.6, 3.2], rtol=1e-6)
+    np.testing.assert_allclose(
+        lights["/World/Lights/Sun"].color, np.array([0.85, 0.9, 1.0]) / np.pi, rtol=1e-6
+    )
+    # aimed by rotations rounded to 1e-3 degrees: the key from (2, 5, 4) at (0, 0.4, 0.2),
+    # the sun from (-3, 4, 1) at the origin
+    aims = {"/World/Lights/Key": (-2.0, -4.6, -3.8), "/World/Lights/Sun": (3.0, -4.0, -1.0)}
+    for path, axis in aims.items():
+        unit = np.array(axis) / np.linalg.norm(axis)
+        np.testing.assert_allclose(lights[path].direction, unit, atol=1e-4)
+    np.testing.assert_allclose(rs.ambient, [0.03, 0.035, 0.05], rtol=1e-6)  # 0.05 · (0.6, 0.7, 1)
     assert rs.camera.source == "/World/Camera"
+    assert rs.camera.view_angle_deg == pytest.approx(2 * np.degrees(np.arctan(12 / 35)))
     assert render_scene(sc, 64, 64).camera.source == "auto"
     with pytest.raises(ValueError, match="no camera /Nope"):
         render_scene(sc, 64, 64, "/Nope")
