@@ -352,7 +352,7 @@ def test_empty_image_says_why(tmp_path: Path, case: str,
     out = capsys.readouterr().out
     assert "EMPTY IMAGE" in out, out
     assert reason in out, out
-    assert "% of pixels within 1 LSB" not in out
+    assert "within 1 display LSB" not in out
     assert "no agreement figure" in out
 
 

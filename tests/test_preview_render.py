@@ -3,8 +3,10 @@
 Phong is compared with the exact reference renderer (`usdlight.render.reference`: the
 model at every pixel centre's exact hit point); Gouraud with a numpy interpolation of
 float64 corner colours at the hit points of a ray cast in this file (no VTK at all); flat
-with the model at each polygon's centroid. 8-bit images agree within one level on at least
-99.9 % of the pixels both cover.
+with the model at each polygon's centroid. The images, read back from the Float32
+framebuffer (the default) and display-encoded as the PNGs are (`images.to_display`), agree
+within 1 display LSB on at least 99.9 % of the pixels both cover
+(`usdlight.render.compare`).
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ import numpy as np
 import pytest
 
 from usdlight.render.camera import pixel_rays
+from usdlight.render.compare import image_error
+from usdlight.render.images import to_display
 from usdlight.render.preview import (
     MODES,
     SHADER_MAX_LIGHTS,
@@ -33,7 +37,7 @@ from usdlight.shading.scene import Camera, RenderMesh, RenderScene, ShadingMater
 pytestmark = pytest.mark.render
 
 AGREE = 0.999
-"""Fraction of commonly covered pixels that must agree within one 8-bit level."""
+"""Fraction of commonly covered pixels that must agree within 1 display LSB."""
 
 
 # --------------------------------------------------------------------------- scenes
@@ -332,18 +336,19 @@ def reference(
 
 
 def to8(img: np.ndarray) -> np.ndarray:
-    return np.round(np.clip(img, 0.0, 1.0) * 255.0).astype(np.int16)
+    """Display code values (what the PNG holds, at 0 EV) of an (..., 3) linear image."""
+    rgb = np.asarray(img, dtype=np.float64)
+    return to_display(rgb.reshape(-1, 1, 3)).reshape(rgb.shape).astype(np.int16)
 
 
 def agreement(
     a: np.ndarray, cov_a: np.ndarray, b: np.ndarray, cov_b: np.ndarray
 ) -> tuple[float, int, float]:
-    """(fraction within 1 level, max level difference, coverage mismatch fraction)."""
-    both = cov_a & cov_b
-    assert both.sum() > 0
-    diff = np.abs(to8(a) - to8(b)).max(axis=2)[both]
+    """(fraction within 1 display LSB, max display LSB, coverage mismatch fraction)."""
+    e = image_error(to_display(a), to_display(b), a, b, cov_a, cov_b)
+    assert e.pixels > 0
     mismatch = float((cov_a ^ cov_b).sum()) / float((cov_a | cov_b).sum())
-    return float((diff <= 1).mean()), int(diff.max()), mismatch
+    return e.within_1lsb, int(e.max_lsb), mismatch
 
 
 # --------------------------------------------------------------------------- phong
@@ -455,8 +460,11 @@ def test_float_output_keeps_values_above_one(renderer: PreviewRenderer) -> None:
     assert img.max() > 1.5
     rel = np.abs(img - ref)[both] / np.maximum(np.abs(ref[both]), 1.0)
     assert float(np.quantile(rel, AGREE)) < 1e-3
-    img8, _, _ = renderer.render(rs, "phong")
+    assert renderer.render(rs, "phong")[0].tobytes() == img.tobytes()  # float is the default
+    img8, _, _ = renderer.render(rs, "phong", float_output=False)
     assert img8.max() <= 1.0
+    levels = img8 * 255.0
+    assert np.abs(levels - np.rint(levels)).max() < 1e-9  # the RGBA8 buffer's levels
     for mode in ("flat", "gouraud"):  # colours travel as floats, not RGBA8 scalars
         flt, _, _ = renderer.render(rs, mode, float_output=True)
         assert flt.max() > 1.5, mode
@@ -529,7 +537,7 @@ def test_flat_one_colour_per_face(renderer: PreviewRenderer, shape: str) -> None
     faces = mesh.face
     for f in np.unique(faces):  # one polygon, one colour
         assert np.ptp(expect[faces == f], axis=0).max() == 0.0
-    got = np.round(img * 255).astype(np.int16)
+    got = to8(img)  # the float32 colour passes a flat varying and the float buffer exactly
     want = to8(expect)
     # every drawn pixel has exactly the colour of some face ...
     palette = {tuple(c) for c in want}

@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import CORPUS, SAMPLES, corpus_entry_stages, corpus_or_skip
 
@@ -33,9 +34,20 @@ def test_render_all_modes_of_the_showcase(tmp_path: Path) -> None:
         linear, exr_meta = read_image(exr)
         assert exr_meta["usdlight:camera"] == "/World/Camera"
         assert linear.shape[:2] == (64, 96)
-    # MODEL.md §5 on the GPU, per fragment: within 1 LSB of the float64 reference
-    assert result.agreement["phong"]["within_1_lsb"] >= 0.999
-    assert result.agreement["phong"]["pixels"] > 0
+    # MODEL.md §5 on the GPU, per fragment: within 1 display LSB of the float64 reference,
+    # measured on the PNGs themselves
+    phong = result.agreement["phong"]
+    assert phong.pixels > 0
+    assert phong.within_1lsb >= 0.999
+    png = {m: read_image(result.files[m][0])[0].astype(int) for m in ("phong", "reference")}
+    alpha = {m: read_image(result.files[m][1])[0][..., 3] > 0 for m in ("phong", "reference")}
+    both = alpha["phong"] & alpha["reference"]
+    assert phong.pixels == int(both.sum())
+    assert phong.max_lsb == np.abs(png["phong"] - png["reference"]).max(axis=2)[both].max()
+    # timings: a warm and a first-image figure per preview, the start-up once
+    assert result.startup_seconds is not None
+    assert set(result.first_image_seconds) == set(MODES)
+    assert all(result.seconds[m] > 0.0 for m in MODES)
 
 
 def test_render_is_deterministic(tmp_path: Path) -> None:

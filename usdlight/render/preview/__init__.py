@@ -31,10 +31,16 @@ as the reference does rather than with the GPU's fixed-point filter. A scene wit
 material takes the shader route under ``auto``.
 
 Colours travel as float vertex attributes, never as VTK scalars (those go through RGBA8), so
-values above 1 survive until the framebuffer: the RGBA8 buffer clamps and rounds them, the
-Float32 one (``float_output``) keeps them. Lighting is two-sided as in VTK: a triangle seen
-from the back (``gl_FrontFacing``; the winding as seen by the camera in numpy) has its
-normals flipped.
+values above 1 survive until the framebuffer. Every mode draws into a Float32 framebuffer
+(``float_output``, the default: a `vtkFramebufferPass` with a Float32 colour texture, read
+back as float32) and the image is returned linear and unrounded; the display encoding
+(exposure, then OpenColorIO's view transform, then the one rounding to 8 bits) is applied
+afterwards in numpy/OCIO by `usdlight.render.images.to_display`, exactly as for the
+reference. Reading the RGBA8 buffer instead (``float_output=False``) would clamp to [0, 1]
+and round to 1/255 *linear*, which in dark tones is several display steps: it bands every
+shadow (docs/rendering.md §2 has the measured cost and gain of the float buffer). Lighting
+is two-sided as in VTK: a triangle seen from the back (``gl_FrontFacing``; the winding as
+seen by the camera in numpy) has its normals flipped.
 
 Every render is deterministic: no MSAA, no FXAA, no light kit, no automatic headlight, a
 fixed window size, the scene's camera; repeated renders are byte-identical.

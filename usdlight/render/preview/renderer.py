@@ -6,7 +6,8 @@ docs) and builds its actors: unlit actors of float64 colours for ``flat`` and ``
 (`preview.colours`), stock VTK lights and properties for ``phong-vtk`` when
 `vtk_light_losses` finds nothing they cannot say (`preview.stock`), or the GLSL of
 `preview.glsl` in shader actors for ``phong-shader``, in passes of `SHADER_MAX_LIGHTS`
-lights. It then draws them (RGBA8, or a Float32 framebuffer) and reads the image back.
+lights. It then draws them into a Float32 framebuffer (by default; RGBA8 on request) and
+reads the image back.
 """
 
 from __future__ import annotations
@@ -117,7 +118,7 @@ class PreviewRenderer:
         *,
         specular: SpecularLobe = "phong",
         energy_normalized: bool = True,
-        float_output: bool = False,
+        float_output: bool = True,
         phong_route: PhongRoute = "auto",
         textures: bool = True,
         texture_cache: TextureCache | None = None,
@@ -297,7 +298,7 @@ def render_preview(
     *,
     specular: SpecularLobe = "phong",
     energy_normalized: bool = True,
-    float_output: bool = False,
+    float_output: bool = True,
     phong_route: PhongRoute = "auto",
     textures: bool = True,
     texture_cache: TextureCache | None = None,
@@ -315,7 +316,10 @@ def render_preview(
     energy_normalized : bool
         Multiply k_s by (p + 2)/2 (Phong) or (p_blinn + 8)/8 (Blinn).
     float_output : bool
-        Read a Float32 framebuffer (unclamped, no 8-bit rounding) instead of RGBA8.
+        Read a Float32 framebuffer (default: unclamped, no 8-bit rounding, so the display
+        transform is applied to full-precision values) instead of the RGBA8 one (clamped to
+        [0, 1] and rounded to 1/255 *before* any display encoding: what a stock VTK
+        application shows, kept to measure what the float buffer costs and saves).
     phong_route : "auto" | "vtk" | "shader"
         ``auto`` draws with stock VTK lights only when `vtk_light_losses` is empty and there
         are at most `VTK_STOCK_MAX_LIGHTS` lights, else with the docs/model.md §5 fragment
@@ -332,7 +336,7 @@ def render_preview(
     Returns
     -------
     image : (H, W, 3) float64
-        Linear RGB, row 0 at the top; the RGBA8 framebuffer / 255 unless `float_output`.
+        Linear RGB, row 0 at the top (the RGBA8 framebuffer / 255 without `float_output`).
     coverage : (H, W) bool
         Where a triangle was drawn.
     info : dict
