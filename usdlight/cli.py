@@ -204,6 +204,21 @@ def build_parser() -> argparse.ArgumentParser:
         "reference's log-average luminance); 0 = un-exposed",
     )
 
+    bench = sub.add_parser(
+        "bench", help="time each shading mode and measure its error, per mesh; recommend one"
+    )
+    bench.add_argument("stage", metavar="STAGE")
+    bench.add_argument("--format", choices=["text", "json"], default="text")
+    bench.add_argument("--size", default="512x512", metavar="WxH", help="image size (512x512)")
+    bench.add_argument(
+        "--tolerance",
+        type=_tolerance,
+        default=1.0,
+        metavar="LSB",
+        help="display code values a pixel may differ from the reference by and still agree "
+        "(default 1)",
+    )
+
     sub.add_parser(
         "plugin-path",
         help="print the UsdValidation plugin's folder (put it on PXR_PLUGINPATH_NAME)",
@@ -433,6 +448,19 @@ def _exposure(text: str) -> float | str:
 
 RENDER_EXTRA = "usdlight render needs the render extra: pip install 'usdlight[render]'"
 """The one line `render` prints (exit 2) when VTK is not installed."""
+BENCH_EXTRA = "usdlight bench needs the render extra: pip install 'usdlight[render]'"
+"""The one line `bench` prints (exit 2) when VTK is not installed."""
+
+
+def _tolerance(text: str) -> float:
+    """`bench --tolerance`: a finite number of display code values, at least 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of LSB, not {text!r}") from None
+    if not (math.isfinite(value) and value >= 0.0):
+        raise argparse.ArgumentTypeError(f"expected a finite number of LSB >= 0, not {text!r}")
+    return value
 
 
 def _cmd_plugin_path(args: argparse.Namespace) -> int:
@@ -484,9 +512,30 @@ def _cmd_render(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from usdlight.render.backend import vtk_available
+
+    if not vtk_available():
+        raise UsageError(BENCH_EXTRA)
+    from usdlight.render.bench import bench_stage
+    from usdlight.report.bench import bench_document, render_bench_text
+    from usdlight.report.json import dumps
+    from usdlight.stage import StageOpenError
+
+    width, height = _size(args.size)
+    try:
+        result = bench_stage(args.stage, width=width, height=height, tolerance_lsb=args.tolerance)
+    except StageOpenError as exc:
+        raise UsageError(f"{exc.path}: cannot be opened as a USD stage: {exc.reason}") from None
+    text = dumps(bench_document(result)) if args.format == "json" else render_bench_text(result)
+    sys.stdout.write(text)
+    return EXIT_OK
+
+
 _COMMANDS = {
     "lint": _cmd_lint,
     "render": _cmd_render,
+    "bench": _cmd_bench,
     "normalize": _cmd_normalize,
     "fix": _cmd_fix,
     "rules": _cmd_rules,

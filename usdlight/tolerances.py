@@ -319,3 +319,20 @@ value 1 of 255 is v ≈ 3.0e-4, for the exposed image the PNG encodes). A gap be
 under one step of what the display shows, so a black pixel's relative error is not blown up
 by a division by almost zero, and every pixel brighter than one display step keeps its true
 relative error."""
+
+# --- bench ---
+
+BENCH_WITHIN_SHARE: Final = 0.999
+"""`usdlight bench`: a mode is *within* `--tolerance` for a mesh when at least this share of
+the pixels the mesh covers in both images (the reference's triangle ids say which pixels are
+the mesh's) differ from the reference by at most the tolerance in display code values. The
+share the Phong preview's own target uses (issue 16: within 1 display LSB on >= 99.9 % of
+covered pixels), so "Phong qualifies" means what the preview promises; one pixel in a
+thousand may still round the other way on a sRGB step (float32 against float64 shading)."""
+
+BENCH_TIME_TIE: Final = 0.10
+"""`usdlight bench`'s recommendation: modes whose warm frame times are within this fraction
+of the fastest qualifying mode's are taken as equally fast, and the one that does the least
+work per frame (flat, then Gouraud, then Phong, then the reference) is recommended. Warm
+medians of the same render move by several per cent from run to run on a shared 2-core
+machine; without the margin two nearly equal modes would swap recommendations between runs."""
