@@ -96,3 +96,74 @@ def test_every_corpus_stage_renders(tmp_path: Path) -> None:
         result = render_stage(str(CORPUS / rel), str(tmp_path / str(i)), MODES,
                               width=48, height=32)  # fmt: skip
         assert set(result.files) == set(MODES), rel
+
+
+def test_render_one_image_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from usdlight.render.images import read_image
+
+    stage = str(SAMPLES / "clean/minimal_triangle.usda")
+    png, exr = tmp_path / "one.png", tmp_path / "sub" / "tri.exr"
+    assert main(["render", stage, "--output", str(png), "--size", "32x24"]) == 0
+    out = capsys.readouterr().out
+    assert "phong" in out  # the default mode of a file output
+    pixels, meta = read_image(png)
+    assert pixels.shape == (24, 32, 3)
+    assert meta["usdlight:mode"] == "phong"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["one.png"]  # that one file only
+    exr.parent.mkdir()
+    assert main(["render", stage, "--output", str(exr), "--size", "32x24",
+                 "--mode", "reference"]) == 0  # fmt: skip
+    linear, meta = read_image(exr)
+    assert linear.shape == (24, 32, 4)  # RGB and the coverage as alpha
+    assert meta["usdlight:mode"] == "reference"
+    assert [p.name for p in exr.parent.iterdir()] == ["tri.exr"]
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--mode", "all"], "give one --mode"),
+        (["--mode", "flat", "--mode", "phong"], "give one --mode"),
+        (["--exr"], "--exr needs a folder"),
+    ],
+)
+def test_render_one_image_file_refuses_what_it_cannot_write(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], extra: list[str], message: str
+) -> None:
+    stage = str(SAMPLES / "clean/minimal_triangle.usda")
+    assert main(["render", stage, "--output", str(tmp_path / "x.png"), *extra]) == 2
+    err = capsys.readouterr().err
+    assert message in err
+    assert err.count("\n") == 1
+    assert not (tmp_path / "x.png").exists()
+    assert main(["render", stage, "--output", str(tmp_path / "no" / "x.png")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+
+
+def test_render_summary_reads_well(tmp_path: Path) -> None:
+    result = render_stage(str(SAMPLES / "clean/showcase.usda"), str(tmp_path), MODES,
+                          width=64, height=48)  # fmt: skip
+    lines = result.summary().splitlines()
+    assert lines[1].startswith("  VTK start-up ")
+    phong = next(line for line in lines if line.startswith("  phong "))
+    e = result.agreement["phong"]
+    assert " ms warm, " in phong
+    assert " ms first " in phong
+    # the agreement in the user's units: display LSB, then the linear figures
+    assert f"% within 1 display LSB, worst {e.max_lsb:.0f}; linear RMSE " in phong
+    assert f"max rel {e.max_rel_linear:.1e}" in phong
+    ref = next(line for line in lines if line.startswith("  reference "))
+    assert "one render" in ref
+    assert ref.index(str(tmp_path)) == phong.index(str(tmp_path))  # the paths line up
+
+
+def test_agreement_text_never_rounds_up_to_all() -> None:
+    from usdlight.render.compare import ImageError
+    from usdlight.render.run import agreement_text
+
+    almost = ImageError(2.0, 0.01, 4e-5, 1.0, 2.1e-4, 3e-3, 100_000, 4e-5)
+    assert agreement_text(almost) == (
+        "99.99 % within 1 display LSB, worst 2; linear RMSE 2.1e-04, max rel 3.0e-03"
+    )
+    every = ImageError(1.0, 0.5, 0.0, 1.0, 1e-6, 1e-5, 10, 0.0)
+    assert agreement_text(every).startswith("100.00 % within 1 display LSB, worst 1;")

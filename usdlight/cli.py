@@ -167,12 +167,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     ren = sub.add_parser("render", help="render previews and the exact reference of a stage")
     ren.add_argument("stage", metavar="STAGE")
-    ren.add_argument("--output", required=True, metavar="FOLDER", help="where images go")
+    ren.add_argument(
+        "--output",
+        required=True,
+        metavar="FOLDER|FILE.png|FILE.exr",
+        help="a folder for STAGE.MODE.png (and .exr) per mode, or one .png or .exr file of "
+        "the one --mode given (default phong)",
+    )
     ren.add_argument(
         "--mode",
         action="append",
         choices=["flat", "gouraud", "phong", "reference", "all"],
-        help="shading mode (repeatable; default: all)",
+        help="shading mode (repeatable; default: all, or phong for a FILE.png / FILE.exr)",
     )
     ren.add_argument("--size", default="512x512", metavar="WxH", help="image size (512x512)")
     ren.add_argument(
@@ -478,16 +484,26 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
     if not vtk_available():
         raise UsageError(RENDER_EXTRA)
-    from usdlight.render.run import MODES, render_stage
+    from usdlight.render.run import IMAGE_SUFFIXES, MODES, render_stage
     from usdlight.stage import StageOpenError
 
     width, height = _size(args.size)
-    asked = args.mode or ["all"]
+    single = Path(args.output).suffix.lower() in IMAGE_SUFFIXES
+    asked = args.mode or (["phong"] if single else ["all"])
     modes = MODES if "all" in asked else tuple(dict.fromkeys(asked))
     out = Path(args.output).resolve()
     if out == Path(args.stage).resolve():
         raise UsageError(f"--output {args.output} is the stage itself")
-    _check_output_folder(args.output)
+    if single:
+        if len(modes) != 1:
+            raise UsageError(f"--output {args.output} is one image: give one --mode, "
+                             f"not {', '.join(modes)}")  # fmt: skip
+        if args.exr:
+            raise UsageError(f"--output {args.output} is one image: --exr needs a folder "
+                             "(name a FILE.exr to write one EXR)")  # fmt: skip
+        _check_output_file(args.output, [args.stage])
+    else:
+        _check_output_folder(args.output)
     try:
         result = render_stage(
             args.stage,

@@ -14,8 +14,9 @@ framebuffer and encoded by the same numpy/OpenColorIO path as the reference
 (`usdlight.render.images.to_display`), so nothing is rounded to 8 bits before the display
 transform.
 
-Timings. The previews share one off-screen window (`PreviewRenderer`): its creation (the EGL
-window and the OpenGL context) is `RenderResult.startup_seconds`, counted once. Each preview
+Timings. The previews share one off-screen window (`PreviewRenderer`): loading VTK and
+creating it (the EGL window and the OpenGL context) is `RenderResult.startup_seconds`,
+counted once. Each preview
 mode then has a *first image* (`first_image_seconds`: its shader programs compiled, its data
 built and drawn, read back) and a *warm* time (`seconds`: the median of up to
 `WARM_REPEATS` re-renders in the warm window, the per-frame cost a user pays once the
@@ -107,8 +108,8 @@ class RenderResult:
     """Seconds to each mode's first image (a preview's shader compilation included; not the
     window's creation, which is `startup_seconds`)."""
     startup_seconds: float | None = None
-    """Creating the previews' off-screen window and OpenGL context, once per run (None when
-    no preview is drawn)."""
+    """Loading VTK and creating the previews' off-screen window and OpenGL context, once per
+    run (None when no preview is drawn)."""
     agreement: dict[str, ImageError] = field(default_factory=dict)
     """Each preview's error against the reference (`usdlight.render.compare`): display LSB
     of the PNGs, linear RMSE and max relative error of the exposed images."""
@@ -135,8 +136,8 @@ class RenderResult:
         if self.empty_reason is not None:
             lines.append(f"  EMPTY IMAGE: {self.empty_reason}")
         if self.startup_seconds is not None:
-            lines.append(f"  VTK start-up {self.startup_seconds * 1000:.1f} ms (the previews' "
-                         "off-screen window and OpenGL context, once)")  # fmt: skip
+            lines.append(f"  VTK start-up {self.startup_seconds * 1000:.1f} ms (loading VTK, the "
+                         "previews' off-screen window and OpenGL context; once)")  # fmt: skip
         for mode in MODES:
             if mode not in self.files:
                 continue

@@ -220,7 +220,7 @@ class PreviewRenderer:
                 rgba[..., :3] = np.round(np.clip(rgba[..., :3], 0.0, 1.0) * 255.0) / 255.0
         t3 = time.perf_counter()
         rgba = rgba[::-1]
-        image = np.ascontiguousarray(rgba[..., :3])
+        image = np.ascontiguousarray(rgba[..., :3], dtype=np.float64)  # one copy, flipped
         coverage = np.ascontiguousarray(rgba[..., 3] > 0.0)
         timings["readback"] += time.perf_counter() - t3
         timings["total"] = time.perf_counter() - t0
@@ -235,7 +235,8 @@ class PreviewRenderer:
         route: str,
         timings: dict[str, float],
     ) -> FloatArray:
-        """One frame of `actors` (and stock lights) -> (H, W, 4) float64, rows bottom-up."""
+        """One frame of `actors` (and stock lights) -> (H, W, 4) float32 (the Float32
+        buffer as read) or float64 (RGBA8 / 255), rows bottom-up."""
         vtk = load_vtk()
         t0 = time.perf_counter()
         width, height = int(rs.width), int(rs.height)

@@ -186,7 +186,8 @@ def float_texture(atlas: TextureAtlas) -> Any:
 
 
 def download_float(vtk: Any, fb_pass: Any, width: int, height: int) -> FloatArray:
-    """(height, width, 4) float64, bottom-up, from the Float32 colour texture."""
+    """(height, width, 4) float32, bottom-up, from the Float32 colour texture (as read: the
+    caller converts the three colour channels it keeps, once)."""
     texture = fb_pass.GetColorTexture()
     if texture.GetWidth() != width or texture.GetHeight() != height:
         raise RuntimeError("the float colour buffer has the wrong size")
@@ -197,4 +198,4 @@ def download_float(vtk: Any, fb_pass: Any, width: int, height: int) -> FloatArra
         raise RuntimeError("could not download the float colour buffer")
     if comps < 4:
         out = np.concatenate([out, np.ones((height, width, 4 - comps), np.float32)], axis=2)
-    return out.astype(np.float64)
+    return out
