@@ -329,6 +329,37 @@ def test_needs_that_leave_out_a_used_part_are_refused() -> None:
         shade(x, normals, (0, 0, 5), mat, lights, ambient, needs=ShadingNeeds.general("blinn"))
 
 
+def test_material_terms_the_needs_leave_out_are_not_gathered() -> None:
+    red = ShadingMaterial("/Red", (0.1, 0.0, 0.0), (0.8, 0.0, 0.0), (0.5,) * 3, 20.0, 80.0,
+                          emission=(0.0, 0.0, 0.25))  # fmt: skip
+    grey = ShadingMaterial("/Grey", (0.2,) * 3, (0.4,) * 3, (0.25,) * 3, 5.0, 20.0)
+    index = [1, 0, 1]
+    kd = [(0.4, 0.4, 0.4), (0.8, 0.0, 0.0), (0.4, 0.4, 0.4)]
+    emission = [(0.0, 0.0, 0.0), (0.0, 0.0, 0.25), (0.0, 0.0, 0.0)]
+    lambert = ShadingNeeds("phong", (1, 0, 0), specular=False, ambient=False, linked=False)
+    terms = MaterialArrays.from_materials([red, grey], index, lambert)
+    np.testing.assert_array_equal(terms.kd, kd)
+    np.testing.assert_array_equal(terms.emission, emission)
+    for left_out in (terms.ks, terms.ka):
+        assert left_out.shape == (3, 3)
+        assert not left_out.any()
+        assert not left_out.flags.writeable
+    assert terms.p.shape == terms.p_blinn.shape == (3,)
+    assert not terms.p.any()
+    assert not terms.p_blinn.any()
+    blinn = ShadingNeeds("blinn", (0, 1, 0), specular=True, ambient=True, linked=False)
+    terms = MaterialArrays.from_materials([red, grey], index, blinn)
+    np.testing.assert_array_equal(terms.p_blinn, [20.0, 80.0, 20.0])
+    assert not terms.p.any()
+    np.testing.assert_array_equal(terms.ks, [(0.25,) * 3, (0.5,) * 3, (0.25,) * 3])
+    np.testing.assert_array_equal(terms.ka, [(0.2,) * 3, (0.1, 0.0, 0.0), (0.2,) * 3])
+    every = MaterialArrays.from_materials([red, grey], index)
+    np.testing.assert_array_equal(every.p, [5.0, 20.0, 5.0])
+    np.testing.assert_array_equal(every.p_blinn, [20.0, 80.0, 20.0])
+    dark = ShadingNeeds("phong", (0, 0, 0), specular=False, ambient=True, linked=False)
+    assert not MaterialArrays.from_materials([red, grey], index, dark).kd.any()
+
+
 @pytest.mark.parametrize("name", ["lambert-directional", "no-specular", "linked", "everything"])
 def test_flat_and_gouraud_colours_equal_the_general_ones(name: str) -> None:
     rs = case_scene(name)

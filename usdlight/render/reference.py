@@ -157,9 +157,10 @@ def render_reference(
         mat_idx,
         rs.meshes,
         mesh_idx,
-        pixel_triangles(rs, g)[cov],
-        g.barycentric[cov],
+        pixel_triangles(rs, g)[cov] if cache is not None else [],  # where textures are read
+        g.barycentric[cov] if cache is not None else None,
         cache,
+        evaluated,
     )
 
     def shaded(terms: MaterialArrays) -> FloatArray:
@@ -186,7 +187,9 @@ def render_reference(
     if textured and measure_mean:
         mean_image = np.zeros_like(image)
         if positions.shape[0]:
-            means, _ = material_arrays(rs.materials, mat_idx, rs.meshes, mesh_idx, [], None, None)
+            means, _ = material_arrays(
+                rs.materials, mat_idx, rs.meshes, mesh_idx, [], None, None, evaluated
+            )
             mean_image[cov] = shaded(means)
         cost = mean_cost(image, mean_image, cov)
         if keep_mean_image:

@@ -124,7 +124,10 @@ class MaterialArrays:
 
     @classmethod
     def from_materials(
-        cls, materials: Sequence[ShadingMaterial], index: npt.ArrayLike
+        cls,
+        materials: Sequence[ShadingMaterial],
+        index: npt.ArrayLike,
+        needs: ShadingNeeds | None = None,
     ) -> MaterialArrays:
         """Per-point arrays of `materials[index[k]]` for every point k.
 
@@ -132,6 +135,10 @@ class MaterialArrays:
         ----------
         materials : the distinct materials (e.g. `RenderScene.materials`).
         index : (N,) int, each in `[0, len(materials))`.
+        needs : the parts of the model these points are shaded with; the terms they leave
+            out are not gathered but read-only zeros: `k_s` and the exponents without a
+            lobe, the other lobe's exponent, `k_a` without an ambient, `k_d` without a
+            light. None: every term.
 
         Raises
         ------
@@ -142,18 +149,25 @@ class MaterialArrays:
         if idx.size and (len(materials) == 0 or idx.min() < 0 or idx.max() >= len(materials)):
             raise IndexError(f"material index out of range for {len(materials)} materials")
 
-        def table(get: Any, width: int) -> FloatArray:
-            rows = np.array([get(m) for m in materials], dtype=np.float64)
-            rows = rows.reshape((len(materials), width) if width > 1 else (len(materials),))
-            out: FloatArray = rows[idx]
+        def table(get: Any, width: int, needed: bool = True) -> FloatArray:
+            shape = (len(materials), width) if width > 1 else (len(materials),)
+            if not needed:
+                return np.broadcast_to(np.zeros(()), (idx.size, *shape[1:]))
+            rows = np.array([get(m) for m in materials], dtype=np.float64).reshape(shape)
+            out: FloatArray = np.take(rows, idx, axis=0)  # a gather ~10x faster than rows[idx]
             return out
 
+        if needs is None:
+            lit = lobe = ambient = phong = blinn = True
+        else:
+            lit, lobe, ambient = needs.light_count != 0, needs.specular, needs.ambient
+            phong, blinn = lobe and needs.lobe == "phong", lobe and needs.lobe == "blinn"
         return cls(
-            kd=table(lambda m: m.kd, 3),
-            ks=table(lambda m: m.ks, 3),
-            ka=table(lambda m: m.ka, 3),
-            p=table(lambda m: m.p, 1),
-            p_blinn=table(lambda m: m.p_blinn, 1),
+            kd=table(lambda m: m.kd, 3, lit),
+            ks=table(lambda m: m.ks, 3, lobe),
+            ka=table(lambda m: m.ka, 3, ambient),
+            p=table(lambda m: m.p, 1, phong),
+            p_blinn=table(lambda m: m.p_blinn, 1, blinn),
             emission=table(lambda m: m.emission, 3),
         )
 

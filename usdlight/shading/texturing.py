@@ -42,7 +42,7 @@ import numpy.typing as npt
 from usdlight.scene.arrays import FloatArray, IntArray
 from usdlight.scene.materials import MAX_BLINN_EXPONENT, ROUGHNESS_FLOOR
 from usdlight.scene.texture_map import TermTexture, TextureLookup
-from usdlight.shading.model import MaterialArrays
+from usdlight.shading.model import MaterialArrays, ShadingNeeds
 from usdlight.shading.scene import RenderMesh, ShadingMaterial
 
 __all__ = [
@@ -449,6 +449,7 @@ def material_arrays(
     triangle: npt.ArrayLike,
     weights: npt.ArrayLike | None,
     cache: TextureCache | None,
+    needs: ShadingNeeds | None = None,
 ) -> tuple[MaterialArrays, list[str]]:
     """The material terms of N shading points, textured terms looked up per point.
 
@@ -461,6 +462,8 @@ def material_arrays(
         coordinates interpolate the corners'), or None for the source polygon's centroid.
     cache : where textures are read once; None (or a material without textures) uses the
         materials' means everywhere.
+    needs : the parts of the model the points are shaded with (`MaterialArrays.from_materials`:
+        the terms they leave out are zeros, not gathered); None: every term.
 
     Returns
     -------
@@ -472,7 +475,7 @@ def material_arrays(
         mean there), a texture that cannot be read (its fallback).
     """
     mat_idx = np.asarray(material_index, dtype=np.int64).reshape(-1)
-    base = MaterialArrays.from_materials(materials, mat_idx)
+    base = MaterialArrays.from_materials(materials, mat_idx, needs)
     notes: list[str] = []
     if cache is None or not any(m.textures for m in materials):
         return base, notes

@@ -71,6 +71,7 @@ def shade_points(
     weights = None
     if per_point == 3:
         weights = np.tile(np.eye(3), (tris.count, 1))
+    evaluated = scene_needs(rs, lobe) if needs is None else needs
     arrays, texture_notes = material_arrays(
         materials,
         np.repeat(tris.material, per_point),
@@ -79,6 +80,7 @@ def shade_points(
         np.repeat(tris.local, per_point),
         weights,
         cache,
+        evaluated,
     )
     if notes is not None:
         notes.extend(texture_notes)
@@ -93,7 +95,7 @@ def shade_points(
         energy_normalized=energy_normalized,
         eye_is_direction=view.orthographic,
         mesh_paths=paths,
-        needs=scene_needs(rs, lobe) if needs is None else needs,
+        needs=evaluated,
     )
 
 
