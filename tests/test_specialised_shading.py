@@ -85,7 +85,7 @@ def sphere(n_lon: int = 24, n_lat: int = 12) -> RenderMesh:
     uu, vv = np.meshgrid(u, v, indexing="ij")
     p = np.stack([np.sin(vv) * np.cos(uu), np.sin(vv) * np.sin(uu), np.cos(vv)], axis=-1)
     a, b, c, d = p[:-1, :-1], p[1:, :-1], p[1:, 1:], p[:-1, 1:]
-    tris = np.concatenate([np.stack([a, b, c], 2), np.stack([a, c, d], 2)]).reshape(-1, 3, 3)
+    tris = np.concatenate([np.stack([a, c, b], 2), np.stack([a, d, c], 2)]).reshape(-1, 3, 3)
     edge = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
     keep = np.linalg.norm(edge, axis=1) > 1e-12  # the poles' collapsed triangles
     tris, edge = tris[keep], edge[keep]
