@@ -2,11 +2,15 @@
 
 Route ``phong-shader`` replaces VTK's ``//VTK::Light::Impl`` with `fragment_lighting`: the
 model with every guard of `usdlight.shading.model`, in float32, the lights read from a
-uniform table (`light_table`, `STRIDE` floats per light). A textured material adds
-`textured_terms`: GLSL functions that repeat `usdlight.shading.texturing.sample`'s
-arithmetic on `texelFetch`-ed float texels (`glsl_sampler`, `glsl_term`) and a prologue that
-computes the fragment's `k_d`, `k_s`, `k_a` and exponent from them. Pure text and numpy: the
-VTK objects that carry it are in `usdlight.render.preview.vtk_objects`.
+uniform table (`light_table`, `STRIDE` floats per light). Given the scene's `ShadingNeeds`
+(`shading.model.scene_needs`) it is generated with only the parts the scene uses: one loop
+per light form present over exactly that form's rows, no lobe without a `k_s`, no row test
+without light links; without them, the general shader (every form through one loop). A
+textured material adds `textured_terms`: GLSL functions that repeat
+`usdlight.shading.texturing.sample`'s arithmetic on `texelFetch`-ed float texels
+(`glsl_sampler`, `glsl_term`) and a prologue that computes the fragment's `k_d`, `k_s`, `k_a`
+and exponent from them. Pure text and numpy: the VTK objects that carry it are in
+`usdlight.render.preview.vtk_objects`.
 """
 
 from __future__ import annotations
