@@ -336,3 +336,57 @@ of the fastest qualifying mode's are taken as equally fast, and the one that doe
 work per frame (flat, then Gouraud, then Phong, then the reference) is recommended. Warm
 medians of the same render move by several per cent from run to run on a shared 2-core
 machine; without the margin two nearly equal modes would swap recommendations between runs."""
+
+# --- extremes ---
+
+LIGHT_SINGULAR_REL: Final = 1e-12
+"""A light's transform has collapsed an axis (no direction or no size: LUX107) when its 3x3
+part's determinant is at most this times the product of its three row lengths (a zero or
+non-finite row included). The ratio is the sine-product of the angles between the rows: 1
+for any rotation with any scale, per axis or uniform, so a light rig scaled by 1e-9 into a
+stage of another metersPerUnit stays a light. Rows dependent up to float64 rounding give
+~1e-16; float32-authored rotations keep the ratio within 1e-6 of 1."""
+
+PREVIEW_MAX_EXPONENT: Final = 2e4
+"""MAT213: the largest Phong exponent whose highlight the float32 Phong preview resolves
+within one display level of the float64 reference. The fragment shader's base `R·e` is
+float32: measured on the p sweep (`tests/extremes/test_extremes_float32_preview.py`, a
+highlight under a directional light at 64² and 128²), its error δ is at most 4.4e-7 (7
+units of 2^-24), and `b^p` then errs by the relative `p δ`. One display level near the top
+of the range is a relative 1/(255 · 0.44) = 0.89 % (sRGB's slope at 1 is 1.055/2.4), so the
+lobe stays within a level while `p <= 0.0089 / 4.4e-7 = 2.0e4` (roughness >= 0.071 for
+UsdPreviewSurface). The sweep agrees: no pixel beyond one level up to p = 3e4, the first
+ones from 3.5e4, 1.9 % of the highlight's pixels at 1e5 and 26 % at 1e6."""
+
+FLOAT32_LOBE_ERROR: Final = 4.4e-7
+"""The float32 Phong preview's error in a lobe's base (`R·e`, `n·h`, a spot's `−l·d`),
+measured (see PREVIEW_MAX_EXPONENT): what MAT213 multiplies an exponent by to say how far
+the preview's highlight is off."""
+
+PREVIEW_CONE_MIN_DEG: Final = 0.2
+"""The narrowest spot cone the float32 Phong preview draws within LIGHT_MIN_ERROR (1 %) of
+its lit solid angle: the shader compares float32 cosines, which near 1 are spaced by 2^-24,
+so the cut `cos θ_max` is placed to ~2^-24 and the lit solid angle 2π (1 − cos θ_max) is off
+by the relative 2^-24 / (1 − cos θ_max); that reaches 1 % at θ_max = 0.198°. Narrower cones
+are drawn too wide or too narrow by more (16 % at 0.05°, measured 15 %), and below 0.014°
+(cos θ_max rounds to 1 in float32) not at all. The normalizer notes it on the light (LUX103)."""
+
+# --- showcase ---
+
+LIGHT_NEGLIGIBLE_SHARE: Final = 1.0 / 255.0
+"""LUX108: a light whose share of the light arriving at every sample point it reaches is
+below this is reported as negligible. Removing a light of share s scales a pixel's linear
+value v by (1 - s); sRGB's display code 255 E(v), E(v) = 1.055 v^(1/2.4) - 0.055, then moves
+by at most 255 s v E'(v) = 255 s (1.055/2.4) v^(1/2.4) <= 112 s codes (at v = 1, its largest;
+brighter pixels clip). At s = 1/255 that is 0.44 of a code: no pixel of an 8-bit sRGB image
+changes by half a display step, at any exposure, so the light is invisible there."""
+
+# --- sweep ---
+
+TORUS_HIT_TOLERANCE: Final = 1e-9
+"""`shading.analytic.Torus.hits`: a polished quartic root is a hit when its point is within
+this fraction of the torus' size (`major + minor`) of the surface. A simple root polished by
+Newton from its companion-matrix eigenvalue lands within ~1e-15 of it; a complex pair (a ray
+that misses) has a real part whose point is as far off the surface as the ray passes, so
+only rays passing closer than 1e-9 of the size (a millionth of a pixel's footprint at any
+image size usdlight renders) count as grazing hits."""
