@@ -2,7 +2,7 @@
 
 What a tessellated mesh approximates, computed without the mesh: the ray through a pixel is
 intersected with the exact surface in float64 and the exact surface normal and position are
-shaded with docs/model.md §5 (`usdlight.shading.model.shade`). The image this gives
+shaded with docs/model.md §5 (`usdlight.shading.model.shade_material`). The image this gives
 (`closed_form_image`) is independent of every renderer (no triangles, no rasterizer, no
 interpolated normals), so the error of any shading mode of a mesh against it is the whole
 error the user gets from choosing a mode *and* a tessellation, where the error against the
@@ -43,7 +43,7 @@ import numpy.typing as npt
 
 from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
 from usdlight.scene.lights import NormalizedLight
-from usdlight.shading.model import MaterialArrays, Specular, shade
+from usdlight.shading.model import Specular, shade_material
 from usdlight.shading.scene import ShadingMaterial
 from usdlight.tolerances import TORUS_HIT_TOLERANCE
 from usdlight.vectors import unit_rows, unit_vector
@@ -409,21 +409,12 @@ def closed_form_image(
     image = np.zeros((h * w, 3))
     sel = found.hit
     if sel.any():
-        k = int(np.count_nonzero(sel))
-        terms = MaterialArrays.uniform(
-            k,
-            kd=material.kd,
-            ks=material.ks,
-            ka=material.ka,
-            p=material.p,
-            p_blinn=material.p_blinn,
-            emission=material.emission,
-        )
-        image[sel] = shade(
+        image[sel] = shade_material(
             found.position[sel],
             found.normal[sel],
             eye,
-            terms,
+            [material],
+            np.zeros(int(np.count_nonzero(sel)), dtype=np.int64),
             lights,
             ambient,
             specular=specular,
