@@ -520,3 +520,26 @@ def test_specialised_shader_draws_the_general_shaders_pixels(
         np.testing.assert_array_equal(spec, gen)
         assert spec_cov.sum() > 500
         assert spec.max() > 0.05
+
+
+@pytest.mark.render
+@pytest.mark.xfail(
+    strict=True,
+    reason="render/preview/renderer.py still calls fragment_lighting(batch, view, specular) "
+    "without the scene's needs (the one-line change is in the specialise report): the "
+    "renderer draws the general shader until then; remove this mark with that change",
+)
+def test_the_renderer_generates_its_shader_for_the_scene_needs(
+    renderer: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    seen: list[Any] = []
+    real = renderer_module.fragment_lighting
+
+    def spy(*a: Any, **k: Any) -> tuple[str, str]:
+        seen.append(a[3] if len(a) > 3 else k.get("needs"))
+        return real(*a, **k)
+
+    monkeypatch.setattr(renderer_module, "fragment_lighting", spy)
+    rs = case_scene("lambert-directional")
+    renderer.render(rs, "phong", phong_route="shader")
+    assert seen == [scene_needs(rs)]
