@@ -129,13 +129,6 @@ rounded pixel moves."""
 
 # --- lights, stage ---
 
-LIGHT_SINGULAR_SCALE: Final = 1e-12
-"""A light whose world matrix's 3x3 determinant, or whose emission axis (the matrix's third
-row), is smaller than this has collapsed an axis: it has no direction or no size, and is
-dropped (LUX107). Rounding leaves a unit matrix's determinant within ~1e-16 of 1, and a
-light scaled by 1e-3 on each axis (a millimetre rig in a metre scene) still has 1e-9: only
-a scale keyed to zero, or a matrix built from zeros, comes below it."""
-
 LIGHT_SHEAR_COS: Final = 1e-6
 """A light's transform is noted as sheared when two of its axes, made unit, have a |cos|
 above this: rotations and scales keep them at the ~1e-16 of float64 rounding, and
@@ -347,21 +340,23 @@ for any rotation with any scale, per axis or uniform, so a light rig scaled by 1
 stage of another metersPerUnit stays a light. Rows dependent up to float64 rounding give
 ~1e-16; float32-authored rotations keep the ratio within 1e-6 of 1."""
 
-PREVIEW_MAX_EXPONENT: Final = 2e4
-"""MAT213: the largest Phong exponent whose highlight the float32 Phong preview resolves
-within one display level of the float64 reference. The fragment shader's base `R·e` is
-float32: measured on the p sweep (`tests/extremes/test_extremes_float32_preview.py`, a
-highlight under a directional light at 64² and 128²), its error δ is at most 4.4e-7 (7
-units of 2^-24), and `b^p` then errs by the relative `p δ`. One display level near the top
-of the range is a relative 1/(255 · 0.44) = 0.89 % (sRGB's slope at 1 is 1.055/2.4), so the
-lobe stays within a level while `p <= 0.0089 / 4.4e-7 = 2.0e4` (roughness >= 0.071 for
-UsdPreviewSurface). The sweep agrees: no pixel beyond one level up to p = 3e4, the first
-ones from 3.5e4, 1.9 % of the highlight's pixels at 1e5 and 26 % at 1e6."""
+PREVIEW_MAX_EXPONENT: Final = 1.7e4
+"""MAT213: the largest Phong exponent whose highlight the float32 Phong preview is sure to
+draw within one display level of the float64 reference. The fragment shader's lobe base
+(`R·e`) is float32 and errs by up to FLOAT32_LOBE_ERROR (δ), so `b^p` errs by the relative
+`p δ`; one display level near the top of the range is a relative 1/(255 · 0.44) = 0.89 %
+(sRGB's slope at 1 is 1.055/2.4); hence `p <= 0.0089 / 5.2e-7 = 1.7e4` (roughness >= 0.074
+for UsdPreviewSurface). A bound: the p sweep (`tests/extremes/test_extremes_float32_preview.py`,
+a highlight under a directional light seen at 32² to 256²) finds no pixel beyond one level
+up to p = 3e4, the first at 3.5e4, then 1.9 % of the highlight's pixels at 1e5 and 26 % at
+1e6."""
 
-FLOAT32_LOBE_ERROR: Final = 4.4e-7
-"""The float32 Phong preview's error in a lobe's base (`R·e`, `n·h`, a spot's `−l·d`),
-measured (see PREVIEW_MAX_EXPONENT): what MAT213 multiplies an exponent by to say how far
-the preview's highlight is off."""
+FLOAT32_LOBE_ERROR: Final = 5.2e-7
+"""δ, the float32 Phong preview's error in a lobe's base (`R·e`): the largest relative error
+of the preview's highlight over `p`, measured on the p sweep (p from 100 to 1e5, images of
+32² to 256²: 2.9e-7 to 5.2e-7, about 9 units of float32's 2^-24); Blinn's `n·h` errs less
+(up to 2.3e-7). MAT213 multiplies a material's exponent by it to say how far the preview's
+highlight is off; PREVIEW_MAX_EXPONENT is derived from it."""
 
 PREVIEW_CONE_MIN_DEG: Final = 0.2
 """The narrowest spot cone the float32 Phong preview draws within LIGHT_MIN_ERROR (1 %) of

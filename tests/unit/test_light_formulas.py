@@ -766,6 +766,49 @@ def test_zero_scale_is_singular() -> None:
     assert norm("SphereLight").singular is False
 
 
+@pytest.mark.parametrize("s", [1e-5, 1e-9, 1e-100, 1e9, 1e100])
+def test_uniform_scale_is_never_singular(s: float) -> None:
+    """Singularity is scale-free (issue 16's extremes): a sphere of radius 0.5 under a
+    uniform scale s is a point light of radius 0.5 s: c_src = L r² = 0.25 s², floor r²."""
+    n = norm("SphereLight", {"inputs:radius": 0.5}, matrix=scale(s, s, s))
+    assert n.singular is False
+    light = only(n)
+    assert light.form == "point"
+    assert light.color == pytest.approx(grey(0.25 * s * s), rel=1e-12)
+    assert falloff_tuple(light) == pytest.approx((0.0, 0.25 * s * s), rel=1e-12)
+
+
+def test_coplanar_axes_are_singular_whatever_the_scale() -> None:
+    """Z in the XY plane (rows dependent): singular at any scale; Z tilted out of it by
+    1e-9 rad is not (its unit rows' determinant is sin 1e-9, far above 1e-12)."""
+    for s in (1e-9, 1.0, 1e9):
+        assert norm("DiskLight", matrix=rows((s, 0, 0), (0, s, 0), (s, s, 0))).singular
+    tilted = norm("DiskLight", matrix=rows((1, 0, 0), (0, 1, 0), (1, 0, 1e-9)))
+    assert not tilted.singular
+
+
+def test_radiance_above_the_limit_is_said_so() -> None:
+    """intensity 1e15 at exposure 50: L = 1e15 · 2^50 = 1.13e30 > 1e30: dark, and the
+    reason is the radiance, not a "zero colour"."""
+    n = norm("SphereLight", {"inputs:intensity": 1e15, "inputs:exposure": 50.0})
+    assert n.dropped == "radiance out of range (above the radiance limit 1e+30)"
+    assert [(o.attribute, o.reason) for o in n.out_of_range] == [
+        ("inputs:intensity", "above the radiance limit 1e+30")
+    ]
+
+
+@pytest.mark.parametrize("type_name", ["SphereLight", "DiskLight", "CylinderLight"])
+def test_size_whose_square_overflows_is_dropped(type_name: str) -> None:
+    """radius 1e155: r² = 1e310 is infinite, and colour (1, 0, 0) · inf would be NaN in
+    the green channel: the light is dropped and the radius reported, nothing non-finite."""
+    n = norm(type_name, {"inputs:radius": 1e155, "inputs:color": (1.0, 0.0, 0.0)})
+    assert n.dropped == "its world-space size overflows float64 (no finite colour or falloff)"
+    assert ("inputs:radius", "a size that overflows") in [
+        (o.attribute, o.reason) for o in n.out_of_range
+    ]
+    assert_all_finite(n)
+
+
 # ----------------------------------------------------------------- legacy names
 
 
@@ -1047,6 +1090,20 @@ def test_softness_affected_fraction_by_hand() -> None:
     # (cos 30° - cos 60°)/(1 - cos 60°) = 0.366025/0.5 = 0.732051
     assert softness_affected_fraction(60.0, 0.5) == pytest.approx(0.732051, rel=1e-6)
     assert softness_affected_fraction(0.0, 0.5) == 0.0
+    # a 1e-6° cone: both cosines round to 1; the small-angle limit is
+    # (o² − i²)/o² = 1 − (1 − s)² = s (2 − s) = 0.75 at s = 0.5 (error O(o²) = 3e-16)
+    assert softness_affected_fraction(1e-6, 0.5) == pytest.approx(0.75, rel=1e-12)
+    assert softness_affected_fraction(1e-6, 1e-9) == pytest.approx(2e-9 - 1e-18, rel=1e-9)
+
+
+def test_thomsen_ellipsoid_area_does_not_overflow() -> None:
+    """Semi-axes of 1e150 (a radius of 1e150 under scale (1, 2, 3)): (a b)^1.6 alone would
+    overflow; the area is the (1, 2, 3) one times 1e300, and past float64, infinite."""
+    assert thomsen_ellipsoid_area(1e150, 2e150, 3e150) == pytest.approx(
+        thomsen_ellipsoid_area(1.0, 2.0, 3.0) * 1e300, rel=1e-12
+    )
+    assert thomsen_ellipsoid_area(1e160, 2e160, 3e160) == math.inf
+    assert thomsen_ellipsoid_area(0.0, 0.0, 0.0) == 0.0
 
 
 def test_distant_tilt_leak_by_hand() -> None:

@@ -23,6 +23,7 @@ from usdlight.scene.lights.inputs import LightInputs
 from usdlight.scene.lights.measures import (
     CYLINDER_BROADSIDE_LOSS,
     distant_tilt_leak,
+    float32_cone_error,
     rect_as_disk_error,
     softness_affected_fraction,
     thomsen_ellipsoid_area,
@@ -38,7 +39,7 @@ from usdlight.scene.lights.records import (
     Vec3,
 )
 from usdlight.scene.model import BLACKBODY_RANGE, AssetValue, MeshRecord, RawLight, Scene
-from usdlight.tolerances import LIGHT_UNIFORM_SCALE_REL
+from usdlight.tolerances import LIGHT_UNIFORM_SCALE_REL, PREVIEW_CONE_MIN_DEG
 
 PHOTOMETRIC_MAX = 1e30
 """Largest base radiance kept as a number (more is treated as out of range, LUX104, and the
@@ -59,6 +60,16 @@ MODELED_TYPES = (
 
 """The UsdLux types the model converts (MeshLightAPI is recognised by its applied schema)."""
 
+_RADIANCE_ABOVE = f"above the radiance limit {PHOTOMETRIC_MAX:g}"
+"""Why an intensity (with its exposure and colour) is out of range."""
+_SIZE_INPUTS = {
+    "SphereLight": ("radius",),
+    "DiskLight": ("radius",),
+    "RectLight": ("width", "height"),
+    "CylinderLight": ("radius", "length"),
+}
+"""The inputs that size each emitter: what is reported when its world-space size overflows."""
+
 UNSHAPED_TYPES = ("DistantLight", "DomeLight", "DomeLight_1", "CylinderLight")
 """Light types on which ShapingAPI does nothing (renderers ignore it there): it is noted, and
 LUX106 reports it."""
@@ -77,7 +88,8 @@ def _fmt(x: float) -> str:
 
 
 def _pct(x: float) -> str:
-    return f"{100.0 * x:.1f} %"
+    percent = 100.0 * x
+    return f"{percent:.1f} %" if abs(percent) < 1e5 else f"{percent:.3g} %"
 
 
 @dataclass
@@ -88,6 +100,8 @@ class _Builder:
     losses: list[Loss] = field(default_factory=list)
     not_modeled: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    too_bright: bool = False
+    """The base radiance exceeded PHOTOMETRIC_MAX (and was replaced by 0)."""
 
     def base_radiance(self) -> RGB:
         """L = intensity · 2^clamp(exposure) · color ⊙ B(T) (docs/model.md §2)."""
@@ -115,8 +129,9 @@ class _Builder:
         out = _scale(rgb, k)
         if not all(math.isfinite(c) and c <= PHOTOMETRIC_MAX for c in out):
             self.inputs.out_of_range.append(
-                OutOfRange("inputs:intensity", intensity, "radiance overflows", 0.0)
+                OutOfRange("inputs:intensity", intensity, _RADIANCE_ABOVE, 0.0)
             )
+            self.too_bright = True
             return (0.0, 0.0, 0.0)
         return out
 
@@ -205,6 +220,17 @@ def _shaped_parts(
         shares = [(color, f_base + focus)]
     # A cone of 180 degrees or more is no cone; with focus it still shapes the emission.
     kind = "point" if is_point and focus == 0 else "spot"
+    if kind == "spot" and cone_deg < PREVIEW_CONE_MIN_DEG:
+        err = float32_cone_error(cone_deg)
+        drawn = "draws no light at all" if err >= 1.0 else f"is off by up to {_pct(err)}"
+        b.losses.append(
+            Loss(
+                f"cone {_fmt(cone_deg)} deg is narrower than the float32 Phong preview resolves "
+                f"({PREVIEW_CONE_MIN_DEG:g} deg): its lit area {drawn} there (the reference "
+                "is exact)",
+                err,
+            )
+        )
     parts = []
     for n, (rgb, exponent) in enumerate(shares):
         if kind == "point":
@@ -317,7 +343,9 @@ def normalize_light(
     if dropped is None:
         L = b.base_radiance()
         normalize = inputs.flag("normalize")
-        if all(c == 0 for c in L):
+        if b.too_bright:
+            dropped = f"radiance out of range ({_RADIANCE_ABOVE})"
+        elif all(c == 0 for c in L):
             dropped = "zero intensity" if inputs.number("intensity") == 0 else "zero colour"
         elif frame.singular and t not in ("DomeLight", "DomeLight_1"):
             dropped = "transform is singular (an axis scaled to zero): no direction or size"
@@ -327,21 +355,31 @@ def normalize_light(
             if t in UNSHAPED_TYPES and has_shaping(raw):
                 b.notes.append(f"ShapingAPI has no effect on a {t}")
                 extra["shaping_ignored"] = True
-            if t in ("DomeLight", "DomeLight_1"):
-                ambient = _dome(b, L, texture_mean)
-            elif t == "DistantLight":
-                lights, distant = _distant(b, L, normalize)
-                extra.update(distant)
-            elif t == "SphereLight":
-                lights = _sphere(b, L, normalize)
-            elif t in ("DiskLight", "RectLight"):
-                lights = _disk_or_rect(b, L, normalize, t, texture_mean)
-            elif t == "CylinderLight":
-                lights = _cylinder(b, L, normalize)
-            else:  # GeometryLight or MeshLightAPI
-                lights, why = _mesh_light(b, L, normalize, meshes)
-                dropped = why
+            # Sizes and scales far from 1 may overflow (1e200 squared): the numbers come
+            # out infinite and the light is dropped below, so numpy need not warn.
+            with np.errstate(over="ignore", invalid="ignore"):
+                if t in ("DomeLight", "DomeLight_1"):
+                    ambient = _dome(b, L, texture_mean)
+                elif t == "DistantLight":
+                    lights, distant = _distant(b, L, normalize)
+                    extra.update(distant)
+                elif t == "SphereLight":
+                    lights = _sphere(b, L, normalize)
+                elif t in ("DiskLight", "RectLight"):
+                    lights = _disk_or_rect(b, L, normalize, t, texture_mean)
+                elif t == "CylinderLight":
+                    lights = _cylinder(b, L, normalize)
+                else:  # GeometryLight or MeshLightAPI
+                    lights, why = _mesh_light(b, L, normalize, meshes)
+                    dropped = why
 
+    if dropped is None and not all(_finite_light(x) for x in lights):
+        # a size whose world-space square or area leaves float64 (a radius of 1e155): no
+        # finite colour or falloff says what the light delivers
+        for name in _SIZE_INPUTS.get(t, ()):
+            value, attr = inputs.lookup(name)
+            inputs.out_of_range.append(OutOfRange(attr, value, "a size that overflows", 0.0))
+        dropped = "its world-space size overflows float64 (no finite colour or falloff)"
     if dropped is not None:
         lights = [_dropped(raw, dropped)]
         ambient = None
@@ -371,6 +409,13 @@ def normalize_light(
         distant_half_angle_deg=extra.get("half_angle"),
         distant_tilt_leak=extra.get("tilt_leak"),
     )
+
+
+def _finite_light(light: NormalizedLight) -> bool:
+    """Whether every number the model reads from `light` (colour, falloff) is finite."""
+    fo = light.falloff
+    values = (*light.color, *((fo.d2_offset, fo.d2_min) if fo is not None else ()))
+    return all(math.isfinite(v) for v in values)
 
 
 def _dome(

@@ -19,10 +19,17 @@ irradiance (-21.5 %)."""
 
 
 def thomsen_ellipsoid_area(a: float, b: float, c: float) -> float:
-    """Surface area of an ellipsoid with semi-axes a, b, c (Thomsen, p = 1.6, <= 1.06 % error)."""
+    """Surface area of an ellipsoid with semi-axes a, b, c (Thomsen, p = 1.6, <= 1.06 % error).
+
+    Evaluated on the semi-axes divided by the largest, so that `(a b)^p` never overflows
+    (it would past 1e96); an area beyond float64 comes back as infinity, 0 axes as 0."""
     p = 1.6
+    top = max(abs(a), abs(b), abs(c))
+    if not top > 0.0 or not math.isfinite(top):
+        return 0.0 if top == 0.0 else math.inf
+    a, b, c = abs(a) / top, abs(b) / top, abs(c) / top
     mean = ((a * b) ** p + (a * c) ** p + (b * c) ** p) / 3.0
-    return float(4.0 * math.pi * mean ** (1.0 / p))
+    return float(4.0 * math.pi * mean ** (1.0 / p) * top * top)
 
 
 def cone_irradiance(half_angle_deg: float, tilt_deg: float, n: int = 256) -> float:
@@ -55,12 +62,33 @@ def rect_on_axis_irradiance(width: float, height: float, distance: float) -> flo
 def softness_affected_fraction(cone_deg: float, softness: float) -> float:
     """Fraction of a cone's solid angle whose intensity the dropped softness would change.
 
-    UsdLux smooths the edge over the outer `softness` fraction of the cone angle.
+    UsdLux smooths the edge over the outer `softness` fraction of the cone angle. The ratio
+    `(cos inner − cos outer) / (1 − cos outer)` is evaluated in half angles,
+    `sin((o + i)/2) sin((o − i)/2) / sin²(o/2)`, which does not cancel: for a 1e-6° cone
+    both cosines round to 1 in float64 and the direct form gives 0/0 or 1.
     """
-    outer = math.radians(min(cone_deg, 180.0))
-    inner = outer * (1.0 - min(max(softness, 0.0), 1.0))
-    total = 1.0 - math.cos(outer)
-    return (math.cos(inner) - math.cos(outer)) / total if total > 0 else 0.0
+    outer = math.radians(min(max(cone_deg, 0.0), 180.0))
+    s = min(max(softness, 0.0), 1.0)
+    half = math.sin(0.5 * outer)
+    total = half * half
+    if not total > 0.0:
+        return 0.0
+    # o + i = o (2 − s), o − i = o s
+    share = math.sin(0.5 * outer * (2.0 - s)) * math.sin(0.5 * outer * s) / total
+    return min(max(share, 0.0), 1.0)
+
+
+def float32_cone_error(cone_deg: float) -> float:
+    """Relative error of the lit solid angle of a spot of half-angle `cone_deg` as the
+    float32 Phong preview cuts it: the cut's cosine is resolved to 2^-24 (float32's spacing
+    below 1), and the solid angle is 2π (1 − cos θ), so the error is
+    `2^-24 / (2 sin²(θ/2))`; 1 (nothing or everything wrong) where float32 rounds cos θ to 1
+    and the preview lights no point at all. See `tolerances.PREVIEW_CONE_MIN_DEG`."""
+    theta = math.radians(min(max(cone_deg, 0.0), 180.0))
+    if float(np.float32(math.cos(theta))) >= 1.0:
+        return 1.0
+    half = math.sin(0.5 * theta)
+    return min(1.0, 2.0**-24 / (2.0 * half * half))
 
 
 def distant_tilt_leak(half_angle_deg: float) -> float:

@@ -48,7 +48,9 @@ def normal_lengths(v: FloatArray) -> FloatArray:
     """float32 row lengths of (m, 3) values (NaN where a component is not finite).
 
     float32 carries the length to 6e-8 relative, far inside NORMAL_UNIT_TOLERANCE; rows whose
-    float32 square overflows (components beyond 1.8e19) are redone in float64."""
+    float32 square overflows (components beyond 1.8e19) are redone in float64. Rows shorter
+    than 1.1e-19 square to float32 subnormals and keep fewer bits: all of them are far below
+    NORMAL_ZERO_LENGTH, which is the one decision made on such lengths."""
     with np.errstate(all="ignore"):
         v32 = np.asarray(v, dtype=np.float32)
         out = np.sqrt((v32 * v32) @ _ONES32)
