@@ -13,8 +13,8 @@ For each, in one run and one process:
 * the GLSL Phong preview (route ``phong-shader``, Float32 framebuffer) with the shader
   generated for the scene's needs and the general shader: the warm frame (`timings.render`,
   VTK's draw of the frame) and the whole warm render, and apart from them the shader's
-  compile time (the median first frame of a source made new by a comment, so VTK and Mesa
-  compile it again, minus the median warm frame).
+  compile time (the median first frame of a source made new by an unused variable, so VTK
+  and Mesa compile it again, minus the median warm frame).
 
 Both variants run interleaved, `--repeats` times each; the speed-up is general / specialised
 of the medians (the minimum beside it: this machine is shared and noisy). Each pair of
@@ -34,36 +34,27 @@ from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
+from tessellation_sweep import mesh_of
 
 from usdlight.render.preview import PreviewRenderer
 from usdlight.render.preview import renderer as renderer_module
 from usdlight.render.preview.glsl import fragment_lighting
 from usdlight.render.reference import render_reference
 from usdlight.scene.lights import Falloff, NormalizedLight
+from usdlight.shading.analytic import Sphere
 from usdlight.shading.model import ShadingNeeds, scene_needs
 from usdlight.shading.scene import Camera, RenderMesh, RenderScene, ShadingMaterial
 
-SPHERE = (160, 80)
-"""Longitude x latitude segments of the sphere: about 25k triangles, a preview-sized mesh."""
+SEGMENTS = 160
+"""The sphere's longitudes (and twice its latitude bands): about 25k triangles, a
+preview-sized mesh."""
 FALLOFF = Falloff(0.0, 1e-4)
 
 
-def sphere(n_lon: int, n_lat: int) -> RenderMesh:
-    """A unit UV sphere at the origin, counter-clockwise seen from outside, exact normals."""
-    u = np.linspace(0.0, 2.0 * np.pi, n_lon + 1)
-    v = np.linspace(0.0, np.pi, n_lat + 1)
-    uu, vv = np.meshgrid(u, v, indexing="ij")
-    p = np.stack([np.sin(vv) * np.cos(uu), np.sin(vv) * np.sin(uu), np.cos(vv)], axis=-1)
-    a, b, c, d = p[:-1, :-1], p[1:, :-1], p[1:, 1:], p[:-1, 1:]
-    tris = np.concatenate([np.stack([a, c, b], 2), np.stack([a, d, c], 2)]).reshape(-1, 3, 3)
-    edge = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
-    keep = np.linalg.norm(edge, axis=1) > 1e-12
-    tris, edge = tris[keep], edge[keep]
-    m = len(tris)
-    normals = tris / np.linalg.norm(tris, axis=2, keepdims=True)
-    face_normals = edge / np.linalg.norm(edge, axis=1, keepdims=True)
-    return RenderMesh("/Ball", tris, normals, face_normals, tris.mean(axis=1),
-                      np.zeros(m, np.int64), np.arange(m))  # fmt: skip
+def ball(segments: int) -> RenderMesh:
+    """A unit UV sphere (`shading.analytic.Sphere`, poles on z) drawn as a stage's mesh is:
+    triangulated, smooth normals computed (`tessellation_sweep.mesh_of`)."""
+    return mesh_of(Sphere(pole_axis=(0.0, 0.0, 1.0)).polygons(segments), "/Ball")
 
 
 def ground(half: float = 4.0, z: float = -1.0) -> RenderMesh:
@@ -105,7 +96,7 @@ def full_lights() -> tuple[NormalizedLight, ...]:
 
 def scene(full: bool, size: int) -> RenderScene:
     ks = (0.25, 0.25, 0.25) if full else (0.0, 0.0, 0.0)
-    ball = ShadingMaterial("/Ball", (0.5, 0.2, 0.1), (0.6, 0.25, 0.12), ks, 60.0, 240.0)
+    clay = ShadingMaterial("/Clay", (0.5, 0.2, 0.1), (0.6, 0.25, 0.12), ks, 60.0, 240.0)
     floor = ShadingMaterial("/Floor", (0.4,) * 3, (0.45,) * 3,
                             (0.05,) * 3 if full else (0.0,) * 3, 8.0, 32.0)  # fmt: skip
     camera = Camera((2.2, -3.6, 2.4), (0.0, 0.0, -0.2), (0.0, 0.0, 1.0), 45.0, 0.1, 50.0)
@@ -115,19 +106,20 @@ def scene(full: bool, size: int) -> RenderScene:
         lights = (sun("/Key", (0.9, -0.1, 0.6), 1.0), sun("/Rim", (-0.6, 0.5, 0.4), 0.4))
         ambient = (0.0, 0.0, 0.0)
     return RenderScene("specialised-" + ("full" if full else "lambert"),
-                       (sphere(*SPHERE), ground()), (ball, floor), lights, ambient, camera,
+                       (ball(SEGMENTS), ground()), (clay, floor), lights, ambient, camera,
                        size, size)  # fmt: skip
 
 
 @contextmanager
 def shader_for(needs: ShadingNeeds, fresh: str = "") -> Iterator[None]:
     """The renderer's Phong shader generated for `needs` while the block runs; a `fresh`
-    tag (a comment) makes its source new, so VTK compiles it again."""
+    tag (an unused variable: a comment would not do, Mesa's shader cache, which persists
+    across processes, looks past it) makes its source new, so VTK and Mesa compile it."""
     real = renderer_module.fragment_lighting
 
     def generate(count: int, view: Any, lobe: Any, *_: Any, **__: Any) -> tuple[str, str]:
         decl, body = fragment_lighting(count, view, lobe, needs)
-        return decl, body + (f"  // {fresh}\n" if fresh else "")
+        return decl, (f"  float ulFresh = {fresh}.0;\n" if fresh else "") + body
 
     renderer_module.fragment_lighting = generate  # type: ignore[assignment]
     try:
@@ -187,7 +179,7 @@ def preview(
         return image, info["timings"]
 
     def run(needs: ShadingNeeds, k: int) -> tuple[np.ndarray, dict[str, float]]:
-        cold = draw(needs, f"compile {rs.stage} {k}")[1]["render"]  # a new source: compiled
+        cold = draw(needs, str(time.time_ns()))[1]["render"]  # a source never seen: compiled
         image, warm = draw(needs, "")
         return image, {"frame": warm["render"], "total": warm["total"], "cold": cold}
 
