@@ -25,6 +25,7 @@ from usdlight.engine import lint_file
 from usdlight.fix import FIXABLE
 from usdlight.rules import all_rules
 from usdlight.rules import base as rules_base
+from usdlight.scene.model import READ_ALL, Reads
 
 PLUGIN_DIR = REPO / "validators" / uv.PLUGIN_NAME
 BAD_SAMPLES = sorted(p.relative_to(SAMPLES).as_posix() for p in SAMPLES.rglob("bad_*.usda"))
@@ -260,19 +261,45 @@ def test_a_time_range_of_one_time_lints_at_that_time(names: list[str], lint_text
 
 
 @pytest.fixture
-def extractions(monkeypatch: pytest.MonkeyPatch) -> list[str]:
-    """Count the stage extractions (`scene_from_stage` calls) the adapter makes."""
+def extractions(monkeypatch: pytest.MonkeyPatch) -> list[tuple[str, Reads]]:
+    """Count the stage extractions (`scene_from_stage` calls) the adapter makes, with what
+    each reads."""
     from usdlight.scene import extract
 
-    calls: list[str] = []
+    calls: list[tuple[str, Reads]] = []
     real = extract.scene_from_stage
 
-    def counting(opened: Any, time: float | None = None) -> Any:
-        calls.append(opened.path)
-        return real(opened, time)
+    def counting(opened: Any, time: float | None = None, reads: Reads = READ_ALL) -> Any:
+        calls.append((opened.path, reads))
+        return real(opened, time, reads)
 
     monkeypatch.setattr(extract, "scene_from_stage", counting)
     return calls
+
+
+def test_a_validation_run_runs_no_openusd_validator(
+    names: list[str], extractions: list[tuple[str, Reads]], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """No USD4xx rule is a validator, so the adapter's read of the stage asks for no
+    OpenUSD validator (`Reads.usd_validation`): none runs inside the validation run, while
+    a plain lint of the same stage runs them (a validator there is counted)."""
+    from usdlight.scene.extract import driver
+
+    ran: list[int] = []
+    real = driver.validation_records
+
+    def counting(*args: Any) -> Any:
+        ran.append(1)
+        return real(*args)
+
+    monkeypatch.setattr(driver, "validation_records", counting)
+    stage = _in_memory("geo/bad_normals_scaled.usda")
+    assert "GEO301" in {e.GetName() for e in _validate_all(stage)}
+    assert [reads.usd_validation for _, reads in extractions] == [False]
+    assert all(reads.mesh_points and reads.lights for _, reads in extractions)
+    assert ran == []
+    lint_file(str(SAMPLES / "geo/bad_normals_scaled.usda"))
+    assert ran == [1]
 
 
 def test_one_extraction_per_stage_and_run(names: list[str], extractions: list[str]) -> None:
@@ -352,7 +379,7 @@ def test_a_stage_that_cannot_be_read_gives_int000_from_every_validator(
 ) -> None:
     from usdlight.scene import extract
 
-    def broken(opened: Any, time: float | None = None) -> Any:
+    def broken(opened: Any, time: float | None = None, reads: Reads = READ_ALL) -> Any:
         raise RuntimeError("cannot read")
 
     monkeypatch.setattr(extract, "scene_from_stage", broken)

@@ -4,8 +4,15 @@ An `Analysis` is built from a `Scene` (what extraction read from one stage at on
 code) and handed to whoever needs derived facts: the lint engine (normalized lights and
 materials, mesh checks), `normalize`, the renderer's scene preparation. Each derived value
 is computed the first time it is asked for and kept on the analysis itself, so one lint
-normalizes a stage's materials once, however many rules read them; nothing is kept
-anywhere else.
+normalizes a stage's materials once, however many rules read them, and computes nothing
+no selected rule asks for; nothing is kept anywhere else.
+
+A scene read with less than everything (`Scene.reads`, what a `lint --select` reads) has
+empty parts; a derived value that needs a part that was not read raises `NotRead` (the
+engine reports it as INT000) instead of computing from the empty part. What each needs:
+`lights` the lights (their emitting meshes come with them; dome and rect textures are
+read then), `materials` the materials and the meshes' bindings, primvars and topology
+(textures are read then), `mesh_checks` the meshes' points, normals and topology.
 
 The stage-lifetime rule, stated here once: **a stage's scene (and what was derived from
 it) is released before the stage closes.** The mesh arrays extraction reads from a `.usdc`
@@ -21,6 +28,7 @@ when a stage is read.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 from collections.abc import Iterator
 from functools import cached_property
 from typing import Any
@@ -28,10 +36,36 @@ from typing import Any
 from usdlight.scene.lights import LightNormalization
 from usdlight.scene.materials import SceneMaterials
 from usdlight.scene.mesh_checks import MeshChecks
-from usdlight.scene.model import Scene
+from usdlight.scene.model import READ_ALL, READ_NOTHING, Reads, Scene
 
 _DERIVED = ("lights", "materials", "mesh_checks", "rendering_space")
 """The cached properties of an `Analysis`: what `release` drops with the scene."""
+
+LIGHTS_READ = dataclasses.replace(READ_NOTHING, lights=True)
+"""What `Analysis.lights` needs read: the lights (with the meshes they emit from)."""
+MATERIALS_READ = dataclasses.replace(
+    READ_NOTHING, materials=True, mesh_bindings=True, mesh_primvars=True, mesh_topology=True
+)
+"""What `Analysis.materials` needs read: the networks; of the meshes their bindings and
+subsets, the primvar means and texture coordinates, and the faces (how many faces a
+subset leaves uncovered, texture coordinates per corner for UDIM coverage), not the points'
+values nor the normals."""
+MESH_CHECKS_READ = dataclasses.replace(
+    READ_NOTHING, mesh_points=True, mesh_normals=True, mesh_topology=True
+)
+"""What `Analysis.mesh_checks` needs read: every mesh's points, normals and topology (no
+primvar, binding, material, light or texture)."""
+
+
+class NotRead(RuntimeError):
+    """A derived value was asked of a scene read without what it needs (`Scene.reads`)."""
+
+
+def _require(scene: Scene, needed: Reads, what: str) -> Scene:
+    missing = scene.reads.lacks(needed)
+    if missing:
+        raise NotRead(f"{what} need {', '.join(missing)}, which this scene was read without")
+    return scene
 
 
 class Analysis:
@@ -61,21 +95,22 @@ class Analysis:
         """Every light prim normalized (docs/model.md §3), sorted by path."""
         from usdlight.scene.normalize import normalized_lights
 
-        return normalized_lights(self.scene)
+        return normalized_lights(_require(self.scene, LIGHTS_READ, "normalized lights"))
 
     @cached_property
     def materials(self) -> SceneMaterials:
         """Every material normalized (docs/model.md §4) and every mesh's material resolved."""
         from usdlight.scene.normalize import normalized_materials
 
-        return normalized_materials(self.scene, target_space=self.rendering_space)
+        scene = _require(self.scene, MATERIALS_READ, "normalized materials")
+        return normalized_materials(scene, target_space=self.rendering_space)
 
     @cached_property
     def mesh_checks(self) -> tuple[MeshChecks, ...]:
         """Every mesh's GEO facts, sorted by path."""
         from usdlight.scene.normalize import checked_meshes
 
-        return checked_meshes(self.scene)
+        return checked_meshes(_require(self.scene, MESH_CHECKS_READ, "mesh checks"))
 
     @cached_property
     def rendering_space(self) -> str:
@@ -98,10 +133,11 @@ class Analysis:
 
 
 @contextlib.contextmanager
-def stage_analysis(opened: Any, time: float | None) -> Iterator[Analysis]:
+def stage_analysis(opened: Any, time: float | None, reads: Reads = READ_ALL) -> Iterator[Analysis]:
     """Read `opened` (a `usdlight.stage.OpenedStage`) at `time` into an Analysis, yield it,
     and release it when the block ends, while the stage is still held (the module docs'
-    rule). `time` None is USD's EarliestTime (the default value, else the first sample).
+    rule). `time` None is USD's EarliestTime (the default value, else the first sample);
+    `reads` is what to read (`scene.model.Reads`; by default everything).
 
     A value USD cannot read from a corrupt file raises `usdlight.stage.StageOpenError`
     (`stage.values_read`) when the block is entered; so does any other failure of the
@@ -111,7 +147,7 @@ def stage_analysis(opened: Any, time: float | None) -> Iterator[Analysis]:
     from usdlight.stage import values_read
 
     with values_read(opened.path):
-        scene = scene_from_stage(opened, time)
+        scene = scene_from_stage(opened, time, reads)
     with Analysis(scene) as analysis:
         del scene  # the analysis holds the only reference
         yield analysis

@@ -5,6 +5,33 @@ severity their findings carry (overrides), how many are kept (max-findings), and
 exception inside a rule into an INT000 finding. One lint reads its stage into one
 `usdlight.analysis.Analysis` (`stage_analysis`, which also owns when the scene is
 released), and `_SOURCES` takes every rule's records from it.
+
+A lint reads only what its selected rules need (`reads_of`: the union of each rule's
+`rule_reads`, a `scene.model.Reads` handed to extraction), and the analysis derives only
+what their targets are (each derived value is computed on first use). Per family:
+
+- LUX reads the lights (every attribute and relationship), each mesh a light emits from
+  whole (MeshLightAPI, a GeometryLight's target: area and centroid), and of every other
+  mesh only what is always read (`Reads`: transform, placements, visibility, purpose,
+  authored `extent`, hence `MeshRecord.world_bounds`); no point, normal or topology
+  array, no primvar, binding, material, camera or OpenUSD validator; the lights'
+  textures (dome, rect) are read when they are normalized. No mesh check runs.
+- MAT reads the materials (networks, referenced `.mtlx` documents) and of the meshes
+  their bindings and GeomSubsets, primvar means, texture coordinates and faces (counts and
+  indices: faces a subset leaves uncovered, UDIM coverage per corner), not the points
+  (only their count, for texture coordinates per point) nor the normals; the textures
+  are read when the materials are normalized. No mesh check runs.
+- GEO reads every mesh's points, normals and topology (the mesh checks, GEO301-312, 315),
+  the gprims' extents (GEO314) and the geometry not drawn (GEO313); no primvar, binding,
+  light, material, texture or camera, and no OpenUSD validator.
+- STG reads everything but OpenUSD's validators: its diagnostics (STG002-005) are every
+  USD diagnostic the whole read raises, and STG006 reads the meshes' points and faces.
+- USD reads OpenUSD's validators' errors (`usd_checks.validation_records`, run only then).
+
+`--time all` keeps to the same reads: a record varies for a rule when what the rule reads
+of it varies (`scene.extract.TimeSampler.record_times_for`), so `--select LUX` re-reads no
+mesh array at any sample, and a rule's findings over time are the same whatever else is
+selected.
 """
 
 from __future__ import annotations
@@ -18,7 +45,13 @@ from pathlib import Path
 from typing import Any
 
 from usdlight import __version__
-from usdlight.analysis import Analysis, stage_analysis
+from usdlight.analysis import (
+    LIGHTS_READ,
+    MATERIALS_READ,
+    MESH_CHECKS_READ,
+    Analysis,
+    stage_analysis,
+)
 from usdlight.config import Config
 from usdlight.findings import Finding, Location, Report, Severity, StageResult, sort_findings
 from usdlight.rules import Rule, all_rules, get
@@ -28,10 +61,13 @@ from usdlight.scene.lights import LightNormalization
 from usdlight.scene.materials import MaterialNormalization, MeshShading
 from usdlight.scene.mesh_checks import MeshChecks
 from usdlight.scene.model import (
+    READ_ALL,
+    READ_NOTHING,
     CameraRecord,
     MeshRecord,
     RawLight,
     RawMaterial,
+    Reads,
     Scene,
     StageFailure,
     StageRecord,
@@ -63,7 +99,71 @@ _SOURCES: dict[type, RecordSource] = {
 """Record type -> how to get the records of that type from one stage's analysis: the one
 place that says where each type a rule may target comes from (read from the stage, or
 derived by the analysis, once per lint). `StageFailure` and `RuleCrash` records come from
-the engine itself."""
+the engine itself. A record type a rule module defines for itself (several of the
+analysis's values at once) derives itself instead: its classmethod `from_analysis(analysis)`
+returns its records (`record_source`)."""
+
+
+def record_source(target: type) -> RecordSource | None:
+    """How the records of `target` come from an analysis: `_SOURCES`, else the type's own
+    `from_analysis`; None for the records the engine makes itself."""
+    if target in _SOURCES:
+        return _SOURCES[target]
+    derive = getattr(target, "from_analysis", None)
+    return derive if callable(derive) else None
+
+
+STAGE_READ = dataclasses.replace(READ_ALL, usd_validation=False)
+"""What the stage record's rules need: its diagnostics are every diagnostic USD raises while
+the stage is read, so the whole stage is read (OpenUSD's validators' own diagnostics are
+dropped: they are not run for it)."""
+
+_TARGET_READS: dict[type, Reads] = {
+    StageRecord: STAGE_READ,
+    MeshRecord: MESH_CHECKS_READ,
+    MeshChecks: MESH_CHECKS_READ,
+    RawLight: LIGHTS_READ,
+    LightNormalization: LIGHTS_READ,
+    RawMaterial: MATERIALS_READ,
+    MaterialNormalization: MATERIALS_READ,
+    MeshShading: MATERIALS_READ,
+    CameraRecord: dataclasses.replace(READ_NOTHING, cameras=True),
+}
+"""Record type -> what must be read for it (every type of `_SOURCES` but `Scene`)."""
+
+_SCENE_READS: dict[str, Reads] = {
+    "STG": dataclasses.replace(READ_NOTHING, mesh_points=True, mesh_topology=True),
+    "GEO": READ_NOTHING,
+    "USD": dataclasses.replace(READ_NOTHING, usd_validation=True),
+    "LUX": LIGHTS_READ,
+    "MAT": MATERIALS_READ,
+}
+"""Family -> what a rule of it that targets the whole `Scene` reads: STG006 the meshes'
+points and faces (the ground), GEO313 the geometry not drawn (always read), USD4xx
+OpenUSD's validators' records; a LUX or MAT rule what its family reads. Another family's
+scene rule reads everything; a rule that reads more than its row declares `reads=`."""
+
+
+def rule_reads(rule: Rule) -> Reads:
+    """What `rule` needs read from the stage: its declared `reads`, else what its target
+    needs (`_TARGET_READS`; a `Scene` rule by family, `_SCENE_READS`; a type that derives
+    itself, `from_analysis`, everything unless the rule declares less); nothing for the
+    records the engine makes itself (`StageFailure`, `RuleCrash`)."""
+    if rule.reads is not None:
+        return rule.reads
+    if rule.target is Scene:
+        return _SCENE_READS.get(rule.family, READ_ALL)
+    if rule.target in _TARGET_READS:
+        return _TARGET_READS[rule.target]
+    return READ_NOTHING if record_source(rule.target) is None else READ_ALL
+
+
+def reads_of(rules: Iterable[Rule]) -> Reads:
+    """What a lint running `rules` reads: what any of them needs."""
+    out = READ_NOTHING
+    for rule in rules:
+        out |= rule_reads(rule)
+    return out
 
 
 def _location_of(record: Any) -> Location:
@@ -154,11 +254,12 @@ def run_rules(source: Analysis | Scene, rules: Sequence[Rule], config: Config) -
     out: list[Finding] = []
     records: dict[type, list[Any]] = {}
     for rule in rules:
-        if rule.target not in _SOURCES:
+        derive = record_source(rule.target)
+        if derive is None:
             continue  # StageFailure and RuleCrash records come from the engine itself
         if rule.target not in records:
             try:
-                records[rule.target] = list(_SOURCES[rule.target](analysis))
+                records[rule.target] = list(derive(analysis))
             except Exception as exc:
                 records[rule.target] = []
                 out.append(crash_finding(rule.code, exc, analysis.scene.stage.location()))
@@ -198,45 +299,73 @@ records that vary); stage-wide rules run once, at the first sample."""
 
 def _lint_all_times(opened: Any, path: str, config: Config) -> StageResult:
     """Lint `opened` at every authored time sample (`usdlight.timesamples` says how the
-    findings merge). The whole stage is read once, at its first sample; at each later
-    sample only the records whose own attributes are sampled there are re-read, and only
-    their time-dependent rules run."""
+    findings merge). The stage is read once, at its first sample, with what the selected
+    rules read; at each later sample only the records that vary there in what some
+    time-dependent rule reads of them are re-read (once for all rules), and each rule runs
+    on the records that vary for it (its `rule_reads`: `TimeSampler.record_times_for`)."""
     from usdlight.scene.extract import TimeSampler
 
     sampler = TimeSampler(opened)
+    rules = selected_rules(config, path)
     if not sampler.times:
-        with stage_analysis(opened, None) as analysis:
+        with stage_analysis(opened, None, reads_of(rules)) as analysis:
             return lint_analysis(analysis, config)
+    groups: dict[Reads, list[Rule]] = {}  # time-dependent rules by what they read
+    for rule in rules:
+        if rule.target in _TIME_DEPENDENT:
+            groups.setdefault(rule_reads(rule), []).append(rule)
+    group_of = {r.code: g for g, members in groups.items() for r in members}
     per_time: dict[float, list[Finding]] = {}
-    with stage_analysis(opened, sampler.times[0]) as base:
-        rules = selected_rules(config, base.scene.stage.path)
-        timed = tuple(r for r in rules if r.target in _TIME_DEPENDENT)
-        timed_codes = frozenset(r.code for r in timed)
-        own = record_times(sampler.record_times, base.scene.meshes, sampler.materials)
-        roots = frozenset(own)
+    with stage_analysis(opened, sampler.times[0], reads_of(rules)) as base:
+        owns = {
+            g: record_times(
+                sampler.record_times_for(g), base.scene.meshes, sampler.materials_for(g)
+            )
+            for g in groups
+        }
         # the base read is each record's first sample (USD holds it before then)
         for f in run_rules(base, rules, config):
-            root = owner(f.location.prim, roots) if f.code in timed_codes else None
+            own = owns[group_of[f.code]] if f.code in group_of else {}
+            root = owner(f.location.prim, own)
             per_time.setdefault(own[root][0] if root else sampler.times[0], []).append(f)
-        for t, due in due_records(own):
-            scene = sampler.at(base.scene, t, due)
-            part = dataclasses.replace(
-                scene,
-                meshes=tuple(m for m in scene.meshes if m.path in due),
-                lights=tuple(light for light in scene.lights if light.path in due),
-                cameras=(),
-                undrawn=(),
-            )
+        plan: dict[float, dict[Reads, frozenset[str]]] = {}
+        for g, own in owns.items():
+            for t, due in due_records(own):
+                plan.setdefault(t, {})[g] = due
+        for t in sorted(plan):
+            scene = sampler.at(base.scene, t, frozenset().union(*plan[t].values()))
+            for g, due in plan[t].items():
+                with Analysis(_varying_part(base.scene, scene, due)) as at_t:
+                    found = run_rules(at_t, groups[g], config)
+                per_time.setdefault(t, []).extend(f for f in found if owner(f.location.prim, due))
             del scene
-            with Analysis(part) as at_t:
-                del part
-                found = run_rules(at_t, timed, config)
-            per_time.setdefault(t, []).extend(f for f in found if owner(f.location.prim, due))
 
     def varies(f: Finding) -> bool:
-        return f.code in timed_codes and owner(f.location.prim, roots) is not None
+        return f.code in group_of and owner(f.location.prim, owns[group_of[f.code]]) is not None
 
     return finalize_result(path, merge_over_times(per_time.items(), varies), config)
+
+
+def _varying_part(base: Scene, at_t: Scene, due: frozenset[str]) -> Scene:
+    """The scene one group of rules runs on at a later sample: its `due` meshes and lights
+    as re-read (`at_t`), the meshes those lights emit from, and every material, each as
+    re-read when due, else as `base` read it (a record due for another group only is
+    `base`'s here, so a rule sees the same records whatever else is selected)."""
+    lights = tuple(light for light in at_t.lights if light.path in due)
+    emitting = {p for light in lights for p in light.emits_from}
+
+    def pick(new: Any, old: Any) -> Any:
+        return new if new.path in due else old
+
+    meshes = tuple(
+        pick(new, old)
+        for new, old in zip(at_t.meshes, base.meshes, strict=True)
+        if old.path in due or old.path in emitting
+    )
+    materials = tuple(pick(n, o) for n, o in zip(at_t.materials, base.materials, strict=True))
+    return dataclasses.replace(
+        at_t, meshes=meshes, lights=lights, materials=materials, cameras=(), undrawn=()
+    )
 
 
 in_guard_child = False
@@ -310,7 +439,8 @@ def lint_opened(opened: Any, config: Config | None = None, time: TimeSpec = None
     assert not isinstance(time, str)
     with contextlib.ExitStack() as held:
         try:
-            analysis = held.enter_context(stage_analysis(opened, time))
+            reads = reads_of(selected_rules(config, path))
+            analysis = held.enter_context(stage_analysis(opened, time, reads))
         except StageOpenError as exc:
             return lint_failure(StageFailure(path=path, reason=exc.reason), config)
         except Exception as exc:

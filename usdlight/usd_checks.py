@@ -19,11 +19,9 @@ error whose name is `ValidatorFailed`), never a traceback.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import os
-import threading
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -51,24 +49,6 @@ _SEVERITY = {
     UsdValidation.ValidationErrorType.Warn: "warning",
     UsdValidation.ValidationErrorType.Info: "info",
 }
-
-
-_local = threading.local()
-
-
-@contextlib.contextmanager
-def suspended() -> Iterator[None]:
-    """Within the block (on this thread), `validation_records` runs nothing and returns ().
-
-    For extraction inside a UsdValidation run (`usdlight.usd_validation`'s validators): the
-    USD4xx rules are not re-exported, so OpenUSD's validators would run there for nothing,
-    and from inside one of their own validation contexts."""
-    depth = getattr(_local, "depth", 0)
-    _local.depth = depth + 1
-    try:
-        yield
-    finally:
-        _local.depth = depth
 
 
 def validator_names() -> tuple[str, ...]:
@@ -168,9 +148,11 @@ def _validate(stage: Usd.Stage, validators: Iterable[Any]) -> list[Any]:
 
 
 def validation_records(stage: Usd.Stage, stage_dir: Path | None) -> tuple[UsdValidationRecord, ...]:
-    """Every error OpenUSD's validators (but the excluded ones) report on `stage`, sorted."""
-    if getattr(_local, "depth", 0):
-        return ()
+    """Every error OpenUSD's validators (but the excluded ones) report on `stage`, sorted.
+
+    Extraction calls it only when the USD4xx rules are linted (`scene.model.Reads`'s
+    `usd_validation`): not, for one, inside a UsdValidation run of usdlight's validators
+    (`usdlight.usd_validation`), which re-exports no USD4xx rule."""
     registry = UsdValidation.ValidationRegistry()
     validators = [registry.GetOrLoadValidatorByName(n) for n in validator_names()]
     validators = [v for v in validators if v is not None]

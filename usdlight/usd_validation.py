@@ -80,7 +80,7 @@ from pxr import Sdf, Tf, Usd, UsdGeom, UsdValidation, Vt
 from usdlight._resources import plugin_dir
 from usdlight.analysis import stage_analysis
 from usdlight.config import Config, ConfigError, load_config
-from usdlight.engine import crash_finding, lint_analysis, selected_rules
+from usdlight.engine import crash_finding, lint_analysis, reads_of, selected_rules
 from usdlight.findings import Finding, Location, Severity
 from usdlight.fix import FIXABLE
 from usdlight.rules import Rule, all_rules
@@ -326,8 +326,9 @@ def _config_for(path: str, anonymous: bool) -> Config:
 
 
 def _lint(stage: Any, time: float | None) -> _Outcome:
-    """Every validated rule's findings on `stage`, each rule linted on its own."""
-    from usdlight import usd_checks
+    """Every validated rule's findings on `stage`, each rule linted on its own. The stage is
+    read for those rules only (`engine.reads_of`): as no USD4xx rule is a validator,
+    OpenUSD's own validators are not run from inside this validation run."""
     from usdlight.stage import wrap_stage
 
     path = ""
@@ -336,18 +337,16 @@ def _lint(stage: Any, time: float | None) -> _Outcome:
             opened = wrap_stage(stage)
             path = opened.path
             config = _config_for(path, bool(stage.GetRootLayer().anonymous))
-            with usd_checks.suspended():  # the USD4xx rules are not validators here (see below)
-                analysis = held.enter_context(stage_analysis(opened, time))
+            selected = {r.code for r in selected_rules(config, path)}
+            rules = [r for r in validated_rules() if r.code in selected]
+            analysis = held.enter_context(stage_analysis(opened, time, reads_of(rules)))
         except ConfigError as exc:
             return _Outcome({}, (CONFIG_ERROR, one_line(str(exc))))
         except Exception as exc:
             crash = crash_finding("extract", exc, Location(layer=path or None))
             return _Outcome({}, (crash.code, crash.message))
-        selected = {r.code for r in selected_rules(config, path)}
         findings: dict[str, tuple[Finding, ...]] = {}
-        for rule in validated_rules():
-            if rule.code not in selected:
-                continue
+        for rule in rules:
             only = dataclasses.replace(config, select=(rule.code,), max_findings=0)
             try:
                 findings[rule.code] = lint_analysis(analysis, only).findings

@@ -16,8 +16,8 @@ from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, UsdValidation, Vt
 
 from usdlight import usd_checks
 from usdlight import usd_validation as uv
-from usdlight.config import Config
-from usdlight.engine import lint_scene
+from usdlight.config import Config, config_from_table
+from usdlight.engine import lint_file, lint_scene, reads_of
 from usdlight.findings import Finding, Severity
 from usdlight.rules import all_rules, get
 from usdlight.rules.usd import CATCH_ALL, CODES, COVERED
@@ -325,15 +325,35 @@ def test_an_unbinding_is_not_a_defect_but_a_one_target_collection_binding_is(
     assert found == {("USD413", "/World/Half", "material:binding:collection:X", validator)}
 
 
-def test_suspended_runs_no_validator(tmp_path: Path) -> None:
+def test_openusd_validators_run_only_when_a_usd4xx_rule_is_linted(tmp_path: Path) -> None:
+    """A light under a mesh is an EncapsulationChecker error (a gprim with a child prim): the
+    records are there when the stage is read for the USD4xx rules (everything, or `--select
+    USD`), and absent when it is read for the others (`Reads.usd_validation` False), where
+    no USD4xx finding can come out either."""
+
     def build(stage: Usd.Stage) -> None:
         _quad(stage, "/World/Ground")
         UsdLux.SphereLight.Define(stage, "/World/Ground/Bulb")
 
-    stage = Usd.Stage.Open(str(_write(tmp_path, "s.usda", build)))
-    with usd_checks.suspended():
-        assert usd_checks.validation_records(stage, tmp_path) == ()
-    after = usd_checks.validation_records(stage, tmp_path)
-    assert [(r.validator, r.prim) for r in after] == [
-        ("usdGeomValidators:EncapsulationChecker", "/World/Ground/Bulb")
-    ]
+    path = _write(tmp_path, "s.usda", build)
+    expected = [("usdGeomValidators:EncapsulationChecker", "/World/Ground/Bulb")]
+    scene = scene_from_stage(open_stage(str(path)))
+    assert [(r.validator, r.prim) for r in scene.usd_validation] == expected
+    usd_only = reads_of(r for r in all_rules() if r.family == "USD")
+    assert usd_only.usd_validation
+    assert not usd_only.mesh_points
+    assert not usd_only.lights
+    only = scene_from_stage(open_stage(str(path)), None, usd_only)
+    assert [(r.validator, r.prim) for r in only.usd_validation] == expected
+    assert only.lights == ()  # the light under the mesh is not read for USD4xx
+    others = reads_of(r for r in all_rules() if r.family != "USD")
+    assert not others.usd_validation
+    assert scene_from_stage(open_stage(str(path)), None, others).usd_validation == ()
+    stage = Usd.Stage.Open(str(path))  # the records' function itself runs them every call
+    assert [(r.validator, r.prim) for r in usd_checks.validation_records(stage, tmp_path)] == (
+        expected
+    )
+    found = lint_file(str(path), config_from_table({"select": ["USD"]})).findings
+    assert [(f.code, f.location.prim) for f in found] == [("USD401", "/World/Ground/Bulb")]
+    ignored = lint_file(str(path), config_from_table({"ignore": ["USD"]})).findings
+    assert not [f for f in ignored if f.code.startswith("USD")]

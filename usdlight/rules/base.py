@@ -1,4 +1,9 @@
-"""What a rule is: a function over one record type, with its metadata and docs beside it."""
+"""What a rule is: a function over one record type, with its metadata and docs beside it.
+
+What a rule needs read from the stage follows from the record type it targets
+(`usdlight.engine.rule_reads` states it per type and family); a rule that needs more, or
+less, says so with `reads=` (a `scene.model.Reads`).
+"""
 
 from __future__ import annotations
 
@@ -9,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from usdlight.findings import Finding, JSONValue, Location, Severity
+from usdlight.scene.model import Reads
 
 RuleFunction = Callable[[Any, "RuleContext"], Iterator[Finding]]
 
@@ -28,6 +34,9 @@ class Rule:
     fn: RuleFunction
     options: Mapping[str, Any] = field(default_factory=dict)
     fixable: bool = False
+    reads: Reads | None = None
+    """What the rule needs read from the stage, when it is not what its target implies
+    (None: `usdlight.engine.rule_reads` derives it from `target`)."""
 
     @property
     def doc(self) -> str:
@@ -94,8 +103,9 @@ def rule(
     severity: str,
     options: Mapping[str, Any] | None = None,
     fixable: bool = False,
+    reads: Reads | None = None,
 ) -> Callable[[RuleFunction], RuleFunction]:
-    """Register the decorated function as a rule (see STYLE.md B2)."""
+    """Register the decorated function as a rule (see STYLE.md B2); `reads`: see `Rule`."""
 
     def register(fn: RuleFunction) -> RuleFunction:
         if code in _REGISTRY:
@@ -108,6 +118,7 @@ def rule(
             fn=fn,
             options=dict(options or {}),
             fixable=fixable,
+            reads=reads,
         )
         return fn
 

@@ -2,10 +2,12 @@
 
 Everything here is plain Python and numpy. `scene/extract/` builds these records from a
 `Usd.Stage`; rules, normalizers, renderers and serializers only ever see the records.
+`Reads` says what one extraction read (a lint reads only what its selected rules need).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import PurePath
@@ -18,6 +20,61 @@ from usdlight.scene.arrays import FloatArray, IntArray
 
 Value: TypeAlias = Any
 """An attribute value converted to Python: bool, int, float, str, tuple, AssetValue or ndarray."""
+
+
+@dataclass(frozen=True, slots=True)
+class Reads:
+    """What one extraction reads from a stage (`scene.extract.scene_from_stage`): by default
+    everything; a lint asks only for what its selected rules need (`usdlight.engine`).
+
+    Always read, whatever this says: the traversal itself, every mesh's path, layer, world
+    matrix and instance placements, orientation, subdivision scheme, visibility, purpose
+    and authored `extent` (so `MeshRecord.world_bounds`), the tessellated gprims (their
+    parameters, not arrays of the stage), the geometry not drawn (GEO313), and the stage's
+    metadata and diagnostics. A field that is False leaves its part of the records empty
+    (empty arrays, None, no records); `Scene.reads` says so to whoever reads the scene."""
+
+    mesh_points: bool = True
+    """Every mesh's `points` (a skinned mesh posed by UsdSkel)."""
+    mesh_normals: bool = True
+    """Every mesh's normals (`primvars:normals`, else `normals`)."""
+    mesh_topology: bool = True
+    """Every mesh's `faceVertexCounts` and `faceVertexIndices`."""
+    mesh_primvars: bool = True
+    """displayColor, displayOpacity, the mean of every numeric primvar, the texture
+    coordinates (the primvar arrays, normals excepted); read without the points, a mesh
+    with texture coordinates per point has its points' count read too
+    (`MeshRecord.point_count`)."""
+    mesh_bindings: bool = True
+    """The material binding of every mesh and of each of its GeomSubsets (with the subsets'
+    indices)."""
+    lights: bool = True
+    """Every light prim; and, whole (points and topology), each mesh a light emits from
+    (`RawLight.emits_from`), whatever the mesh fields say."""
+    materials: bool = True
+    """Every Material's network, and the `.mtlx` documents the stage references."""
+    cameras: bool = True
+    usd_validation: bool = True
+    """OpenUSD's own validators (`usdlight.usd_checks`: the USD4xx rules' records)."""
+
+    def __or__(self, other: Reads) -> Reads:
+        """What either reads."""
+        return Reads(**{n: getattr(self, n) or getattr(other, n) for n in _READ_FIELDS})
+
+    def lacks(self, other: Reads) -> tuple[str, ...]:
+        """The names of the fields `other` reads and this does not."""
+        return tuple(n for n in _READ_FIELDS if getattr(other, n) and not getattr(self, n))
+
+
+_READ_FIELDS = tuple(f.name for f in dataclasses.fields(Reads))
+
+READ_ALL = Reads()
+"""Everything: what `normalize`, `render` and `fix` read."""
+READ_NOTHING = Reads(**dict.fromkeys(_READ_FIELDS, False))
+"""Only what is always read (see `Reads`)."""
+READ_EMITTER = dataclasses.replace(READ_NOTHING, mesh_points=True, mesh_topology=True)
+"""What is read of a mesh a light emits from, besides the scene's reads: its area and
+centroid come from its points and faces."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -174,9 +231,10 @@ class MeshRecord:
     path: str
     layer: str | None
     points: FloatArray
-    """(n_points, 3) as authored (float32 or float64)."""
+    """(n_points, 3) as authored (float32 or float64); (0, 3) when the scene was read
+    without points (`Scene.reads`), unless a light emits from the mesh."""
     face_vertex_counts: IntArray
-    """(n_faces,)"""
+    """(n_faces,); empty when read without topology (`Scene.reads`), like the indices."""
     face_vertex_indices: IntArray
     """(sum(face_vertex_counts),)"""
     world_matrix: FloatArray
@@ -184,11 +242,13 @@ class MeshRecord:
     orientation: str = "rightHanded"
     subdivision_scheme: str = "catmullClark"
     normals: PrimvarData | None = None
-    """primvars:normals when authored (it wins), else the `normals` attribute, else None."""
+    """primvars:normals when authored (it wins), else the `normals` attribute, else None
+    (also when the scene was read without normals: `Scene.reads`)."""
     material: str | None = None
     """The bound material's path (preview purpose first, then all-purpose), or None."""
     binding: BindingRecord | None = None
-    """How the binding was found; None when no binding relationship applies."""
+    """How the binding was found; None when no binding relationship applies (or bindings
+    were not read: `Scene.reads`; the subsets are then empty too)."""
     subsets: tuple[SubsetRecord, ...] = ()
     display_color: PrimvarData | None = None
     display_opacity: PrimvarData | None = None
@@ -214,14 +274,25 @@ class MeshRecord:
     skinning: str | None = None
     """For a mesh bound to a UsdSkel skeleton: `posed` (points, and normals where authored,
     skinned at the time code, in skeleton space with `world_matrix` the skeleton's), or
-    `unposed: <reason>` (drawn in its bind pose). None for a mesh without skinning."""
+    `unposed: <reason>` (drawn in its bind pose). None for a mesh without skinning, and
+    for every mesh whose points were not read (posing needs them)."""
     authored_extent: FloatArray | None = None
-    """(2, 3) the gprim's authored `extent` (min, max), or None (meshes, or not authored)."""
+    """(2, 3) the prim's authored `extent` (min, max) in its own space, or None when not
+    authored (or not an array of two 3-vectors)."""
     schema_extent: FloatArray | None = None
     """(2, 3) the extent the gprim's schema gives for its parameters (gprims only)."""
     purpose: str = "default"
     """UsdGeom's computed purpose: `default`, `render`, `proxy` or `guide` (guides, such as
     physics colliders, are checked but not drawn: renderers show them only when asked)."""
+    world_bounds: FloatArray | None = None
+    """(2, 3) the world-space box (min, max) of the prim's extent (`authored_extent`; a
+    gprim without one: `schema_extent`) at every place it is drawn (`placements`, as the
+    prim's own transform places it: a skinned mesh in its bind pose). None without an
+    extent, when drawn nowhere, or when not finite. Never from the points, so it is the
+    same whatever a lint reads: the bounds a light rule may sample without the arrays."""
+    point_count: int | None = None
+    """How many points the mesh has, when its `points` were not read but texture
+    coordinates per point were (`n_points` answers it); None otherwise."""
 
     @property
     def instances(self) -> int:
@@ -238,6 +309,9 @@ class MeshRecord:
 
     @property
     def n_points(self) -> int:
+        """How many points: the array's rows, or `point_count` when only it was read."""
+        if self.point_count is not None and self.points.shape[0] == 0:
+            return self.point_count
         return int(self.points.shape[0])
 
     @property
@@ -280,6 +354,17 @@ class RawLight:
     has_light_api: bool = True
     """False for a prim whose type looks like a light but which UsdLux does not recognise."""
     time_varying: bool = False
+
+    @property
+    def emits_from(self) -> tuple[str, ...]:
+        """The prims whose surface this light emits from: a GeometryLight's `geometry`
+        targets, a prim with MeshLightAPI itself; () for every other light. Extraction reads
+        these meshes whole whenever it reads lights (`Reads.lights`)."""
+        if self.type_name == "GeometryLight":
+            return self.relationships.get("geometry", ())
+        if "MeshLightAPI" in self.applied_schemas:
+            return (self.path,)
+        return ()
 
     def value(self, name: str, default: Value = None) -> Value:
         """The authored value of `name`, else its schema fallback, else `default`."""
@@ -435,3 +520,5 @@ class Scene:
     """Geometry prims neither linted nor drawn (curves, points, broken instancers, ...)."""
     usd_validation: tuple[UsdValidationRecord, ...] = ()
     """The errors OpenUSD's own validators report on the stage (`usdlight.usd_checks`)."""
+    reads: Reads = READ_ALL
+    """What extraction read (`Reads`): what it did not read is empty in the records."""

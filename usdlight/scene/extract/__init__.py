@@ -1,18 +1,27 @@
 """Usd prims -> pxr-free records (`scene.model`). The only scene package that imports pxr.
 
-Every record is read at one time code. The package, one idea a module:
+Every record is read at one time code, and as much of it as the caller's
+`scene.model.Reads` asks (by default everything; a lint asks for what its selected rules
+need, `usdlight.engine`): a part not asked for is never read from the stage (a mesh's
+arrays, its primvars or bindings; lights, materials, cameras; OpenUSD's validators), and
+`Scene.reads` says what was. The meshes a light emits from are read whole with the lights
+(`Context.mesh_reads`). The package, one idea a module:
 
 - `values`: USD values as plain Python and numpy (`py_value`, the array readers).
-- `context`: `Context` (the time, the transform cache, the stage's folder), the traversal.
-- `meshes`: UsdGeomMesh -> `MeshRecord` (points, topology, normals, primvars, bindings).
+- `context`: `Context` (the time, what to read, the transform cache, the stage's folder),
+  the traversal.
+- `meshes`: UsdGeomMesh -> `MeshRecord` (points, topology, normals, primvars, bindings,
+  the authored extent and the world bounds it gives).
 - `shapes`: the implicit gprims tessellated, and the geometry usdlight does not draw.
 - `instancing`: PointInstancers and native instances, one record per drawn prim.
 - `skinning`: UsdSkel posing (`skin_normals` is its pure numpy part).
 - `lights`: UsdLux prims -> `RawLight` (converted later by `scene.lights`).
 - `materials`: shading networks -> `RawMaterial`, and referenced `.mtlx` documents.
 - `cameras`: UsdGeomCamera -> `CameraRecord`.
-- `driver`: `scene_from_stage`, the one traversal of a stage into a `Scene`; `stage_meta`.
-- `sampler`: `TimeSampler`, the records that vary over time and their re-reads.
+- `driver`: `scene_from_stage`, the one traversal of a stage into a `Scene` (a second one
+  only for a GeometryLight whose mesh was not read); `stage_meta`.
+- `sampler`: `TimeSampler`, the records that vary over time (in what is read of them)
+  and their re-reads.
 
 `mesh_from_prim`, `_mesh_points` and `_mesh_normals` are called through this package's
 names (by `meshes`, `shapes` and `sampler`), so a test that patches them here counts

@@ -1,5 +1,6 @@
-"""What every extractor needs while it reads one stage at one time code (`Context`), the
-traversal they share, and the one-line reason a failing USD call leaves in a record."""
+"""What every extractor needs while it reads one stage at one time code (`Context`: the
+time, what to read, the transform cache), the traversal they share, and the one-line
+reason a failing USD call leaves in a record."""
 
 from __future__ import annotations
 
@@ -9,9 +10,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from pxr import Usd, UsdGeom
+from pxr import Usd, UsdGeom, UsdLux
 
 from usdlight.scene.extract.values import to_matrix
+from usdlight.scene.model import READ_ALL, READ_EMITTER, Reads
 from usdlight.stage import layer_label, time_code
 from usdlight.wording import one_line
 
@@ -20,15 +22,37 @@ if TYPE_CHECKING:
 
 
 class Context:
-    """What every extractor needs: the time, a transform cache, the stage's folder."""
+    """What every extractor needs: the time, what to read, a transform cache, the stage's
+    folder."""
 
-    def __init__(self, stage: Usd.Stage, time: float | None, stage_dir: Path | None) -> None:
+    def __init__(
+        self,
+        stage: Usd.Stage,
+        time: float | None,
+        stage_dir: Path | None,
+        reads: Reads = READ_ALL,
+        emitters: frozenset[str] = frozenset(),
+    ) -> None:
         self.stage = stage
         self.time = time_code(time)
         self.xforms = UsdGeom.XformCache(self.time)
         self.stage_dir = stage_dir
+        self.reads = reads
+        self.emitters = emitters
+        """Paths of the meshes GeometryLights emit from (read whole when lights are read)."""
         self.skinning: Skinning | None = None
         """Set by `scene_from_stage`: skinned meshes are posed."""
+
+    def mesh_reads(self, prim: Usd.Prim) -> Reads:
+        """What is read of the mesh `prim`: `reads`, and when lights are read and a light
+        emits from it (MeshLightAPI on it, or a GeometryLight's target: `emitters`), its
+        points and topology too (`READ_EMITTER`)."""
+        reads = self.reads
+        if not reads.lights or not reads.lacks(READ_EMITTER):
+            return reads
+        if str(prim.GetPath()) in self.emitters or prim.HasAPI(UsdLux.MeshLightAPI):
+            return reads | READ_EMITTER
+        return reads
 
     def layer_of(self, prim: Usd.Prim) -> str | None:
         with contextlib.suppress(Exception):

@@ -1,7 +1,8 @@
 """The stage -> `Scene` driver: one traversal of an opened stage that hands each prim to
 its extractor (meshes and gprims, instancers and native instances, lights, materials,
 cameras), then files the instanced records, reads the `.mtlx` documents the stage
-references, and the stage's metadata (`stage_meta`).
+references, and the stage's metadata (`stage_meta`); OpenUSD's validators last. What is
+read is what the `Reads` given asks (see `scene.model.Reads` for what is always read).
 """
 
 from __future__ import annotations
@@ -27,10 +28,13 @@ from usdlight.scene.extract.materials import material_from_prim, mtlx_documents
 from usdlight.scene.extract.shapes import drawable, file_record, geometry_record, undrawn_record
 from usdlight.scene.extract.skinning import Skinning
 from usdlight.scene.model import (
+    READ_ALL,
+    READ_EMITTER,
     CameraRecord,
     MeshRecord,
     RawLight,
     RawMaterial,
+    Reads,
     Scene,
     StageMeta,
     StageRecord,
@@ -88,13 +92,29 @@ def stage_meta(stage: Usd.Stage) -> StageMeta:
     )
 
 
-def scene_from_stage(opened: OpenedStage, time: float | None = None) -> Scene:
-    """Extract every mesh, light, material and camera of an opened stage at `time`.
+def scene_from_stage(
+    opened: OpenedStage, time: float | None = None, reads: Reads = READ_ALL
+) -> Scene:
+    """Extract the meshes, lights, materials and cameras of an opened stage at `time`, as
+    much of them as `reads` asks (`Scene.reads` says it).
 
     USD diagnostics raised while reading are appended to the stage record's diagnostics.
+    A GeometryLight's mesh is read whole when lights are read: when one names a mesh that
+    was not (its target is known only once the light is read), the stage is read again
+    with that mesh named (GeometryLight is rare, and deprecated in UsdLux).
     """
+    scene = _read(opened, time, reads, frozenset())
+    if reads.lights and reads.lacks(READ_EMITTER):
+        named = frozenset(p for light in scene.lights if light.type_name == "GeometryLight"
+                          for p in light.emits_from)  # fmt: skip
+        if named:
+            scene = _read(opened, time, reads, named)
+    return scene
+
+
+def _read(opened: OpenedStage, time: float | None, reads: Reads, emitters: frozenset[str]) -> Scene:
     stage = opened.stage
-    ctx = Context(stage, time, stage_folder(stage))
+    ctx = Context(stage, time, stage_folder(stage), reads, emitters)
     meshes: list[MeshRecord] = []
     lights: list[RawLight] = []
     materials: list[RawMaterial] = []
@@ -104,7 +124,8 @@ def scene_from_stage(opened: OpenedStage, time: float | None = None) -> Scene:
     native: dict[tuple[Any, ...], list[Usd.Prim]] = {}
     instancers: set[str] = set()
     with trapped_diagnostics() as diags:
-        ctx.skinning = Skinning(stage, ctx)
+        if reads.mesh_points or reads.lights:  # posing needs the points (emitters' too)
+            ctx.skinning = Skinning(stage, ctx)
         for prim in stage_prims(stage):
             kind = drawable(prim)
             if kind is None or under_instancer(prim, instancers):
@@ -123,11 +144,11 @@ def scene_from_stage(opened: OpenedStage, time: float | None = None) -> Scene:
                 native.setdefault(native_key(prim, ctx), []).append(prim)
             else:
                 file_record(geometry_record(prim, ctx), meshes, undrawn)
-            if prim.IsA(UsdShade.Material):
+            if reads.materials and prim.IsA(UsdShade.Material):
                 materials.append(material_from_prim(prim, ctx))
-            elif prim.IsA(UsdGeom.Camera):
+            elif reads.cameras and prim.IsA(UsdGeom.Camera):
                 cameras.append(camera_from_prim(prim, ctx))
-            if is_light_prim(prim):
+            if reads.lights and is_light_prim(prim):
                 lights.append(light_from_prim(prim, ctx))
         for made in instanced_records(instanced, ctx) + native_records(native, ctx):
             file_record(made, meshes, undrawn)
@@ -140,7 +161,8 @@ def scene_from_stage(opened: OpenedStage, time: float | None = None) -> Scene:
         meta=meta,
         diagnostics=opened.diagnostics + tuple(diags),
     )
-    record, meshes, materials = mtlx_documents(stage, ctx, record, meshes, materials)
+    if reads.materials:
+        record, meshes, materials = mtlx_documents(stage, ctx, record, meshes, materials)
     return Scene(
         stage=record,
         time=time,
@@ -149,5 +171,6 @@ def scene_from_stage(opened: OpenedStage, time: float | None = None) -> Scene:
         materials=tuple(materials),
         cameras=tuple(cameras),
         undrawn=tuple(sorted(undrawn, key=lambda u: (u.path, u.reason))),
-        usd_validation=validation_records(stage, ctx.stage_dir),
+        usd_validation=validation_records(stage, ctx.stage_dir) if reads.usd_validation else (),
+        reads=reads,
     )

@@ -15,7 +15,7 @@ from pxr import Usd, UsdGeom
 from usdlight.scene.extract.context import PREDICATE, Context
 from usdlight.scene.extract.meshes import binding_of
 from usdlight.scene.extract.shapes import drawable, geometry_record, undrawn_record
-from usdlight.scene.extract.values import int_values, numeric_array, to_matrix
+from usdlight.scene.extract.values import int_values, numeric_array, placed_box, to_matrix
 from usdlight.scene.model import MAX_INSTANCER_DEPTH, BindingRecord, MeshRecord, UndrawnGeometry
 
 
@@ -132,6 +132,23 @@ def expand_instancer(
                 out.add(sub, here, source)
 
 
+def placed_at(
+    record: MeshRecord, matrices: np.ndarray[Any, Any], source: str | None, *, move: bool = True
+) -> MeshRecord:
+    """`record` drawn at every world matrix of `matrices` ((k, 4, 4)), from `source`, with
+    its world bounds over all of them; `move`: `world_matrix` becomes the first (when there
+    is one)."""
+    local = record.authored_extent if record.authored_extent is not None else record.schema_extent
+    world = matrices[0] if move and matrices.shape[0] else record.world_matrix
+    return dataclasses.replace(
+        record,
+        world_matrix=world,
+        instance_matrices=np.ascontiguousarray(matrices),
+        instance_source=source,
+        world_bounds=placed_box(local, matrices),
+    )
+
+
 def instanced_records(out: Instances, ctx: Context) -> list[MeshRecord | UndrawnGeometry]:
     """One record per prim drawn through instancers, with every world matrix it is drawn at
     (an instancer whose instances are all hidden leaves its prototypes checked, drawn 0 times)."""
@@ -140,12 +157,7 @@ def instanced_records(out: Instances, ctx: Context) -> list[MeshRecord | Undrawn
         record = geometry_record(out.prims[key], ctx)
         if isinstance(record, MeshRecord):
             matrices = np.concatenate(out.placements[key]).reshape(-1, 4, 4)
-            record = dataclasses.replace(
-                record,
-                world_matrix=matrices[0] if matrices.shape[0] else record.world_matrix,
-                instance_matrices=np.ascontiguousarray(matrices),
-                instance_source=out.source[key],
-            )
+            record = placed_at(record, matrices, out.source[key])
         records.append(record)
     return records
 
@@ -166,11 +178,7 @@ def drawn_once_each(meshes: list[MeshRecord]) -> list[MeshRecord]:
         base = instanced[0]
         own = [m.world_matrix for m in group if m.instance_source is None and m.visible]
         matrices = np.concatenate([base.placements, np.asarray(own).reshape(-1, 4, 4)])
-        out.append(dataclasses.replace(
-            base,
-            world_matrix=matrices[0] if matrices.shape[0] else base.world_matrix,
-            instance_matrices=matrices,
-        ))  # fmt: skip
+        out.append(placed_at(base, matrices, base.instance_source))
     return out
 
 
@@ -200,8 +208,8 @@ def native_records(
         record = geometry_record(members[0], ctx)
         if isinstance(record, MeshRecord):
             matrices = np.stack([ctx.world(p) for p in members])
-            record = dataclasses.replace(
-                record, instance_matrices=matrices, instance_source="native"
-            )
+            # the record was read at the first proxy: its world matrix is that one's already
+            # (or, posed, the skeleton's)
+            record = placed_at(record, matrices, "native", move=False)
         records.append(record)
     return records

@@ -1,10 +1,13 @@
 """UsdGeomMesh prims -> `MeshRecord`: points, topology, normals, primvars (display colour
 and opacity, texture coordinates, the means primvar readers average), the material binding
-of the mesh and of each GeomSubset, and the computed purpose.
+of the mesh and of each GeomSubset, the authored extent (and the world bounds it gives),
+and the computed purpose. Each part only as the context's `Reads` asks
+(`Context.mesh_reads`: a mesh a light emits from is read with its points and faces).
 
 `mesh_from_prim` reads the points and normals through `_mesh_points` and `_mesh_normals`,
 looked up on the package (`usdlight.scene.extract`) when called, as `TimeSampler` does: the
-tests that count how often each array is read patch them there (tests/test_time_all.py).
+tests that count how often each array is read patch them there (tests/test_time_all.py,
+tests/test_lint_select.py).
 """
 
 from __future__ import annotations
@@ -18,8 +21,14 @@ from pxr import Sdf, Usd, UsdGeom, UsdShade
 
 import usdlight.scene.extract as package
 from usdlight.scene.extract.context import Context
-from usdlight.scene.extract.values import int_values, numeric_array
-from usdlight.scene.model import BindingRecord, MeshRecord, PrimvarData, PrimvarMean, SubsetRecord
+from usdlight.scene.extract.values import int_values, numeric_array, placed_box
+from usdlight.scene.model import (
+    BindingRecord,
+    MeshRecord,
+    PrimvarData,
+    PrimvarMean,
+    SubsetRecord,
+)
 from usdlight.stage import stage_folder
 
 
@@ -149,17 +158,30 @@ def _mesh_normals(mesh: UsdGeom.Mesh, t: Usd.TimeCode) -> PrimvarData | None:
     return normals
 
 
-def mesh_from_prim(prim: Usd.Prim, ctx: Context) -> MeshRecord:
-    """Read a UsdGeomMesh (points, topology, normals, binding, subsets) at `ctx.time`."""
-    mesh = UsdGeom.Mesh(prim)
-    t = ctx.time
-    points_attr = mesh.GetPointsAttr()
-    points = package._mesh_points(mesh, t)
-    counts = int_values(mesh.GetFaceVertexCountsAttr().Get(t))
-    indices = int_values(mesh.GetFaceVertexIndicesAttr().Get(t))
-    normals = package._mesh_normals(mesh, t)
+def _point_count(mesh: UsdGeom.Mesh, t: Usd.TimeCode) -> int:
+    """How many points the mesh has, without reading their values (`len` of the array USD
+    hands out: for a `.usdc` file a view of the mapped file that nothing touches)."""
+    value = mesh.GetPointsAttr().Get(t)
+    try:
+        return len(value) if value is not None and not isinstance(value, str | bytes) else 0
+    except TypeError:  # a scalar authored where an array belongs
+        return 0
 
-    binding = binding_of(prim)
+
+def authored_extent(prim: Usd.Prim, t: Usd.TimeCode) -> np.ndarray[Any, Any] | None:
+    """The prim's authored `extent` as (2, 3) float64, or None when not authored or not
+    two 3-vectors."""
+    attr = UsdGeom.Boundable(prim).GetExtentAttr()
+    if not attr or not attr.HasAuthoredValue():
+        return None
+    arr = numeric_array(attr.Get(t), 3)
+    if arr is None or arr.shape[0] != 2:
+        return None
+    return arr.astype(np.float64)
+
+
+def subsets_of(mesh: UsdGeom.Mesh, t: Usd.TimeCode) -> tuple[SubsetRecord, ...]:
+    """Every GeomSubset of the mesh with its binding, sorted by path."""
     subsets = []
     for subset in UsdGeom.Subset.GetAllGeomSubsets(mesh):
         sub_binding = binding_of(subset.GetPrim())
@@ -173,28 +195,65 @@ def mesh_from_prim(prim: Usd.Prim, ctx: Context) -> MeshRecord:
                 binding=sub_binding,
             )
         )
+    return tuple(sorted(subsets, key=lambda s: s.path))
+
+
+_NO_POINTS = np.zeros((0, 3), dtype=np.float32)
+_NO_INDICES = np.zeros((0,), dtype=np.int32)
+
+
+def mesh_from_prim(prim: Usd.Prim, ctx: Context) -> MeshRecord:
+    """Read a UsdGeomMesh at `ctx.time`: what `ctx.mesh_reads(prim)` asks of points,
+    topology, normals, primvars, binding and subsets; the rest always (`Reads`)."""
+    mesh = UsdGeom.Mesh(prim)
+    t = ctx.time
+    reads = ctx.mesh_reads(prim)
+    points_attr = mesh.GetPointsAttr()
+    points = package._mesh_points(mesh, t) if reads.mesh_points else _NO_POINTS
+    counts, indices = _NO_INDICES, _NO_INDICES
+    if reads.mesh_topology:
+        counts = int_values(mesh.GetFaceVertexCountsAttr().Get(t))
+        indices = int_values(mesh.GetFaceVertexIndicesAttr().Get(t))
+    normals = package._mesh_normals(mesh, t) if reads.mesh_normals else None
+    binding = binding_of(prim) if reads.mesh_bindings else None
+    subsets = subsets_of(mesh, t) if reads.mesh_bindings else ()
     pv_api = UsdGeom.PrimvarsAPI(prim)
-    authored = pv_api.GetAuthoredPrimvars()  # read once: the means and the texcoords
+    primvars: dict[str, Any] = {}
+    if reads.mesh_primvars:
+        authored = pv_api.GetAuthoredPrimvars()  # read once: the means and the texcoords
+        primvars = {
+            "display_color": primvar_data(pv_api.GetPrimvar("displayColor"), t, 3),
+            "display_opacity": primvar_data(pv_api.GetPrimvar("displayOpacity"), t, None),
+            "primvar_means": primvar_means(prim, t, authored),
+            "texcoords": texcoords_of(prim, t, authored),
+        }
+    point_count = None
+    if not reads.mesh_points and any(
+        d.interpolation in ("vertex", "varying") for d in primvars.get("texcoords", {}).values()
+    ):  # texture coordinates per point reach the corners through the points' count
+        point_count = _point_count(mesh, t)
+    world = ctx.world(prim)
+    extent = authored_extent(prim, t)
     return MeshRecord(
         path=str(prim.GetPath()),
         layer=ctx.layer_of(prim),
         points=points,
         face_vertex_counts=counts,
         face_vertex_indices=indices,
-        world_matrix=ctx.world(prim),
+        world_matrix=world,
         orientation=str(mesh.GetOrientationAttr().Get(t) or UsdGeom.Tokens.rightHanded),
         subdivision_scheme=str(mesh.GetSubdivisionSchemeAttr().Get(t) or "catmullClark"),
         normals=normals,
         material=binding.material if binding else None,
         binding=binding,
-        subsets=tuple(sorted(subsets, key=lambda s: s.path)),
-        display_color=primvar_data(pv_api.GetPrimvar("displayColor"), t, 3),
-        display_opacity=primvar_data(pv_api.GetPrimvar("displayOpacity"), t, None),
+        subsets=subsets,
         visible=ctx.visible(prim),
         points_time_varying=bool(points_attr.ValueMightBeTimeVarying()),
-        primvar_means=primvar_means(prim, t, authored),
-        texcoords=texcoords_of(prim, t, authored),
         purpose=purpose_of(prim),
+        authored_extent=extent,
+        world_bounds=placed_box(extent, world[None]),
+        point_count=point_count,
+        **primvars,
     )
 
 

@@ -10,20 +10,20 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
 from pxr import Usd, UsdGeom
 
 import usdlight.scene.extract as package
 from usdlight.scene import gprims
 from usdlight.scene.extract.context import Context
 from usdlight.scene.extract.meshes import (
+    authored_extent,
     binding_of,
     primvar_data,
     primvar_means,
     purpose_of,
     texcoords_of,
 )
-from usdlight.scene.extract.values import numeric_array
+from usdlight.scene.extract.values import placed_box
 from usdlight.scene.model import MeshRecord, PrimvarData, UndrawnGeometry
 
 _CURVED_OR_POINTS = ("BasisCurves", "NurbsCurves", "HermiteCurves", "Points", "NurbsPatch",
@@ -40,16 +40,6 @@ def _gprim_params(prim: Usd.Prim, type_name: str, t: Usd.TimeCode) -> dict[str, 
             continue
         params[name] = float(value) if isinstance(value, int | float) else str(value)
     return params
-
-
-def _extent(prim: Usd.Prim, t: Usd.TimeCode) -> np.ndarray[Any, Any] | None:
-    attr = UsdGeom.Boundable(prim).GetExtentAttr()
-    if not attr or not attr.HasAuthoredValue():
-        return None
-    arr = numeric_array(attr.Get(t), 3)
-    if arr is None or arr.shape[0] != 2:
-        return None
-    return arr.astype(np.float64)
 
 
 def gprim_from_prim(prim: Usd.Prim, ctx: Context) -> MeshRecord | UndrawnGeometry:
@@ -71,39 +61,48 @@ def gprim_from_prim(prim: Usd.Prim, ctx: Context) -> MeshRecord | UndrawnGeometr
         )  # fmt: skip
     normals = PrimvarData(values=mesh.normals, interpolation="faceVarying", source="tessellated",
                           type_name="normal3f[]")  # fmt: skip
-    texcoords = texcoords_of(prim, t)
-    if "st" not in texcoords:
-        texcoords = dict(sorted({**texcoords, "st": PrimvarData(
-            values=mesh.st, interpolation="faceVarying", source="tessellated",
-            type_name="texCoord2f[]")}.items()))  # fmt: skip
-    binding = binding_of(prim)
-    pv_api = UsdGeom.PrimvarsAPI(prim)
+    reads = ctx.reads
+    primvars: dict[str, Any] = {}
+    if reads.mesh_primvars:
+        texcoords = texcoords_of(prim, t)
+        if "st" not in texcoords:
+            texcoords = dict(sorted({**texcoords, "st": PrimvarData(
+                values=mesh.st, interpolation="faceVarying", source="tessellated",
+                type_name="texCoord2f[]")}.items()))  # fmt: skip
+        pv_api = UsdGeom.PrimvarsAPI(prim)
+        primvars = {
+            "display_color": primvar_data(pv_api.GetPrimvar("displayColor"), t, 3),
+            "display_opacity": primvar_data(pv_api.GetPrimvar("displayOpacity"), t, None),
+            "primvar_means": primvar_means(prim, t),
+            "texcoords": texcoords,
+        }
+    binding = binding_of(prim) if reads.mesh_bindings else None
+    extent = authored_extent(prim, t)
+    world = ctx.world(prim)
     return MeshRecord(
         path=str(prim.GetPath()),
         layer=ctx.layer_of(prim),
         points=mesh.points,
         face_vertex_counts=mesh.face_vertex_counts,
         face_vertex_indices=mesh.face_vertex_indices,
-        world_matrix=ctx.world(prim),
+        world_matrix=world,
         orientation=orientation,
         subdivision_scheme="none",
         normals=normals,
         material=binding.material if binding else None,
         binding=binding,
-        display_color=primvar_data(pv_api.GetPrimvar("displayColor"), t, 3),
-        display_opacity=primvar_data(pv_api.GetPrimvar("displayOpacity"), t, None),
         visible=ctx.visible(prim),
         points_time_varying=any(
             prim.GetAttribute(n).ValueMightBeTimeVarying()
             for n in gprims.DEFAULTS[type_name]
             if prim.GetAttribute(n)
         ),
-        primvar_means=primvar_means(prim, t),
-        texcoords=texcoords,
         source_type=type_name,
-        authored_extent=_extent(prim, t),
+        authored_extent=extent,
         schema_extent=box,
         purpose=purpose_of(prim),
+        world_bounds=placed_box(extent if extent is not None else box, world[None]),
+        **primvars,
     )
 
 
@@ -132,10 +131,12 @@ def undrawn_record(prim: Usd.Prim, ctx: Context, reason: str | None = None) -> U
 
 
 def geometry_record(prim: Usd.Prim, ctx: Context) -> MeshRecord | UndrawnGeometry:
-    """A mesh (posed, when skinned) or a tessellated gprim."""
+    """A mesh (posed, when skinned and its points are read) or a tessellated gprim."""
     if prim.IsA(UsdGeom.Mesh):
         record = package.mesh_from_prim(prim, ctx)
-        return ctx.skinning.pose(record, prim, ctx) if ctx.skinning is not None else record
+        if ctx.skinning is None or not ctx.mesh_reads(prim).mesh_points:
+            return record  # posing reads the points
+        return ctx.skinning.pose(record, prim, ctx)
     return gprim_from_prim(prim, ctx)
 
 

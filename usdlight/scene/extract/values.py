@@ -60,6 +60,25 @@ def to_matrix(m: Gf.Matrix4d) -> np.ndarray[Any, Any]:
     return np.array(m, dtype=np.float64).reshape(4, 4)
 
 
+_BOX_CORNERS = np.array([[(k >> j) & 1 for j in range(3)] for k in range(8)], dtype=bool)
+
+
+def placed_box(
+    extent: np.ndarray[Any, Any] | None, matrices: np.ndarray[Any, Any]
+) -> np.ndarray[Any, Any] | None:
+    """(2, 3) the world box (min, max) of the (2, 3) box `extent` placed by each (k, 4, 4)
+    row-vector matrix of `matrices`: its 8 corners transformed, then their bounds. None
+    without an extent, without a matrix, or when the result is not finite."""
+    if extent is None or matrices.shape[0] == 0:
+        return None
+    lo, hi = np.asarray(extent, dtype=np.float64).reshape(2, 3)
+    corners = np.where(_BOX_CORNERS, hi, lo)  # (8, 3)
+    m = np.asarray(matrices, dtype=np.float64).reshape(-1, 4, 4)
+    world = np.einsum("cj,kjl->kcl", corners, m[:, :3, :3]) + m[:, None, 3, :3]
+    box = np.stack([world.min(axis=(0, 1)), world.max(axis=(0, 1))])
+    return box if bool(np.isfinite(box).all()) else None
+
+
 def int_values(value: Any) -> np.ndarray[Any, Any]:
     """An int array attribute value as (n,) signed ints, int32 as USD holds it (no copy);
     anything else (None, wrong type) as empty."""
