@@ -241,7 +241,7 @@ def test_size_with_a_leading_minus_is_read_as_the_size(capsys, stages: Path, tmp
 
 
 def test_render_output_naming_a_file_is_a_usage_error(capsys, stages: Path, tmp_path) -> None:
-    existing = tmp_path / "taken.png"
+    existing = tmp_path / "taken.txt"  # not .png/.exr: those name the one image to write
     existing.write_bytes(b"x")
     code, _, err = run(capsys, "render", str(stages / "clean.usda"), "--output", str(existing))
     assert code == 2
