@@ -16,6 +16,7 @@ Over the shading model (`shade`) and the light normalizer (`usdlight.scene.light
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from decimal import Decimal, getcontext
 
 import numpy as np
@@ -45,6 +46,8 @@ from usdlight.scene.lights import (
     normalize_light,
     softness_affected_fraction,
 )
+from usdlight.scene.materials import MaterialEnv, normalize_material
+from usdlight.scene.model import Scene
 from usdlight.shading.model import LIGHT_COLOR_MAX
 
 pytestmark = pytest.mark.filterwarnings("error")
@@ -439,6 +442,53 @@ def test_colours_0_and_1e30_normalizer(
         assert [o.attribute for o in n.out_of_range] == ["inputs:intensity"]
     else:
         assert n.dropped == "zero colour"
+
+
+@pytest.mark.parametrize("value", [0.0, 1e30])
+def test_colours_0_and_1e30_materials(make_scene: Callable[..., Scene], value: float) -> None:
+    """Material colours of 0 and 1e30 through a stage: a reflectance (diffuseColor,
+    specularColor) of 1e30 is clamped to 1 and reported (MAT204: a surface reflecting more
+    than it receives creates energy), 0 is kept; an emission of 1e30 is kept as authored
+    (emission has no upper bound); the terms shade finite and non-negative."""
+    text = f"""#usda 1.0
+def Material "M"
+{{
+    token outputs:surface.connect = </M/S.outputs:surface>
+    def Shader "S"
+    {{
+        uniform token info:id = "UsdPreviewSurface"
+        color3f inputs:diffuseColor = ({value!r}, {value!r}, {value!r})
+        color3f inputs:specularColor = ({value!r}, {value!r}, {value!r})
+        color3f inputs:emissiveColor = ({value!r}, {value!r}, {value!r})
+        int inputs:useSpecularWorkflow = 1
+        token outputs:surface
+    }}
+}}
+"""
+    (raw,) = make_scene(text).materials
+    env = MaterialEnv(lambda path, space: "no textures here", lambda rgb, space: rgb)
+    result = normalize_material(raw, env)
+    m = result.material
+    clamped = min(value, 1.0)
+    assert m.kd == (clamped * (1.0 - clamped),) * 3  # diffuse · (1 − F0), F0 = specular
+    assert m.ks == (clamped,) * 3
+    assert m.emission == pytest.approx((value,) * 3, rel=1e-7)  # color3f: float32
+    reported = {p.input for p in result.problems}
+    assert reported == ({"diffuseColor", "specularColor"} if value > 1.0 else set())
+    got = shade_points(
+        [ORIGIN],
+        [UP],
+        (0.0, 0.0, 3.0),
+        [directional(UP, (1e30,) * 3)],
+        (1e30,) * 3,
+        kd=m.kd,
+        ks=m.ks,
+        ka=m.ka,
+        p=m.p,
+        p_blinn=m.p_blinn,
+        emission=m.emission,
+    )
+    assert_light(got)
 
 
 # --- exposure ±50 ------------------------------------------------------------------------------
