@@ -12,7 +12,9 @@ Then runs, each as its own child process (its own wall time and peak RSS), inter
 - ``bare_read``: the shared floor script (``/work/shared/floors/bare_read.py``, or
   ``--floor``): open, read every mesh's points, counts, indices and normals and touch
   every value once: the floor of a lint that reads the mesh;
-- ``startup``: ``python -m usdlight --version``: the interpreter and usdlight's own import;
+- ``imports+open``: what any usdlight lint pays before it reads a value: the interpreter,
+  the imports ``lint`` makes (usdlight's CLI, its rules, numpy, the pxr schema modules
+  extraction uses), then ``open``;
 - ``lint LUX``, ``lint MAT``, ``lint GEO``, ``lint all``: ``python -m usdlight lint STAGE
   --format json [--select X]`` from a byte-compiled copy of the package, as installed
   (``lint_mesh.installed_copy``); stdout is checked (no INT000, the families' findings
@@ -22,7 +24,7 @@ Prints, per child, the minimum and the median wall time and the largest peak RSS
 lint's ratios to ``open`` and to ``bare_read`` (of the minima: the machine is shared, and
 the least time is the one least disturbed). What a lint reads is in `usdlight.engine`'s
 module docs: ``--select LUX`` reads the light and, of the grid, neither points, normals nor
-faces, so it should cost what ``open`` and usdlight's start-up cost together.
+faces, so it should cost about what ``imports+open`` costs (printed as a ratio too).
 
 Exits 0 (this is a measurement), 2 when a child fails.
 
@@ -69,6 +71,14 @@ stage.GetRootLayer().Save()
 """A light with a negative intensity (LUX104) and a material with roughness 2 (out of its
 range: a MAT finding), bound to the grid."""
 
+IMPORTS = """\
+import sys
+import usdlight.cli, usdlight.engine, usdlight.scene.extract, usdlight.report.json
+from pxr import Usd
+stage = Usd.Stage.Open(sys.argv[1])
+print(sum(1 for _ in stage.Traverse()))
+"""
+
 SELECTIONS = ("LUX", "MAT", "GEO", "ALL")
 
 
@@ -100,7 +110,7 @@ def main() -> int:
         )
         children: dict[str, tuple[list[str], tuple[int, ...]]] = {
             "open": ([sys.executable, "-c", OPEN, str(stage)], (0,)),
-            "startup": ([sys.executable, "-m", "usdlight", "--version"], (0,)),
+            "imports+open": ([sys.executable, "-c", IMPORTS, str(stage)], (0,)),
         }
         if args.floor.is_file():
             children["bare_read"] = ([sys.executable, str(args.floor), str(stage)], (0,))
@@ -135,9 +145,10 @@ def main() -> int:
     for name, rs in runs.items():
         median = statistics.median(r.seconds for r in rs)
         peak = max(r.peak_mib for r in rs)
-        line = f"{name:<12}{least[name]:6.2f} s / {median:6.2f} s  {peak:6.0f} MiB"
+        line = f"{name:<14}{least[name]:6.2f} s / {median:6.2f} s  {peak:6.0f} MiB"
         if name.startswith("lint"):
             line += f"  x{least[name] / least['open']:.2f} open"
+            line += f", x{least[name] / least['imports+open']:.2f} imports+open"
             if "bare_read" in least:
                 line += f", x{least[name] / least['bare_read']:.2f} bare_read"
         print(line)
