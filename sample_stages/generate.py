@@ -1841,8 +1841,49 @@ def clean_showcase(out: Path) -> None:
     _save(stage)
 
 
+def lux_bad_negligible_light(out: Path) -> None:
+    """LUX108: the showcase before issue 16, a cube under a spot, a dome and a sun whose
+    intensity 1 is a radiance: with `angle` 0.53 and `normalize` off it delivers
+    c = L sin^2(0.265 deg) = 2.1e-5 (docs/model.md §3), about 1e-4 of the light at any point
+    of the cube, invisible in every image."""
+    stage = _new_stage(out / "lux" / "bad_negligible_light.usda")
+    _set_metadata(stage)
+    _world(stage)
+
+    UsdGeom.Scope.Define(stage, "/World/Geo")
+    cube = _cube_mesh(stage, "/World/Geo/Cube")
+    UsdGeom.Scope.Define(stage, "/World/Looks")
+    _bind(cube.GetPrim(), _preview_material(stage, "/World/Looks/Clay", (0.8, 0.35, 0.2)))
+
+    UsdGeom.Scope.Define(stage, "/World/Lights")
+    # Key: a spot at (0, 3, 3) aimed at the origin (rotateX -45 turns its -Z axis there).
+    key = UsdLux.SphereLight.Define(stage, "/World/Lights/Key")
+    key.CreateIntensityAttr(60.0)
+    key.CreateRadiusAttr(0.25)
+    key.CreateColorAttr(Gf.Vec3f(1.0, 0.95, 0.9))
+    key_xf = UsdGeom.Xformable(key)
+    key_xf.AddTranslateOp().Set(Gf.Vec3d(0.0, 3.0, 3.0))
+    key_xf.AddRotateXOp().Set(-45.0)
+    shaping = UsdLux.ShapingAPI.Apply(key.GetPrim())
+    shaping.CreateShapingConeAngleAttr(40.0)
+    shaping.CreateShapingConeSoftnessAttr(0.0)
+
+    # The sun meant as a fill: intensity 1 authored as if it were the irradiance.
+    sun = UsdLux.DistantLight.Define(stage, "/World/Lights/Sun")
+    sun.CreateIntensityAttr(1.0)
+    sun.CreateAngleAttr(0.53)
+    sun.CreateColorAttr(Gf.Vec3f(0.9, 0.95, 1.0))
+    UsdGeom.Xformable(sun).AddRotateXYZOp().Set(Gf.Vec3f(-50.0, -30.0, 0.0))
+
+    dome = UsdLux.DomeLight.Define(stage, "/World/Lights/Sky")
+    dome.CreateIntensityAttr(0.2)
+    dome.CreateColorAttr(Gf.Vec3f(0.6, 0.7, 1.0))
+    _save(stage)
+
+
 SHOWCASE_GENERATORS: tuple[Callable[[Path], None], ...] = (
     clean_showcase,
+    lux_bad_negligible_light,
 )
 
 

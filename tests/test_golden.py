@@ -61,6 +61,7 @@ EXPECTED: dict[str, tuple[str, str, str | None]] = {
     "lux/bad_out_of_range.usda": ("LUX104", "warning", "/World/Spot"),
     "lux/bad_wide_distant.usda": ("LUX105", "warning", "/World/Sky"),
     "lux/bad_zero_scale.usda": ("LUX107", "error", "/World/Hidden"),
+    "lux/bad_negligible_light.usda": ("LUX108", "info", "/World/Lights/Sun"),
     "mat/bad_no_material.usda": ("MAT201", "warning", "/World/Geo/Cube"),
     "mat/bad_arnold_only.usda": ("MAT202", "warning", "/World/Looks/Car/standard_surface1"),
     "mat/bad_missing_texture.usda": ("MAT203", "error", "/World/Looks/Wood/Diffuse"),

@@ -57,6 +57,7 @@ from usdlight.findings import Finding, Location, Report, Severity, StageResult, 
 from usdlight.rules import Rule, all_rules, get
 from usdlight.rules.base import RuleContext
 from usdlight.rules.internal import RuleCrash
+from usdlight.rules.lights import SceneLighting
 from usdlight.scene.lights import LightNormalization
 from usdlight.scene.materials import MaterialNormalization, MeshShading
 from usdlight.scene.mesh_checks import MeshChecks
@@ -95,6 +96,7 @@ _SOURCES: dict[type, RecordSource] = {
     LightNormalization: lambda a: a.lights,
     MaterialNormalization: lambda a: a.materials.materials.values(),
     MeshShading: lambda a: a.materials.meshes,
+    SceneLighting: lambda a: (SceneLighting(a.scene, a.lights),),
 }
 """Record type -> how to get the records of that type from one stage's analysis: the one
 place that says where each type a rule may target comes from (read from the stage, or
@@ -128,6 +130,7 @@ _TARGET_READS: dict[type, Reads] = {
     MaterialNormalization: MATERIALS_READ,
     MeshShading: MATERIALS_READ,
     CameraRecord: dataclasses.replace(READ_NOTHING, cameras=True),
+    SceneLighting: LIGHTS_READ,
 }
 """Record type -> what must be read for it (every type of `_SOURCES` but `Scene`)."""
 
