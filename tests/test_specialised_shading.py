@@ -523,12 +523,6 @@ def test_specialised_shader_draws_the_general_shaders_pixels(
 
 
 @pytest.mark.render
-@pytest.mark.xfail(
-    strict=True,
-    reason="render/preview/renderer.py still calls fragment_lighting(batch, view, specular) "
-    "without the scene's needs (the one-line change is in the specialise report): the "
-    "renderer draws the general shader until then; remove this mark with that change",
-)
 def test_the_renderer_generates_its_shader_for_the_scene_needs(
     renderer: Any, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -37,7 +37,7 @@ from usdlight.render.preview.triangles import (
 )
 from usdlight.render.preview.vtk_objects import download_float, shader_actor, unlit_actor
 from usdlight.scene.arrays import BoolArray, FloatArray
-from usdlight.shading.model import light_illuminates
+from usdlight.shading.model import light_illuminates, scene_needs
 from usdlight.shading.scene import RenderScene
 from usdlight.shading.texturing import TextureCache
 
@@ -395,7 +395,7 @@ def _shader_passes(
     textured = cache is not None and any(materials[i].textures for i in used)
     table = light_table(lights, view)
     batch = min(len(lights), SHADER_MAX_LIGHTS)  # 0: ambient and emission only
-    code = fragment_lighting(batch, view, specular)
+    code = fragment_lighting(batch, view, specular, scene_needs(rs, specular))
     linked = has_links([lt.source for lt in lights])
     actor_groups = []
     for mat, mesh, sel in groups(tris, by_mesh=linked or textured):
