@@ -28,7 +28,7 @@ import numpy as np
 import pytest
 
 from usdlight.render.reference import render_reference
-from usdlight.scene.lights import Falloff, NormalizedLight
+from usdlight.scene.lights import Falloff, NormalizedLight, float32_cone_error
 from usdlight.shading.scene import Camera, RenderMesh, RenderScene, ShadingMaterial
 from usdlight.tolerances import (
     FLOAT32_LOBE_ERROR,
@@ -287,8 +287,6 @@ def test_float32_cone_limit_of_the_preview(renderer: Any, cone: float) -> None:
     reference's. From PREVIEW_CONE_MIN_DEG (0.2°) up it agrees to the pixel here; narrower
     cones are the limit the normalizer notes (its estimate `float32_cone_error`: 16 % at
     0.05°, and at 0.005° float32 rounds cos θ_max to 1 and nothing is lit)."""
-    from usdlight.scene.lights.measures import float32_cone_error
-
     reach = math.tan(math.radians(cone))  # the lit disk's radius on the patch, 1 below
     flat = flat_patch(2.0 * reach)
     spot = NormalizedLight(

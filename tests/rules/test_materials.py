@@ -423,3 +423,71 @@ def test_guide_meshes_need_no_material(lint_text) -> None:
         '    def Cube "Visible"\n    {\n    }\n}\n'
     )
     assert [c for c in codes(lint_text(text)) if c[0] == "MAT201"] == [("MAT201", "/W/Visible")]
+
+
+# --- MAT213: highlights sharper than the float32 preview resolves ----------------------------
+
+
+def _glossy(roughness: str, extra: str = "") -> str:
+    """A mesh bound to /Looks/G, a UsdPreviewSurface of the given roughness."""
+    look = f"""
+def Scope "Looks"
+{{
+    def Material "G"
+    {{
+        token outputs:surface.connect = </Looks/G/S.outputs:surface>
+        def Shader "S"
+        {{
+            uniform token info:id = "UsdPreviewSurface"
+            float inputs:roughness = {roughness}
+{extra}            token outputs:surface
+        }}
+    }}
+}}
+"""
+    body = mesh("M", "        rel material:binding = </Looks/G>\n")
+    return f'{META}def Xform "W"\n{{\n{body}}}\n{look}'
+
+
+def _mat213(result: Any) -> list[Any]:
+    return [f for f in result.findings if f.code == "MAT213"]
+
+
+def test_mat213_flags_a_mirror(lint_text) -> None:
+    """Roughness 0 -> the floor 0.001, α = 1e-6, 2/α² − 2 = 2e12 capped at 1e6: p = 2.5e5,
+    above PREVIEW_MAX_EXPONENT (1.7e4); the preview's lobe is off by expm1(2.5e5 · 5.2e-7)
+    = expm1(0.13) = 13.9 %."""
+    (finding,) = _mat213(lint_text(_glossy("0")))
+    assert (finding.location.prim, finding.severity.value) == ("/Looks/G", "info")
+    assert finding.data["p"] == 2.5e5
+    assert finding.data["max_exponent"] == 1.7e4
+    assert finding.data["preview_error"] == pytest.approx(0.13883, rel=1e-4)
+
+
+def test_mat213_threshold_by_hand(lint_text) -> None:
+    """Roughness 0.07: α = 0.0049, 2/α² − 2 = 83298, p = 20824 > 1.7e4: reported.
+    Roughness 0.08: α = 0.0064, 2/α² − 2 = 48826, p = 12207: not."""
+    (finding,) = _mat213(lint_text(_glossy("0.07")))
+    assert finding.data["p"] == pytest.approx(20824.4, rel=1e-4)  # float32 roughness
+    assert _mat213(lint_text(_glossy("0.08"))) == []
+
+
+def test_mat213_ignores_a_surface_without_a_highlight(lint_text) -> None:
+    """Roughness 0 but no specular term (specular workflow, specularColor 0: k_s = 0)."""
+    extra = (
+        "            int inputs:useSpecularWorkflow = 1\n"
+        "            color3f inputs:specularColor = (0, 0, 0)\n"
+    )
+    assert _mat213(lint_text(_glossy("0", extra))) == []
+
+
+def test_mat213_max_exponent_option(lint_text) -> None:
+    from usdlight.config import config_from_table
+
+    def cfg(limit: float) -> Any:
+        return config_from_table(
+            {"rules": {"material-highlight-beyond-preview": {"max_exponent": limit}}}
+        )
+
+    assert _mat213(lint_text(_glossy("0"), cfg(3e5))) == []
+    assert len(_mat213(lint_text(_glossy("0.08"), cfg(1e4)))) == 1

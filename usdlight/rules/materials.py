@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 
 from usdlight.findings import Finding, Location, Severity
 from usdlight.rules.base import RuleContext, rule
 from usdlight.scene.materials import MaterialNormalization, MeshShading
+from usdlight.tolerances import FLOAT32_LOBE_ERROR, PREVIEW_MAX_EXPONENT
 
 
 def _where(m: MaterialNormalization, node: str, prop: str | None = None) -> Location:
@@ -547,3 +549,65 @@ def material_udim_tile_missing(m: MaterialNormalization, ctx: RuleContext) -> It
             },
             fix="Ship the missing tiles or move the UVs onto the tiles that exist.",
         )
+
+
+@rule(
+    code="MAT213",
+    name="material-highlight-beyond-preview",
+    target=MaterialNormalization,
+    severity="info",
+    options={"max_exponent": PREVIEW_MAX_EXPONENT},
+)
+def material_highlight_beyond_preview(
+    m: MaterialNormalization, ctx: RuleContext
+) -> Iterator[Finding]:
+    """A highlight sharper than the float32 Phong preview can draw (exponent above 1.7e4).
+
+    ## What it does
+    Reports a material with a specular term whose Phong exponent `p` (docs/model.md §4) is
+    above `max_exponent`: for UsdPreviewSurface a roughness below about 0.074 (roughness 0
+    gives the cap, p = 2.5e5). The `phong` preview evaluates the lobe `(R·e)^p` in float32
+    on the GPU, where the base `R·e` errs by up to 5.2e-7; raised to the power p that is a
+    relative error of `p · 5.2e-7`, more than one display level of the highlight from
+    p = 1.7e4 (`tolerances.PREVIEW_MAX_EXPONENT` derives it; measured, a quarter of the
+    highlight's pixels are off by more than a level at p = 1e6). The float64 reference
+    render and the normalized numbers are exact. A textured roughness is judged by its
+    mean.
+
+    ## Why it matters
+    A lookdev artist judging a polished metal or a mirror on the Phong preview sees its
+    highlight at the wrong size and brightness (at p = 2.5e5, off by up to 14 %), and no
+    other check says the preview is the one at fault.
+
+    ## Example
+    ```usda
+    float inputs:roughness = 0.02   # p_blinn = 2/α² − 2 > 1e6: capped, p = 2.5e5
+    ```
+
+    ## Fix
+    Nothing to fix when the sharpness is meant: judge the highlight on the reference render
+    (`usdlight render --mode reference`). Raise the roughness above about 0.074 if it is
+    not.
+
+    ## Options
+    - `max_exponent` (float, default 17000): the largest Phong exponent not reported.
+    """
+    mat = m.material
+    limit = ctx.option("max_exponent")
+    if not m.usable or not mat.p > limit or not any(k > 0.0 for k in mat.ks):
+        return
+    error = math.expm1(mat.p * FLOAT32_LOBE_ERROR)
+    yield ctx.finding(
+        m.location(),
+        f"Phong exponent {mat.p:.3g} is sharper than the float32 Phong preview resolves "
+        f"(above {limit:.3g}): its highlight there is off by up to {100.0 * error:.0f} %; "
+        "the reference render is exact",
+        data={
+            "p": mat.p,
+            "p_blinn": mat.p_blinn,
+            "max_exponent": limit,
+            "preview_error": error,
+        },
+        fix="Judge this highlight on the reference render, or raise the roughness if the "
+        "sharpness is not meant.",
+    )

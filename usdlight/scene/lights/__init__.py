@@ -12,7 +12,7 @@ package, in the order a light passes through it:
   and the scene's ambient `scene_ambient`.
 - `measures`: the irradiance and error measures the conversion reports its losses with
   (`cone_irradiance`, `rect_on_axis_irradiance`, `softness_affected_fraction`,
-  `thomsen_ellipsoid_area`, ...): pure functions of numbers.
+  `thomsen_ellipsoid_area`, `float32_cone_error`, ...): pure functions of numbers.
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ from usdlight.scene.lights.measures import (
     CYLINDER_BROADSIDE_LOSS,
     cone_irradiance,
     distant_tilt_leak,
+    float32_cone_error,
     rect_as_disk_error,
     rect_on_axis_irradiance,
     softness_affected_fraction,
@@ -65,6 +66,7 @@ __all__ = [
     "Vec3",
     "cone_irradiance",
     "distant_tilt_leak",
+    "float32_cone_error",
     "has_shaping",
     "normalize_light",
     "normalize_scene_lights",
