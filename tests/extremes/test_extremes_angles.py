@@ -28,6 +28,8 @@ from usdlight.tolerances import HALF_VECTOR_MIN
 pytestmark = pytest.mark.filterwarnings("error")
 
 UP = np.array([0.0, 0.0, 1.0])
+SUBNORMAL = 5e-324
+"""float64's smallest step: products of tiny colours round by it, absolutely."""
 
 
 def grazing(t: float, phi: float) -> np.ndarray:
@@ -52,7 +54,8 @@ def test_n_dot_l_pm_1e12_diffuse_is_continuous(
 ) -> None:
     """Lambert's term `c k_d max(0, n·l)` is continuous across the terminator, with Lipschitz
     constant `c k_d` in n·l: at n·l = ±t (t around 1e-12) the two sides differ by at most
-    `c k_d t` (plus rounding), and the side facing away gets exactly nothing."""
+    `c k_d t` (plus rounding, absolute below 1e-308), and the side facing away gets exactly
+    nothing."""
     above = directional(grazing(t, phi), (c, c, c))
     below = directional(grazing(-t, phi), (c, c, c))
     kw = {"kd": (kd, kd, kd), "ks": (0.0, 0.0, 0.0)}
@@ -61,7 +64,7 @@ def test_n_dot_l_pm_1e12_diffuse_is_continuous(
     assert_light(lit)
     assert_light(dark)
     assert np.all(dark == 0.0)
-    assert np.max(lit - dark) <= c * kd * t * (1.0 + 8 * ROUND)
+    assert np.max(lit - dark) <= c * kd * t * (1.0 + 8 * ROUND) + 8 * SUBNORMAL
 
 
 @examples(150)
@@ -176,35 +179,40 @@ def _blinn_lobe(l_dir: np.ndarray, e_dir: np.ndarray, p: float) -> np.ndarray:
 def test_l_equals_minus_e_blinn(
     toward: tuple[float, float, float], p: float, offset: float, phi: float
 ) -> None:
-    """Blinn's half vector h = (l + e)/|l + e| has no direction when l = −e: there the lobe
-    is exactly 0 for every exponent (0^0 included), never NaN. Near it h is defined but
-    turns through every direction as e passes −l, so the model is discontinuous by nature
-    and only boundedness can hold: the lobe is at most `k_s'`. (That the guard's 1e-12
-    band is honoured is `test_l_equals_minus_e_blinn_guard_band`.)"""
+    """Blinn's half vector h = (l + e)/|l + e| has no direction when l = −e; near it h is
+    defined but turns through every direction as e passes −l, so the model is
+    discontinuous by nature and only boundedness can hold: finite, never negative, at most
+    `k_s'`, for every exponent (0^0 included). (That the lobe is 0 at and within 1e-12 of
+    l = −e, as docs/model.md §5 says, is `test_l_equals_minus_e_blinn_guard_band`.)"""
     l_dir = np.asarray(toward)
     got = _blinn_lobe(l_dir, _opposite(l_dir, offset, phi), p)
     assert_light(got)
-    if offset == 0.0:
-        assert np.all(got == 0.0)
     assert np.max(got) <= float(specular_normalization(p, "blinn")) * (1.0 + 4 * ROUND)
 
 
 @pytest.mark.xfail(
     strict=True,
     reason="shading/model.py computes |l + e|² as 2 + 2 l·e, which cancels to rounding "
-    "noise (absolute error ~7e-16, so |l + e| is resolved only above ~3e-8): inside the "
-    "HALF_VECTOR_MIN = 1e-12 band the half vector is taken as defined and n·h is noise "
-    "(reported to the lead; owned by the specialise part)",
+    "noise (absolute error ~7e-16, so |l + e| is resolved only above ~3e-8): at and within "
+    "the HALF_VECTOR_MIN = 1e-12 band the half vector is taken as defined and n·h is noise "
+    "(reported to the lead; shading/model.py is the specialise part's)",
 )
-def test_l_equals_minus_e_blinn_guard_band() -> None:
-    """docs/model.md §5: when |l + e| is below HALF_VECTOR_MIN (1e-12) the Blinn term is 0.
-    Here |l + e| = 1e-13 (e is −l turned by 1e-13 rad) and p = 0, so any base above 0
-    would give the full lobe k_s' = 1: the guard must give 0."""
-    l_dir = np.array([0.2861503717365023, 0.0, 0.0])
-    l_dir[1] = math.sqrt(1.0 - l_dir[0] ** 2) * math.cos(3.2107869396900877)
-    l_dir[2] = math.sqrt(1.0 - l_dir[0] ** 2) * math.sin(3.2107869396900877)
-    l_dir = np.array([l_dir[1], l_dir[2], l_dir[0]])  # unit_vectors' layout: z = cos θ
-    e_dir = _opposite(l_dir, 1e-13, 3.53125)
+@pytest.mark.parametrize(
+    ("cos_t", "phi", "offset", "turn"),
+    [
+        (0.05, 1.2707136952645046, 0.0, 0.0),  # e = −l exactly (before the model's e/|e|)
+        (0.2861503717365023, 3.2107869396900877, 1e-13, 3.53125),  # |l + e| = 1e-13
+    ],
+)
+def test_l_equals_minus_e_blinn_guard_band(
+    cos_t: float, phi: float, offset: float, turn: float
+) -> None:
+    """docs/model.md §5: when l = −e (|l + e| below HALF_VECTOR_MIN, 1e-12) the Blinn term
+    is 0. With p = 0 any base above 0 would give the full lobe k_s' = 1: the guard must
+    give 0, at e = −l exactly and at |l + e| = 1e-13 (both found by the property above)."""
+    s = math.sqrt(1.0 - cos_t * cos_t)
+    l_dir = np.array([s * math.cos(phi), s * math.sin(phi), cos_t])
+    e_dir = _opposite(l_dir, offset, turn)
     assert float(np.linalg.norm(l_dir + e_dir / np.linalg.norm(e_dir))) < HALF_VECTOR_MIN
     assert np.all(_blinn_lobe(l_dir, e_dir, 0.0) == 0.0)
 
