@@ -86,12 +86,20 @@ def _triples(errors: list[Any]) -> set[Triple]:
 
 
 def _lint_triples(path: Path) -> set[Triple]:
+    """lint's (code, prim, property) of every re-exported finding, as a site can name it: a
+    prim the stage does not compose (a `.mtlx` document's material) is named by its nearest
+    ancestor the stage has, without a property."""
     result = lint_file(str(path), load_config(start=path.resolve().parent))
-    return {
-        (f.code, f.location.prim, f.location.property)
-        for f in result.findings
-        if f.code not in ONLY_FOR_UNREADABLE and not f.code.startswith("USD")  # not re-exported
-    }
+    stage = _open(path)
+    out: set[Triple] = set()
+    for f in result.findings:
+        if f.code in ONLY_FOR_UNREADABLE or f.code.startswith("USD"):  # not re-exported
+            continue
+        prim, prop = f.location.prim, f.location.property
+        while prim and prim != "/" and not stage.GetPrimAtPath(prim):
+            prim, prop = prim.rpartition("/")[0] or "/", None
+        out.add((f.code, None if prim == "/" else prim, prop))
+    return out
 
 
 def _digest(path: Path) -> str:
@@ -212,6 +220,28 @@ def test_same_findings_as_lint_on_corpus(names: list[str], rel: str) -> None:
         pytest.skip(f"the shared corpus is not at {CORPUS}")
     path = CORPUS / rel
     assert _triples(_validate_all(_open(path))) == _lint_triples(path)
+
+
+def test_a_finding_on_a_materialx_document_is_sited_on_the_stage(
+    names: list[str], tmp_path: Path
+) -> None:
+    """The clean MaterialX sample with a base colour above 1 (MAT204): the finding is on the
+    document's shader, a prim usd-core does not compose (it has no `.mtlx` file format), so
+    the error's site is the prim that references the document, and the message says where."""
+    document = (SAMPLES / "clean" / "standard_surface.mtlx").read_text()
+    (tmp_path / "standard_surface.mtlx").write_text(
+        document.replace("0.8, 0.1, 0.1", "3, 0.1, 0.1")
+    )
+    stage_file = tmp_path / "mtlx_reference.usda"
+    stage_file.write_text((SAMPLES / "clean" / "mtlx_reference.usda").read_text())
+    (finding,) = [f for f in lint_file(str(stage_file)).findings if f.code == "MAT204"]
+    prim = str(finding.location.prim)
+    assert prim.startswith("/World/Looks/MaterialX/")  # in the document, re-rooted there
+    stage = _open(stage_file)
+    assert not stage.GetPrimAtPath(prim)
+    (error,) = [e for e in _validate_all(stage) if e.GetName() == "MAT204"]
+    assert _site_triple("MAT204", error) == ("MAT204", "/World/Looks/MaterialX", None)
+    assert error.GetMessage() == f"{finding.message} (at {prim})"
 
 
 def test_each_validator_on_its_own_gives_its_rules_findings(names: list[str]) -> None:

@@ -101,18 +101,7 @@ _SOURCES: dict[type, RecordSource] = {
 """Record type -> how to get the records of that type from one stage's analysis: the one
 place that says where each type a rule may target comes from (read from the stage, or
 derived by the analysis, once per lint). `StageFailure` and `RuleCrash` records come from
-the engine itself. A record type a rule module defines for itself (several of the
-analysis's values at once) derives itself instead: its classmethod `from_analysis(analysis)`
-returns its records (`record_source`)."""
-
-
-def record_source(target: type) -> RecordSource | None:
-    """How the records of `target` come from an analysis: `_SOURCES`, else the type's own
-    `from_analysis`; None for the records the engine makes itself."""
-    if target in _SOURCES:
-        return _SOURCES[target]
-    derive = getattr(target, "from_analysis", None)
-    return derive if callable(derive) else None
+the engine itself."""
 
 
 STAGE_READ = dataclasses.replace(READ_ALL, usd_validation=False)
@@ -149,16 +138,13 @@ scene rule reads everything; a rule that reads more than its row declares `reads
 
 def rule_reads(rule: Rule) -> Reads:
     """What `rule` needs read from the stage: its declared `reads`, else what its target
-    needs (`_TARGET_READS`; a `Scene` rule by family, `_SCENE_READS`; a type that derives
-    itself, `from_analysis`, everything unless the rule declares less); nothing for the
+    needs (`_TARGET_READS`; a `Scene` rule by family, `_SCENE_READS`); nothing for the
     records the engine makes itself (`StageFailure`, `RuleCrash`)."""
     if rule.reads is not None:
         return rule.reads
     if rule.target is Scene:
         return _SCENE_READS.get(rule.family, READ_ALL)
-    if rule.target in _TARGET_READS:
-        return _TARGET_READS[rule.target]
-    return READ_NOTHING if record_source(rule.target) is None else READ_ALL
+    return _TARGET_READS.get(rule.target, READ_NOTHING)
 
 
 def reads_of(rules: Iterable[Rule]) -> Reads:
@@ -257,12 +243,11 @@ def run_rules(source: Analysis | Scene, rules: Sequence[Rule], config: Config) -
     out: list[Finding] = []
     records: dict[type, list[Any]] = {}
     for rule in rules:
-        derive = record_source(rule.target)
-        if derive is None:
+        if rule.target not in _SOURCES:
             continue  # StageFailure and RuleCrash records come from the engine itself
         if rule.target not in records:
             try:
-                records[rule.target] = list(derive(analysis))
+                records[rule.target] = list(_SOURCES[rule.target](analysis))
             except Exception as exc:
                 records[rule.target] = []
                 out.append(crash_finding(rule.code, exc, analysis.scene.stage.location()))

@@ -31,8 +31,12 @@ Errors: name = rule code, type Error / Warn / Info from the finding's severity (
 overrides of the `[tool.usdlight]` found above the root layer's file, or the working
 directory's for an in-memory stage), one site = the finding's property, else its prim,
 else the stage (with the finding's layer when it is one of the stage's layers), message =
-the finding's message. The identifier is `usdlight:MeshNormalsNotUnit.GEO301` (explicit)
-or `usdlightValidators:MeshNormalsNotUnit.GEO301` (plugin).
+the finding's message. A finding on a prim the stage does not compose (a material of a
+referenced `.mtlx` document, which usd-core composes as empty and usdlight reads with
+MaterialX) is sited at its nearest ancestor on the stage (the prim that references the
+document: a site must be an object of the stage), and its message ends with
+`(at <the finding's prim>)`. The identifier is `usdlight:MeshNormalsNotUnit.GEO301`
+(explicit) or `usdlightValidators:MeshNormalsNotUnit.GEO301` (plugin).
 
 Never silent: UsdValidation re-raises a Python task's exception at the Python caller (one
 raising validator makes `ValidationContext.Validate` raise and lose every other validator's
@@ -392,26 +396,43 @@ class _Sites:
                     self._layers.setdefault(name, layer)
         return self._layers.get(label)
 
-    def site(self, location: Location) -> Any:
+    def on_stage(self, prim: str | None) -> Any:
+        """The Sdf path of `prim` if it is a prim of the stage, else of its nearest ancestor
+        that is (the pseudo-root at the last); None when `prim` is not an absolute path."""
+        if not prim or not Sdf.Path.IsValidPathString(prim):
+            return None
+        path = Sdf.Path(prim)
+        if not path.IsAbsolutePath() or not path.IsPrimPath():
+            return None
+        while path != Sdf.Path.absoluteRootPath and not self.stage.GetPrimAtPath(path):
+            path = path.GetParentPath()
+        return path
+
+    def site(self, location: Location) -> tuple[Any, bool]:
+        """The site of a finding at `location`, and whether it had to move up to a prim of
+        the stage (`on_stage`)."""
         path = Sdf.Path.absoluteRootPath
-        if location.prim and Sdf.Path.IsValidPathString(location.prim):
-            path = Sdf.Path(location.prim)
-            if location.property and Sdf.Path.IsValidNamespacedIdentifier(location.property):
+        found = self.on_stage(location.prim)
+        moved = found is not None and str(found) != location.prim
+        if found is not None:
+            path = found
+            if (not moved and location.property
+                    and Sdf.Path.IsValidNamespacedIdentifier(location.property)):  # fmt: skip
                 path = path.AppendProperty(location.property)
         layer = self._layer(location.layer)
         if layer is None:
-            return UsdValidation.ValidationErrorSite(self.stage, path)
-        return UsdValidation.ValidationErrorSite(self.stage, path, layer)
+            return UsdValidation.ValidationErrorSite(self.stage, path), moved
+        return UsdValidation.ValidationErrorSite(self.stage, path, layer), moved
 
 
 def _errors(stage: Any, findings: Sequence[Finding]) -> list[Any]:
     sites = _Sites(stage)
-    return [
-        UsdValidation.ValidationError(
-            f.code, _ERROR_TYPES[f.severity], [sites.site(f.location)], f.message
-        )
-        for f in findings
-    ]
+    out = []
+    for f in findings:
+        site, moved = sites.site(f.location)
+        message = f"{f.message} (at {f.location.prim})" if moved else f.message
+        out.append(UsdValidation.ValidationError(f.code, _ERROR_TYPES[f.severity], [site], message))
+    return out
 
 
 def _problem_error(stage: Any, name: str, message: str) -> Any:
