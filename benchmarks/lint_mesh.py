@@ -1,33 +1,40 @@
-"""Linting one large mesh against bare opening and reading: time and peak memory, per size.
+"""Linting one large mesh against the bare read floor: time and peak memory, per size.
 
 Builds, per size N (a triangle count), one ``.usdc`` stage holding a single UsdGeomMesh
 ``/World/Grid``: a triangulated regular grid over the height field z = 0.1 sin(x) cos(y),
-``subdivisionScheme = "none"``, float32 points, an ``extent``, and faceVarying
-``primvars:normals`` holding area-weighted averaged vertex normals (unit length, computed
-with numpy from the stored float32 points). Stage metadata: upAxis Z, metersPerUnit 1,
-defaultPrim /World. Then measures, each as its own child process (so each has its own peak
-resident set, read from ``os.wait4``), alternating, ``--repeat`` times each:
+``subdivisionScheme = "none"``, float32 points, an ``extent``, and faceVarying ``normals``
+holding area-weighted averaged vertex normals (unit length, computed with numpy from the
+stored float32 points). Stage metadata: upAxis Z, metersPerUnit 1, defaultPrim /World. Then
+measures, each as its own child process (so each has its own peak resident set, read from
+``os.wait4``), alternating, ``--repeat`` times each:
 
-- ``bare``: import pxr and numpy, ``Usd.Stage.Open``, and ``np.array(attr.Get())`` (a copy)
-  of every mesh's points, faceVertexCounts, faceVertexIndices and normals primvar: the floor
-  any linter that reads the mesh pays. A copy, because the array USD returns for a ``.usdc``
-  maps the file and ``np.asarray`` of it reads nothing until touched: timing views alone would
-  time a read that never happened (the ``views`` line shows that figure too);
+- ``bare_read``: the shared floor (``--floor``, default ``../shared/floors/bare_read.py``
+  beside the repository): ``Usd.Stage.Open``, then every mesh's points, faceVertexCounts,
+  faceVertexIndices and ``normals`` as numpy views, every value touched once by one
+  reduction. The least any linter that reads the mesh pays: the arrays USD returns for a
+  ``.usdc`` map the file and read nothing until touched, and a read that copies them (this
+  script's floor before issue 17) pays for a copy no linter needs, which flattered lint's
+  memory ratio (x1.25 against a copy, x2.1-x2.7 against the floor). The normals are authored
+  as the ``normals`` attribute, not ``primvars:normals``, because the floor reads only that
+  one: lint reads either, and both sides must read the same arrays. Without the floor script
+  the lint is measured alone, with a message, and no ratio is printed;
 - ``lint``: ``python -m usdlight lint STAGE --format json`` (stdout kept in a file and checked
   for ``INT000``; exit 0 or 1 is a result, anything else a failure of the tool), importing a
   byte-compiled copy of the package, as ``pip install`` leaves it (``--source`` runs the
   source tree, which under PYTHONDONTWRITEBYTECODE compiles every module on every run).
 
 Reports the median wall time and the largest peak RSS of each, and their ratios against the
-targets. On Linux a child's ``ru_maxrss`` can never read below its launcher's own peak (exec
-carries the old address space's high-water mark over, and subprocess spawns with vfork), so
-this process imports neither numpy nor pxr and builds each stage in a child of its own; the
-``floor`` line (``python -c pass``) shows what is left of that effect.
+targets (issue 17's: 2x the floor's time and memory). On Linux a child's ``ru_maxrss`` can
+never read below its launcher's own peak (exec carries the old address space's high-water
+mark over, and subprocess spawns with vfork), so this process imports neither numpy nor pxr
+and builds each stage in a child of its own; the ``floor`` line (``python -c pass``) shows
+what is left of that effect.
 
 Exits 0 whether or not a target is met (this is a measurement), and 2 when a child fails: a
 non-zero exit (other than lint's 1), a traceback, a timeout or an INT000 finding.
 
-    python benchmarks/lint_mesh.py [--sizes 1000000 4000000] [--keep DIR] [--repeat 5] [--source]
+    python benchmarks/lint_mesh.py [--sizes 1000000 4000000] [--keep DIR] [--repeat 5]
+                                   [--floor PATH] [--source]
 """
 
 from __future__ import annotations
@@ -57,28 +64,8 @@ MIB = 1024 * 1024
 REPO = Path(__file__).resolve().parent.parent
 EXTENT = 20.0  # grid side along x, in metres (a few periods of sin x)
 
-BARE = """\
-import sys
-import numpy as np
-from pxr import Usd, UsdGeom
-stage = Usd.Stage.Open(sys.argv[1])
-if stage is None:
-    raise SystemExit(f"cannot open {sys.argv[1]}")
-kept = []
-for prim in stage.Traverse():
-    if not prim.IsA(UsdGeom.Mesh):
-        continue
-    mesh = UsdGeom.Mesh(prim)
-    normals = UsdGeom.PrimvarsAPI(prim).GetPrimvar("normals")
-    read = np.asarray if len(sys.argv) > 2 and sys.argv[2] == "views" else np.array
-    kept.append((
-        read(mesh.GetPointsAttr().Get()),
-        read(mesh.GetFaceVertexCountsAttr().Get()),
-        read(mesh.GetFaceVertexIndicesAttr().Get()),
-        read(normals.Get()) if normals else None,
-    ))
-print(sum(a.size for arrays in kept for a in arrays if a is not None))
-"""
+FLOOR = REPO.parent / "shared" / "floors" / "bare_read.py"
+"""The shared bare-read floor (``--floor``)."""
 
 
 class ChildFailed(Exception):
@@ -169,7 +156,7 @@ def grid_arrays(nx: int, ny: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def write_stage(path: Path, triangles: int) -> int:
     """Write the grid stage; returns the number of triangles actually built."""
     import numpy as np
-    from pxr import Gf, Sdf, Usd, UsdGeom, Vt
+    from pxr import Gf, Usd, UsdGeom, Vt
 
     nx, ny = grid_shape(triangles)
     points, indices, normals = grid_arrays(nx, ny)
@@ -189,10 +176,9 @@ def write_stage(path: Path, triangles: int) -> int:
     mesh.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(np.full(faces, 3, dtype=np.int32)))
     mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(indices))
     del indices
-    primvar = UsdGeom.PrimvarsAPI(mesh).CreatePrimvar(
-        "normals", Sdf.ValueTypeNames.Normal3fArray, UsdGeom.Tokens.faceVarying
-    )
-    primvar.Set(Vt.Vec3fArray.FromNumpy(normals))
+    # the normals attribute, which the bare_read floor reads (it ignores primvars:normals)
+    mesh.CreateNormalsAttr(Vt.Vec3fArray.FromNumpy(normals))
+    mesh.SetNormalsInterpolation(UsdGeom.Tokens.faceVarying)
     del normals
     stage.GetRootLayer().Save()
     return faces
@@ -258,22 +244,21 @@ def lint_findings(stdout: str) -> Counter[str]:
 
 
 def measure(
-    path: Path, repeat: int, timeout: float
-) -> tuple[Summary, Summary, Summary, Counter[str]]:
-    bare_argv = [sys.executable, "-c", BARE, str(path)]
-    view_argv = [*bare_argv, "views"]
+    path: Path, floor: Path | None, repeat: int, timeout: float
+) -> tuple[Summary | None, Summary, Counter[str]]:
+    """The floor (None without its script) and the lint on `path`, alternating."""
+    bare_argv = [sys.executable, str(floor), str(path)] if floor is not None else None
     lint_argv = [sys.executable, "-m", "usdlight", "lint", str(path), "--format", "json"]
     bare: list[Run] = []
-    views: list[Run] = []
     lint: list[Run] = []
     for _ in range(repeat):
-        bare.append(run_child("bare", bare_argv, timeout, (0,)))
-        views.append(run_child("views", view_argv, timeout, (0,)))
+        if bare_argv is not None:
+            bare.append(run_child("bare_read", bare_argv, timeout, (0,)))
         lint.append(run_child("lint", lint_argv, timeout, (0, 1)))
     codes = lint_findings(lint[-1].stdout)
     if codes["INT000"]:
         raise ChildFailed(f"lint {path.name}: a rule raised (INT000)\n{lint[-1].stdout}")
-    return Summary.of(bare), Summary.of(views), Summary.of(lint), codes
+    return (Summary.of(bare) if bare else None), Summary.of(lint), codes
 
 
 def build(n: int, path: Path, timeout: float) -> tuple[int, float, float]:
@@ -297,8 +282,9 @@ def main() -> int:
     parser.add_argument("--keep", type=Path, metavar="DIR", help="write stages here and keep them")
     parser.add_argument("--repeat", type=int, default=5, help="runs of each child (5)")
     parser.add_argument("--timeout", type=float, default=600.0, help="seconds per child (600)")
-    parser.add_argument("--time-target", type=float, default=3.0, help="lint/bare time (3)")
-    parser.add_argument("--memory-target", type=float, default=2.0, help="lint/bare RSS (2)")
+    parser.add_argument("--floor", type=Path, default=FLOOR, help="the bare_read.py floor")
+    parser.add_argument("--time-target", type=float, default=2.0, help="lint/floor time (2)")
+    parser.add_argument("--memory-target", type=float, default=2.0, help="lint/floor RSS (2)")
     parser.add_argument(
         "--source",
         action="store_true",
@@ -342,23 +328,25 @@ def main() -> int:
             )
             stages.append((built, path))
 
+        floor_script: Path | None = args.floor
+        if not args.floor.is_file():
+            print(f"bare_read:  {args.floor} not found: lint measured alone, no ratios")
+            floor_script = None
         for built, path in stages:
-            bare, views, lint, codes = measure(path, args.repeat, args.timeout)
-            time_ratio = lint.seconds / bare.seconds
-            memory_ratio = lint.peak_mib / bare.peak_mib
-            worst_time, worst_memory = max(worst_time, time_ratio), max(worst_memory, memory_ratio)
+            bare, lint, codes = measure(path, floor_script, args.repeat, args.timeout)
             found = ", ".join(f"{c} x{k}" for c, k in sorted(codes.items())) or "none"
-            print(
-                f"{built} triangles: bare {bare.seconds:.2f} s, {bare.peak_mib:.0f} MiB | "
-                f"lint {lint.seconds:.2f} s, {lint.peak_mib:.0f} MiB | "
-                f"ratio time x{time_ratio:.2f} (target <= {args.time_target:g}), "
-                f"memory x{memory_ratio:.2f} (target <= {args.memory_target:g}) | "
-                f"findings: {found}"
-            )
-            print(
-                f"{'':>{len(str(built))}} views: bare without touching the data (np.asarray) "
-                f"{views.seconds:.2f} s, {views.peak_mib:.0f} MiB"
-            )
+            line = f"lint {lint.seconds:.2f} s, {lint.peak_mib:.0f} MiB"
+            if bare is not None:
+                time_ratio = lint.seconds / bare.seconds
+                memory_ratio = lint.peak_mib / bare.peak_mib
+                worst_time = max(worst_time, time_ratio)
+                worst_memory = max(worst_memory, memory_ratio)
+                line = (
+                    f"bare_read {bare.seconds:.2f} s, {bare.peak_mib:.0f} MiB | {line} | "
+                    f"ratio time x{time_ratio:.2f} (target <= {args.time_target:g}), "
+                    f"memory x{memory_ratio:.2f} (target <= {args.memory_target:g})"
+                )
+            print(f"{built} triangles: {line} | findings: {found}")
     except ChildFailed as exc:
         print(f"child failed: {exc}", file=sys.stderr)
         return 2
@@ -366,6 +354,8 @@ def main() -> int:
         if args.keep is None:
             shutil.rmtree(folder, ignore_errors=True)
 
+    if not args.floor.is_file():
+        return 0
     verdict = {True: "PASS", False: "FAIL"}
     print(
         f"time:       {verdict[worst_time <= args.time_target]} "

@@ -32,7 +32,9 @@ def sphere(nu: int, nv: int) -> RenderMesh:
                   np.sin(grid[..., 1]) * np.sin(grid[..., 0])], axis=-1)  # fmt: skip
     a, b = p[:-1, :-1], p[1:, :-1]
     c, d = p[1:, 1:], p[:-1, 1:]
-    tris = np.concatenate([np.stack([a, c, b], 2), np.stack([a, d, c], 2)]).reshape(-1, 3, 3)
+    # counter-clockwise seen from outside: the face normals point out, as the vertex
+    # normals (the unit positions) do
+    tris = np.concatenate([np.stack([a, b, c], 2), np.stack([a, c, d], 2)]).reshape(-1, 3, 3)
     edge = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
     keep = np.linalg.norm(edge, axis=1) > 1e-12
     tris = tris[keep]
