@@ -2,10 +2,11 @@
 
     python benchmarks/scale.py [--repeat 5] [--quick] [--only JOB ...] [--keep DIR] [--write]
 
-Writes its stages with `scale_stages.py` (in a child: see below) into a temporary folder, or
-into ``--keep DIR`` (kept, and reused by the next run when already there): a flat grid of 1M
-and one of 4M triangles (smooth vertex normals, one distant light, one material), a stage of
-10,000 meshes of 200 triangles (1,000 materials), and three small grids for the batch row.
+Writes its stages with `scale_stages.py` (in a child: see below) into a temporary folder,
+or into ``--keep DIR`` (kept, with the images and JSON of the last round in ``DIR/out``, and
+reused by the next run when already there): a flat grid of 1M and one of 4M triangles
+(smooth vertex normals, one distant light, one material), a stage of 10,000 meshes of 200
+triangles (1,000 materials), and three small grids for the batch row.
 Then runs every child process the chosen rows need, ``--repeat`` rounds, each round running
 every child once in row order, so a product and its floor run side by side under the same
 load. Each child is a whole process, as a user runs it; its wall time and peak RSS come from
@@ -31,9 +32,11 @@ resident at once). The floors are the shared scripts (``--floors``, default
 out, with a note.
 
 ``usdlight`` runs from a byte-compiled copy of the package (`lint_mesh.installed_copy`, as
-``pip install`` leaves it), with progress off (``USDLIGHT_PROGRESS=0``). This process imports
-neither numpy nor pxr (`lint_mesh`'s docstring: a child's ``ru_maxrss`` never reads below its
-launcher's peak), which is why the stages are written in a child too.
+``pip install`` leaves it; ``--rev REV`` copies it as committed at REV instead, so that
+others' unfinished edits in the working tree are not measured), with progress off
+(``USDLIGHT_PROGRESS=0``). This process imports neither numpy nor pxr (`lint_mesh`'s
+docstring: a child's ``ru_maxrss`` never reads below its launcher's peak), which is why the
+stages are written in a child too.
 
 Prints a markdown table (job, size, time, peak RSS, the floor, its time and RSS, the ratios,
 the target, met / NOT MET), then what misses its target and by how much; ``--write`` also
@@ -50,6 +53,7 @@ still printed, its rows marked FAILED.
 from __future__ import annotations
 
 import argparse
+import compileall
 import csv
 import io
 import os
@@ -279,6 +283,8 @@ class Child:
     ok: tuple[int, ...] = (0,)
     lint: bool = False
     """stdout is a lint JSON report: an INT000 finding in it is a failure"""
+    writes: str = ""
+    """a file (or a folder, not empty) the child must write: removed before each run"""
 
 
 @dataclass(slots=True)
@@ -313,34 +319,33 @@ def plan(
             p.notes.append(f"{script} not found: the rows against it are left out")
 
     def child(name: str, argv: tuple[str, ...], ok: tuple[int, ...] = (0,),
-              lint: bool = False) -> str:  # fmt: skip
-        p.children.setdefault(name, Child(argv, ok, lint))
+              lint: bool = False, writes: Path | None = None) -> str:  # fmt: skip
+        p.children.setdefault(name, Child(argv, ok, lint, str(writes or "")))
         return name
 
     def render(stage: Path, tag: str, mode: str, size: int = SMALL_SIZE) -> str:
-        if mode == "all":
-            argv = usdlight("render", str(stage), "--mode", "all", "--size", f"{size}x{size}",
-                            "--output", str(out / f"{tag}.all"))  # fmt: skip
-        else:
-            target = out / f"{tag}.{mode}.{size}.png"
-            argv = usdlight("render", str(stage), "--mode", mode, "--size", f"{size}x{size}",
-                            "--output", str(target))  # fmt: skip
-        return child(f"{mode} {size} {tag}", argv)
+        # all: a folder of one image per mode; one mode: that image
+        target = out / (f"{tag}.all" if mode == "all" else f"{tag}.{mode}.{size}.png")
+        argv = usdlight("render", str(stage), "--mode", mode, "--size", f"{size}x{size}",
+                        "--output", str(target))  # fmt: skip
+        return child(f"{mode} {size} {tag}", argv, writes=target)
 
     def floor_read(stage: Path, tag: str) -> str:
         return child(f"bare_read {tag}", (sys.executable, str(bare_read), str(stage)))
 
     def floor_render(stage: Path, tag: str) -> str:
-        argv = (sys.executable, str(bare_render), str(stage), str(out / f"{tag}.bare.png"))
-        return child(f"bare_render {tag}", argv)
+        target = out / f"{tag}.bare.png"
+        return child(f"bare_render {tag}", (sys.executable, str(bare_render), str(stage),
+                     str(target)), writes=target)  # fmt: skip
 
     def lint(stage: Path, tag: str) -> str:
         argv = usdlight("lint", str(stage), "--format", "json")
         return child(f"lint {tag}", argv, ok=(0, 1), lint=True)
 
     def normalize(stage: Path, tag: str) -> str:
-        argv = usdlight("normalize", str(stage), "--output", str(out / f"{tag}.json"))
-        return child(f"normalize {tag}", argv)
+        target = out / f"{tag}.json"
+        argv = usdlight("normalize", str(stage), "--output", str(target))
+        return child(f"normalize {tag}", argv, writes=target)
 
     def row(key: str, job: str, size: str, product: Sequence[str], floor_name: str,
             floor: Sequence[str], target: Target) -> None:  # fmt: skip
@@ -388,11 +393,12 @@ def plan(
             f"reference {SMALL_SIZE}x{SMALL_SIZE}", [render(stage, tag, "reference")],
             Target(memory_plus_mib=extra))  # fmt: skip
     if "batch" in jobs and batch:
-        argv = usdlight("render", *map(str, batch), "--mode", "phong", "--output",
-                        str(out / "batch"))  # fmt: skip
-        together = child("batch render", argv)
+        folder = out / "batch"
+        argv = usdlight("render", *map(str, batch), "--mode", "phong", "--output", str(folder))
+        together = child("batch render", argv, writes=folder)
         alone = [child(f"render {s.stem}", usdlight("render", str(s), "--mode", "phong",
-                       "--output", str(out / f"alone_{s.stem}"))) for s in batch]  # fmt: skip
+                       "--output", str(out / f"alone_{s.stem}")),
+                       writes=out / f"alone_{s.stem}") for s in batch]  # fmt: skip
         sizes = "+".join(size_label(int(s.stem.rsplit("_", 1)[1])) for s in batch)
         row("batch", f"render {' '.join('ABC'[: len(batch)])} --output DIR (phong)",
             f"{sizes} triangles", [together], f"{len(batch)} render processes", alone,
@@ -403,9 +409,22 @@ def plan(
 # --- measuring ------------------------------------------------------------------------------
 
 
+def clear(child: Child) -> None:
+    """Remove what `child` writes, so that a run which writes nothing is caught."""
+    path = Path(child.writes)
+    if child.writes and path.is_dir():
+        shutil.rmtree(path)
+    elif child.writes and path.exists():
+        path.unlink()
+
+
 def check(name: str, child: Child, run: Run) -> None:
+    """A child that exited as it should must also have written what it writes."""
     if child.lint and lint_findings(run.stdout)["INT000"]:
         raise ChildFailed(f"{name}: a rule raised (INT000)")
+    path = Path(child.writes)
+    if child.writes and not (any(path.iterdir()) if path.is_dir() else path.is_file()):
+        raise ChildFailed(f"{name}: wrote nothing to {path}")
 
 
 def measure(
@@ -423,6 +442,7 @@ def measure(
             if name in failed:
                 continue
             try:
+                clear(c)
                 run = run_child(name, list(c.argv), timeout, c.ok)
                 check(name, c, run)
             except ChildFailed as exc:
@@ -469,14 +489,44 @@ def write_stages(folder: Path, grids: Sequence[int], meshes: Sequence[int]) -> N
           f"({time.perf_counter() - started:.0f} s)", file=sys.stderr)  # fmt: skip
 
 
-def header(args: argparse.Namespace, stages: Sequence[Path], seconds: float) -> str:
+def committed_copy(folder: Path, rev: str) -> Path:
+    """The package as committed at `rev` (``git archive``), byte-compiled, in `folder`/site:
+    what others are editing in the working tree is not measured."""
+    root = folder / "site"
+    shutil.rmtree(root, ignore_errors=True)
+    root.mkdir(parents=True)
+    archive = subprocess.run(["git", "-C", str(REPO), "archive", rev, "usdlight"],
+                             check=True, capture_output=True).stdout  # fmt: skip
+    subprocess.run(["tar", "-x", "-C", str(root)], input=archive, check=True)
+    if not compileall.compile_dir(str(root / "usdlight"), quiet=1):
+        raise ChildFailed(f"could not byte-compile usdlight as of {rev}")
+    return root
+
+
+def source(rev: str | None) -> str:
+    """Which usdlight is measured, for the header: a commit, or the working tree."""
+
+    def git(*args: str) -> str:
+        done = subprocess.run(["git", "-C", str(REPO), *args], capture_output=True, text=True)
+        return done.stdout.strip() if done.returncode == 0 else "?"
+
+    if rev is not None:
+        return f"usdlight as committed at {git('rev-parse', '--short', rev)}"
+    edited = git("status", "--porcelain", "--", "usdlight") not in ("", "?")
+    return f"usdlight from the working tree (HEAD {git('rev-parse', '--short', 'HEAD')}" + (
+        ", with uncommitted changes)" if edited else ")"
+    )
+
+
+def header(argv: Sequence[str], repeat: int, what: str, stages: Sequence[Path],
+           seconds: float) -> str:  # fmt: skip
     load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
     listed = ", ".join(f"{s.name} ({s.stat().st_size / lint_mesh.MIB:.0f} MiB)" for s in stages)
     return (
-        f"`python benchmarks/scale.py{' --quick' if args.quick else ''}`: whole processes, "
-        f"median of {args.repeat} interleaved round(s), {os.cpu_count()} cores, load average "
-        f"at the end {load}, {seconds / 60:.0f} min in all. usdlight from a byte-compiled "
-        f"copy of the package. Stages: {listed}.\n"
+        f"`python benchmarks/scale.py{''.join(' ' + a for a in argv)}`: whole processes, "
+        f"median of {repeat} interleaved round(s), {os.cpu_count()} cores, load average at "
+        f"the end {load}, {seconds / 60:.0f} min in all. {what}, byte-compiled. "
+        f"Stages: {listed}.\n"
     )
 
 
@@ -491,6 +541,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--keep", type=Path, metavar="DIR", help="write the stages here, keep them")
     parser.add_argument("--floors", type=Path, default=FLOORS, help="bare_read.py, bare_render.py")
     parser.add_argument("--timeout", type=float, default=TIMEOUT, help="seconds per child")
+    parser.add_argument(
+        "--rev",
+        metavar="REV",
+        help="measure usdlight as committed at REV (default: the working tree)",
+    )
     parser.add_argument("--write", action="store_true", help="write benchmarks/results/scale.*")
     parser.add_argument("--results", type=Path, default=RESULTS, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -519,17 +574,22 @@ def main(argv: list[str] | None = None) -> int:
             batch = [stage_dir / "batch" / f"grid_{n}.usdc" for n in BATCH_GRIDS]
         grids = [(n, stage_dir / f"grid_{n}.usdc") for n in grid_sizes]
         meshes = [(m, stage_dir / f"meshes_{m}.usdc") for m in mesh_counts]
-        (work / "out").mkdir()
+        out = stage_dir / "out" if args.keep else work / "out"  # kept beside kept stages
+        out.mkdir(exist_ok=True)
         big = QUICK_BIG_SIZE if args.quick else BIG_SIZE
-        p = plan(jobs, grids, meshes, batch, args.floors, work / "out", big)
-        lint_mesh.PACKAGE_ROOT[0] = installed_copy(work)
+        p = plan(jobs, grids, meshes, batch, args.floors, out, big)
+        lint_mesh.PACKAGE_ROOT[0] = (
+            installed_copy(work) if args.rev is None else committed_copy(work, args.rev)
+        )
         print(f"{len(p.rows)} rows, {len(p.children)} children, {args.repeat} round(s)",
               file=sys.stderr)  # fmt: skip
         medians, failed = measure(p.children, args.repeat, args.timeout)
         outcomes = outcomes_of(p.rows, medians, failed)
         stages = [s for _, s in (*grids, *meshes)] + batch
+        command = sys.argv[1:] if argv is None else argv
+        seconds = time.perf_counter() - started
         text = (
-            header(args, stages, time.perf_counter() - started)
+            header(command, args.repeat, source(args.rev), stages, seconds)
             + "".join(f"\n{note}\n" for note in p.notes)
             + "\n"
             + markdown_table(outcomes)
@@ -537,7 +597,11 @@ def main(argv: list[str] | None = None) -> int:
             + closing_note(outcomes)
         )
     except subprocess.CalledProcessError as exc:
-        print(f"child failed: writing the stages: exit {exc.returncode}", file=sys.stderr)
+        print(f"child failed: {' '.join(map(str, exc.cmd[:4]))}: exit {exc.returncode}",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    except ChildFailed as exc:
+        print(f"child failed: {exc}", file=sys.stderr)
         return 2
     finally:
         shutil.rmtree(work, ignore_errors=True)

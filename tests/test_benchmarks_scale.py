@@ -214,3 +214,12 @@ def test_render_modes_sphere_is_wound_outwards() -> None:
     assert np.all(np.einsum("ij,ij->i", np.asarray(mesh.face_normals), centroids) > 0)
     normals = np.asarray(mesh.normals)
     assert np.all(np.einsum("ijk,ijk->ij", normals, corners) > 0.99)
+
+
+@pytest.mark.slow
+def test_rev_copies_the_package_as_committed(tmp_path: Path, scale: ModuleType) -> None:
+    root = scale.committed_copy(tmp_path, "HEAD")
+    committed = subprocess.run(["git", "-C", str(REPO), "show", "HEAD:usdlight/cli.py"],
+                               capture_output=True, text=True, check=True).stdout  # fmt: skip
+    assert (root / "usdlight" / "cli.py").read_text() == committed
+    assert list((root / "usdlight").glob("__pycache__/cli.*.pyc"))
