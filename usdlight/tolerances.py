@@ -385,3 +385,29 @@ Newton from its companion-matrix eigenvalue lands within ~1e-15 of it; a complex
 that misses) has a real part whose point is as far off the surface as the ray passes, so
 only rays passing closer than 1e-9 of the size (a millionth of a pixel's footprint at any
 image size usdlight renders) count as grazing hits."""
+
+# --- checks ---
+
+SCREEN_SLIVER_MARGIN: Final = 1e-2
+"""The batched mesh checks (`mesh_checks.batched`) pass a small mesh as clean only when each
+of its faces is this much (relative) fatter than SLIVER_REL: its Newell length at least
+(1 + margin) SLIVER_REL times its squared edge lengths, summed in the points' precision.
+`check_mesh` sums faces of one size the same way, and faces of several sizes in float64;
+float32 cross products err by about 6e-8 |p||q| / |p x q|, at most ~1e-4 relative at the
+sliver bound (|p||q| / |p x q| <= 1 / SLIVER_REL): a hundred times inside the margin, so
+no face passed here is a sliver or zero-area face there. A mesh with a face inside the
+margin is checked alone, exactly."""
+
+SCREEN_COS_MARGIN: Final = 1e-2
+"""The batched checks pass a mesh's normals as agreeing with its winding only when every
+corner's normal is within GEO307's angle of its face's normal by this much in cosine
+(cos >= SMOOTHING_COS + margin): such a corner is neither GEO307's candidate nor, with the
+others of its face, a GEO304 flip. `check_mesh` may use the dot product of a normal that is
+unit only to NORMAL_UNIT_TOLERANCE (1e-3) and float32 face normals: its cosine differs from
+the one here by at most ~1e-3, ten times inside the margin. Other meshes are checked alone."""
+
+SCREEN_LENGTH_MARGIN: Final = 1e-5
+"""The batched checks pass a mesh's normals as unit only when every length is within
+NORMAL_UNIT_TOLERANCE - margin of 1: the lengths are float32 (`facts.normal_lengths`, as
+`check_mesh` computes them), whose rounding (~1e-7) and any other summation order are far
+inside the margin, so none of them is a GEO301 or GEO302 normal there."""

@@ -1,6 +1,8 @@
 """Every fact the GEO rules need about one mesh, computed once, vectorized and counted.
 
-`check_mesh(mesh) -> MeshChecks` is the entry point; the GEO rules (`usdlight.rules.geometry`)
+`check_mesh(mesh) -> MeshChecks` is the entry point, and `check_meshes(meshes)` the same for
+many meshes at once (`batched`: small meshes screened a batch at a time, the same records);
+the GEO rules (`usdlight.rules.geometry`)
 read the record it returns. Where each fact is decided:
 
 * GEO301, normal not unit length: `facts.normal_faults` (`.not_unit`);
@@ -25,10 +27,12 @@ Newell implementation, `usdlight.scene.geometry.newell`.
 
 Modules: `records` (the values: `Elements`, `EdgeSet`, `MeshChecks`, `FlipCauses`),
 `facts` (one small pure function per fact), `topology` (sorted half-edges, links, fans,
-shells), `winding` (GEO304's causes), and `driver` (`check_mesh`: the run sizes, the
-threads and the fused pass; nothing else there decides a fact).
+shells), `winding` (GEO304's causes), `driver` (`check_mesh`: the run sizes, the
+threads and the fused pass; nothing else there decides a fact), and `batched`
+(`check_meshes`: which meshes share a batch, the screen that passes clean ones).
 """
 
+from usdlight.scene.mesh_checks.batched import check_meshes
 from usdlight.scene.mesh_checks.driver import (
     check_mesh,
     face_soundness,
@@ -54,6 +58,7 @@ __all__ = [
     "FlipCauses",
     "MeshChecks",
     "check_mesh",
+    "check_meshes",
     "face_soundness",
     "flip_causes",
     "flipped_by_cause",

@@ -96,7 +96,7 @@ _FaceBlock = Callable[[int, int, FloatArray, BoolArray, BoolArray], None]
 """Called with (f0, f1, the normals of faces f0:f1, alive, sound) once they are computed."""
 
 
-def _uniform_size(counts: IntArray) -> int | None:
+def uniform_size(counts: IntArray) -> int | None:
     """The common corner count when every face has the same one (>= 3), else None."""
     if counts.shape[0] == 0:
         return None
@@ -383,7 +383,7 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
             small_faces=Elements.of(small),
             normals_type_error=type_error,
         )
-    k = _uniform_size(counts)
+    k = uniform_size(counts)
     any_bad = bool(fvi.size) and (int(fvi.min()) < 0 or int(fvi.max()) >= n_points)
     bad_corner = (fvi < 0) | (fvi >= n_points) if any_bad else np.zeros(0, dtype=np.bool_)
     face_bad = np.zeros(n_faces, dtype=np.bool_)
@@ -559,7 +559,7 @@ def _valid_for_normals(mesh: MeshRecord) -> bool:
 def _soundness(mesh: MeshRecord) -> tuple[FloatArray, BoolArray, BoolArray, int | None]:
     """(face normals, alive, sound, k) as `check_mesh` computes them (topology valid)."""
     counts, fvi = mesh.face_vertex_counts, mesh.face_vertex_indices
-    k = _uniform_size(counts)
+    k = uniform_size(counts)
     columns = fvi.reshape(mesh.n_faces, k).T if k is not None else None
     pts = np.asarray(mesh.points).reshape(-1, 3)
     if pts.shape[0] == 0:

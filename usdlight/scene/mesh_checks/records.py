@@ -3,7 +3,7 @@ GEO304 causes, and `MeshChecks`, the record every GEO rule reads."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Final
 
 import numpy as np
@@ -72,6 +72,12 @@ class EdgeSet:
         return self.count > 0
 
 
+_NO_ELEMENTS: Final = Elements()
+_NO_EDGES: Final = EdgeSet()
+"""The defaults of `MeshChecks`' counted fields: one shared (immutable) value each, so that
+a record costs no default construction (the batched checks make one per mesh)."""
+
+
 @dataclass(frozen=True, slots=True)
 class MeshChecks:
     """The topology and normals facts of one mesh (see the module docstring)."""
@@ -79,36 +85,36 @@ class MeshChecks:
     mesh: MeshRecord
     counts_mismatch: str | None = None
     """Set when faceVertexCounts do not add up to faceVertexIndices (nothing else is checked)."""
-    small_faces: Elements = field(default_factory=Elements)
+    small_faces: Elements = _NO_ELEMENTS
     """Faces with fewer than 3 corners (negative counts included)."""
-    bad_indices: Elements = field(default_factory=Elements)
+    bad_indices: Elements = _NO_ELEMENTS
     """Corners whose point index is outside [0, n_points)."""
-    zero_area: Elements = field(default_factory=Elements)
+    zero_area: Elements = _NO_ELEMENTS
     """Faces with 3 or more valid corners, finite points and no area (collinear points)."""
-    repeated_vertex: Elements = field(default_factory=Elements)
+    repeated_vertex: Elements = _NO_ELEMENTS
     """Faces that visit the same point twice in a row (an edge from a point to itself)."""
-    bad_index_faces: Elements = field(default_factory=Elements)
+    bad_index_faces: Elements = _NO_ELEMENTS
     """Faces with at least one out-of-range point index."""
-    nonfinite_points: Elements = field(default_factory=Elements)
+    nonfinite_points: Elements = _NO_ELEMENTS
     """Points with a NaN or infinite coordinate (their faces are drawn by no renderer)."""
-    nonmanifold_edges: EdgeSet = field(default_factory=EdgeSet)
-    nonmanifold_vertices: Elements = field(default_factory=Elements)
-    winding_flips: EdgeSet = field(default_factory=EdgeSet)
+    nonmanifold_edges: EdgeSet = _NO_EDGES
+    nonmanifold_vertices: Elements = _NO_ELEMENTS
+    winding_flips: EdgeSet = _NO_EDGES
     """Edges whose two faces traverse them in the same direction."""
-    unused_points: Elements = field(default_factory=Elements)
+    unused_points: Elements = _NO_ELEMENTS
     normals_type_error: str | None = None
     normals_count_error: str | None = None
     """Why the normals cannot be matched to the topology (count, indices, interpolation)."""
-    normals_nonfinite: Elements = field(default_factory=Elements)
-    normals_zero: Elements = field(default_factory=Elements)
-    normals_not_unit: Elements = field(default_factory=Elements)
+    normals_nonfinite: Elements = _NO_ELEMENTS
+    normals_zero: Elements = _NO_ELEMENTS
+    normals_not_unit: Elements = _NO_ELEMENTS
     max_unit_error: float = 0.0
-    flipped_faces: Elements = field(default_factory=Elements)
+    flipped_faces: Elements = _NO_ELEMENTS
     flip_causes: FlipCauses | None = None
     """Why the flipped faces are flipped (set when there are some)."""
-    folded_slivers: Elements = field(default_factory=Elements)
+    folded_slivers: Elements = _NO_ELEMENTS
     """Slivers folded back over the judged faces around them (GEO315)."""
-    smoothing_outliers: Elements = field(default_factory=Elements)
+    smoothing_outliers: Elements = _NO_ELEMENTS
     """The normals' elements (`smoothing_element`: points, faces or face-vertices, as the
     interpolation names them) with a face-vertex whose normal is far from its face's normal
     and from every standard average of the normals of the faces around its point."""
