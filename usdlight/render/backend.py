@@ -5,18 +5,52 @@ inside functions, so that linting never loads it. Before the first window, the E
 (`vtkEGLRenderWindow`: off-screen, no X server probed) is chosen unless the environment
 already names one in ``VTK_DEFAULT_OPENGL_WINDOW``. `vtk_available` is the probe the CLI
 asks before it renders.
+
+`load_vtk` imports only the modules the renderers use (`VTK_MODULES`), not `vtkmodules.all`:
+that one loads some 150 libraries the previews never touch, which costs more than drawing a
+million triangles. The namespace it returns looks a name up in those modules, in order, so
+``vtk.vtkRenderer`` reads as before.
 """
 
 from __future__ import annotations
 
 import importlib
 import os
+from types import ModuleType
 from typing import Any, Final
 
-__all__ = ["EGL_WINDOW", "load_vtk", "numpy_support", "use_egl_window", "vtk_available"]
+__all__ = [
+    "EGL_WINDOW",
+    "VTK_MODULES",
+    "load_vtk",
+    "numpy_support",
+    "use_egl_window",
+    "vtk_available",
+]
 
 EGL_WINDOW: Final = "vtkEGLRenderWindow"
 _WINDOW_ENV: Final = "VTK_DEFAULT_OPENGL_WINDOW"
+VTK_MODULES: Final = (
+    "vtkmodules.vtkCommonCore",  # arrays, vtkPoints, VTK_FLOAT
+    "vtkmodules.vtkCommonDataModel",  # vtkPolyData, vtkCellArray, vtkImageData
+    "vtkmodules.vtkRenderingCore",  # window, renderer, actor, mapper, camera, light, texture
+    "vtkmodules.vtkRenderingOpenGL2",  # the OpenGL back end (EGL window), passes, textures
+)
+"""What the renderers draw with. `vtkRenderingOpenGL2` must be loaded before the first
+window: it registers the OpenGL implementations the `vtkRenderingCore` factories return."""
+
+
+class _Vtk:
+    """The names of `VTK_MODULES`, looked up in order (``vtk.vtkActor``, ``vtk.VTK_FLOAT``)."""
+
+    def __init__(self, modules: tuple[ModuleType, ...]) -> None:
+        self._modules = modules
+
+    def __getattr__(self, name: str) -> Any:
+        for module in self._modules:
+            if hasattr(module, name):
+                return getattr(module, name)
+        raise AttributeError(f"{name} is in none of {', '.join(VTK_MODULES)}")
 
 
 def use_egl_window() -> None:
@@ -26,11 +60,10 @@ def use_egl_window() -> None:
 
 
 def load_vtk() -> Any:
-    """`vtkmodules.all`, imported on first use, with the EGL window chosen first."""
+    """The renderers' VTK (`VTK_MODULES` as one namespace), imported on first use, with the
+    EGL window chosen first."""
     use_egl_window()
-    import vtkmodules.all as vtk
-
-    return vtk
+    return _Vtk(tuple(importlib.import_module(m) for m in VTK_MODULES))
 
 
 def numpy_support() -> Any:

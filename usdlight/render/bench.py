@@ -173,15 +173,16 @@ def subdivided_mesh(mesh: RenderMesh, split: Subdivision) -> RenderMesh:
         name: MeshTexcoords(interpolate(t.corners), np.asarray(t.centroids)[p])
         for name, t in mesh.texcoords.items()
     }
-    return dataclasses.replace(
-        mesh,
-        positions=interpolate(mesh.positions),
-        normals=normals,
-        face_normals=np.asarray(mesh.face_normals)[p],
-        face_centroids=np.asarray(mesh.face_centroids)[p],
-        material=np.asarray(mesh.material)[p],
-        face=np.asarray(mesh.face)[p],
-        texcoords=texcoords,
+    return RenderMesh(
+        mesh.path,
+        interpolate(mesh.positions),
+        normals,
+        np.asarray(mesh.face_normals)[p],
+        np.asarray(mesh.face_centroids)[p],
+        np.asarray(mesh.material)[p],
+        np.asarray(mesh.face)[p],
+        texcoords,
+        mesh.texcoord_problems,
     )
 
 
@@ -211,15 +212,16 @@ def _first_frame(renderer: PreviewRenderer, rs: RenderScene) -> None:
     m = rs.meshes[0]
     eye = np.asarray(rs.camera.position, dtype=np.float64)
     behind = eye - 10.0 * (np.asarray(rs.camera.focal_point, dtype=np.float64) - eye)
-    speck = dataclasses.replace(
-        m,
-        positions=behind + 1e-6 * (m.positions[:1] - m.positions[:1].mean(axis=1, keepdims=True)),
-        normals=m.normals[:1],
-        face_normals=m.face_normals[:1],
-        face_centroids=m.face_centroids[:1],
-        material=m.material[:1],
-        face=m.face[:1],
-        texcoords={},
+    corners = m.positions[:1]
+    speck = RenderMesh(
+        m.path,
+        behind + 1e-6 * (corners - corners.mean(axis=1, keepdims=True)),
+        m.normals[:1],
+        m.face_normals[:1],
+        m.face_centroids[:1],
+        m.material[:1],
+        m.face[:1],
+        texcoord_problems=m.texcoord_problems,
     )
     renderer.render(dataclasses.replace(rs, meshes=(speck,), width=1, height=1), "flat")
 

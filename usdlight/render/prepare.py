@@ -5,8 +5,10 @@ its scene, normalized lights and materials, rendering space) and the renderers. 
 renderer (the exact reference, the VTK previews) draws what this builds, so all images of a
 stage start from the same numbers:
 
-* meshes: visible ones only, in path order, unrolled into world-space triangles (fans for
-  convex polygons, ear clipping for concave ones, degenerate polygons skipped). The winding
+* meshes: visible ones only, in path order, as world-space indexed triangles (fans for
+  convex polygons, ear clipping for concave ones, degenerate polygons skipped): the vertices
+  are the mesh's points where each point has one normal, else its face-vertex corners
+  (`RenderMesh`), so a grid's point is held once rather than once per triangle corner. The winding
   is counter-clockwise seen from the front: `orientation = "leftHanded"` and a mirroring
   world transform (negative determinant) each reverse it, and together cancel;
 * normals: the authored ones (`primvars:normals` wins over `normals`; any interpolation,
@@ -33,6 +35,7 @@ from collections.abc import Collection, Sequence
 import numpy as np
 
 from usdlight.analysis import Analysis
+from usdlight.progress import progress
 from usdlight.render.camera import auto_camera, camera_from_record
 from usdlight.scene.arrays import FloatArray, IntArray
 from usdlight.scene.geometry import expand_to_corners, face_normals, vertex_average_normals
@@ -130,10 +133,12 @@ def render_mesh(
     fn, areas = face_normals(world, counts, fvi)
     front = -fn if flip else fn
 
-    corner_normals = _authored_corner_normals(mesh, counts, fvi, n_points, m3)
-    if corner_normals is None:
-        vn = vertex_average_normals(front, areas, counts, fvi, world, n_points, "angle")
-        corner_normals = vn[fvi]
+    # Vertices: the mesh's points when each point has one normal (vertex-interpolated or
+    # computed normals), else its face-vertex corners (faceVarying, uniform, constant).
+    normals, per_point = _authored_normals(mesh, counts, fvi, n_points, m3)
+    if normals is None:
+        normals = vertex_average_normals(front, areas, counts, fvi, world, n_points, "angle")
+        per_point = True
 
     starts = np.zeros(counts.shape[0], dtype=np.int64)
     if counts.shape[0] > 1:
@@ -144,9 +149,10 @@ def render_mesh(
     centroids = sums / np.maximum(counts, 1)[:, None]
     uv, uv_problems = _texcoords(mesh, texcoords, counts, fvi, n_points, tri, face, starts)
     return RenderMesh(
-        path=mesh.path,
-        positions=np.ascontiguousarray(world[fvi[tri]]),
-        normals=np.ascontiguousarray(corner_normals[tri]),
+        mesh.path,
+        vertices=world if per_point else np.ascontiguousarray(world[fvi]),
+        vertex_normals=normals,
+        triangles=np.ascontiguousarray(fvi[tri] if per_point else tri),
         face_normals=np.ascontiguousarray(front[face]),
         face_centroids=np.ascontiguousarray(centroids[face]),
         material=fm[face],
@@ -193,25 +199,39 @@ def _texcoords(
     return out, problems
 
 
-def _authored_corner_normals(
+def _authored_normals(
     mesh: MeshRecord, counts: IntArray, fvi: IntArray, n_points: int, m3: FloatArray
-) -> FloatArray | None:
-    """(n_corners, 3) world-space unit normals as authored, or None to compute them."""
+) -> tuple[FloatArray | None, bool]:
+    """World-space unit normals as authored, per point (True: vertex or varying) or per
+    corner (False: any other interpolation, expanded), or None to compute them."""
     data = mesh.normals
     if data is None or data.type_error is not None:
-        return None
+        return None, False
     if mesh.subdivision_scheme not in ("none", ""):
-        return None  # renderers compute the limit surface's normals (GEO305)
+        return None, False  # renderers compute the limit surface's normals (GEO305)
     values = np.asarray(data.values, dtype=np.float64)
     if values.ndim != 2 or values.shape[1] != 3:
-        return None
-    corners = expand_to_corners(values, data.interpolation, data.indices, counts, fvi, n_points)
-    if corners is None:
-        return None
+        return None, False
+    per_point = data.interpolation in ("vertex", "varying")
+    if per_point:
+        # the rows expand_to_corners would look up through the face-vertex indices, once
+        # each (the topology was checked by render_mesh)
+        if data.indices is not None:
+            idx = np.asarray(data.indices, dtype=np.int64).reshape(-1)
+            if idx.size and (int(idx.min()) < 0 or int(idx.max()) >= values.shape[0]):
+                return None, False
+            values = values[idx]
+        if values.shape[0] != n_points:
+            return None, False
+        rows: FloatArray | None = values
+    else:
+        rows = expand_to_corners(values, data.interpolation, data.indices, counts, fvi, n_points)
+    if rows is None:
+        return None, False
     # Row vectors: a normal n maps to n · (M⁻¹)ᵀ (the inverse transpose).
     with np.errstate(all="ignore"):
-        world = corners @ np.linalg.inv(m3).T
-    return unit_rows(world).unit
+        world = rows @ np.linalg.inv(m3).T
+    return unit_rows(world).unit, per_point
 
 
 def _face_materials(
@@ -287,50 +307,55 @@ def render_scene(
     meshes: list[RenderMesh] = []
     excluded: list[str] = []
     instanced_triangles = 0  # drawn for instances past each record's first
-    for mesh in sorted(scene.meshes, key=lambda m: m.path):
-        if not mesh.visible:
-            excluded.append(f"{mesh.path}: invisible")
-            continue
-        if mesh.purpose == "guide":
-            excluded.append(f"{mesh.path}: guide purpose (drawn by renderers only on request)")
-            continue
-        placements = mesh.placements  # one world matrix per instance (one if not instanced)
-        if placements.shape[0] == 0:
-            excluded.append(f"{mesh.path}: no visible instance ({mesh.instance_source})")
-            continue
-        try:
-            n_before = len(materials)
-            fm = _face_materials(
-                mesh, shading_of.get(mesh.path), usable, index_of, materials, materials_by_path
-            )
-            first = render_mesh(dataclasses.replace(mesh, world_matrix=placements[0]), fm)
-        except MeshExcluded as exc:
-            # Materials only this mesh would have used are dropped again.
-            for m in materials[n_before:]:
-                del index_of[m.name]
-            del materials[n_before:]
-            excluded.append(f"{mesh.path}: {exc}")
-            continue
-        meshes.append(first)
-        failed: dict[str, int] = {}
-        for k in range(1, placements.shape[0]):
-            if instanced_triangles + first.n_triangles > MAX_DRAWN_INSTANCE_TRIANGLES:
-                excluded.append(
-                    f"{mesh.path}: {placements.shape[0] - k} of its {placements.shape[0]} "
-                    f"instances not drawn (instances past {MAX_DRAWN_INSTANCE_TRIANGLES:,} "
-                    "triangles are left out)"
-                )
-                break
+    with progress("preparing meshes", total=len(scene.meshes)) as tick:
+        for mesh in sorted(scene.meshes, key=lambda m: m.path):
+            tick()
+            if not mesh.visible:
+                excluded.append(f"{mesh.path}: invisible")
+                continue
+            if mesh.purpose == "guide":
+                excluded.append(f"{mesh.path}: guide purpose (drawn by renderers only on request)")
+                continue
+            placements = mesh.placements  # one world matrix per instance (one if not instanced)
+            if placements.shape[0] == 0:
+                excluded.append(f"{mesh.path}: no visible instance ({mesh.instance_source})")
+                continue
             try:
-                moved = _moved(first, placements[0], placements[k])
-                if moved is None:  # not a similarity: the mesh is rebuilt in place
-                    moved = render_mesh(dataclasses.replace(mesh, world_matrix=placements[k]), fm)
-                meshes.append(moved)
-                instanced_triangles += first.n_triangles
+                n_before = len(materials)
+                fm = _face_materials(
+                    mesh, shading_of.get(mesh.path), usable, index_of, materials, materials_by_path
+                )
+                first = render_mesh(dataclasses.replace(mesh, world_matrix=placements[0]), fm)
             except MeshExcluded as exc:
-                failed[str(exc)] = failed.get(str(exc), 0) + 1
-        for why, count in sorted(failed.items()):
-            excluded.append(f"{mesh.path}: {count} of its {placements.shape[0]} instances: {why}")
+                # Materials only this mesh would have used are dropped again.
+                for m in materials[n_before:]:
+                    del index_of[m.name]
+                del materials[n_before:]
+                excluded.append(f"{mesh.path}: {exc}")
+                continue
+            meshes.append(first)
+            failed: dict[str, int] = {}
+            for k in range(1, placements.shape[0]):
+                if instanced_triangles + first.n_triangles > MAX_DRAWN_INSTANCE_TRIANGLES:
+                    excluded.append(
+                        f"{mesh.path}: {placements.shape[0] - k} of its {placements.shape[0]} "
+                        f"instances not drawn (instances past {MAX_DRAWN_INSTANCE_TRIANGLES:,} "
+                        "triangles are left out)"
+                    )
+                    break
+                try:
+                    moved = _moved(first, placements[0], placements[k])
+                    if moved is None:  # not a similarity: the mesh is rebuilt in place
+                        rebuilt = dataclasses.replace(mesh, world_matrix=placements[k])
+                        moved = render_mesh(rebuilt, fm)
+                    meshes.append(moved)
+                    instanced_triangles += first.n_triangles
+                except MeshExcluded as exc:
+                    failed[str(exc)] = failed.get(str(exc), 0) + 1
+            for why, count in sorted(failed.items()):
+                excluded.append(
+                    f"{mesh.path}: {count} of its {placements.shape[0]} instances: {why}"
+                )
 
     camera: Camera
     if camera_path is not None:
@@ -380,15 +405,15 @@ def _moved(first: RenderMesh, m0: FloatArray, mk: FloatArray) -> RenderMesh | No
 
     return dataclasses.replace(
         first,
-        positions=rows(first.positions, r3, rel[3, :3]),
-        normals=rows(first.normals, turn),
+        vertices=rows(first.vertices, r3, rel[3, :3]),
+        vertex_normals=rows(first.vertex_normals, turn),
         face_normals=rows(first.face_normals, turn),
         face_centroids=rows(first.face_centroids, r3, rel[3, :3]),
     )
 
 
 def _bounds(meshes: Sequence[RenderMesh]) -> tuple[FloatArray, FloatArray]:
-    drawn = [m.positions.reshape(-1, 3) for m in meshes if m.n_triangles]
+    drawn = [m.drawn_vertices() for m in meshes if m.n_triangles]
     if not drawn:
         return np.zeros(3), np.zeros(3)
     lo = np.min([d.min(axis=0) for d in drawn], axis=0)

@@ -2,7 +2,8 @@
 
 Built from a stage's analysis by `usdlight.render.prepare.render_scene`; drawn by the exact
 reference renderer and by the VTK previews alike, so every image of a stage starts from the
-same numbers. Everything is float64, world space, stage units. The model's types: nothing
+same numbers. Everything is float64, world space, stage units; meshes are indexed
+triangles (`RenderMesh`). The model's types: nothing
 here knows a renderer.
 """
 
@@ -61,21 +62,32 @@ class MeshTexcoords:
     looks a texture up, with the polygon's centroid)."""
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, init=False)
 class RenderMesh:
-    """One mesh as unrolled triangles: three corners each, nothing shared.
+    """One mesh as indexed triangles: `triangles[t]` are three rows of `vertices`.
 
-    `positions[t, c]` and `normals[t, c]` are corner c of triangle t in world space; the
-    winding (counter-clockwise seen from the front) already accounts for `orientation` and a
-    mirroring transform, and normals are as authored (flat or smooth as the asset says, or
-    computed when none are authored), transformed by the inverse transpose and normalized.
+    Corner c of triangle t is at ``vertices[triangles[t, c]]`` with the normal
+    ``vertex_normals[triangles[t, c]]``, in world space; the winding (counter-clockwise seen
+    from the front) already accounts for `orientation` and a mirroring transform, and
+    normals are as authored (flat or smooth as the asset says, or computed when none are
+    authored), transformed by the inverse transpose and normalized.
+
+    A vertex is a mesh point when every corner of the point has the same normal (vertex
+    interpolated or computed normals), else a face-vertex corner: an indexed mesh holds
+    each point once where an unrolled soup held it once per triangle corner (six times in a
+    grid). `positions` and `normals` give the unrolled (m, 3, 3) arrays on demand (a new
+    array each time); the constructor still takes them, positionally, as before
+    (``RenderMesh(path, positions, normals, face_normals, face_centroids, material, face)``),
+    and then every corner is a vertex of its own.
     """
 
     path: str
-    positions: FloatArray
-    """(m, 3, 3) float64."""
-    normals: FloatArray
-    """(m, 3, 3) float64 unit normals; zero rows where a normal is degenerate."""
+    vertices: FloatArray
+    """(v, 3) float64 world-space points the triangles index."""
+    vertex_normals: FloatArray
+    """(v, 3) float64 unit normals of the vertices; zero rows where a normal is degenerate."""
+    triangles: IntArray
+    """(m, 3) int64 rows of `vertices`, counter-clockwise seen from the front."""
     face_normals: FloatArray
     """(m, 3) float64: the unit normal of the source polygon each triangle comes from."""
     face_centroids: FloatArray
@@ -84,14 +96,77 @@ class RenderMesh:
     """(m,) index into RenderScene.materials (GeomSubsets get their own)."""
     face: IntArray
     """(m,) the source polygon's index in the mesh."""
-    texcoords: Mapping[str, MeshTexcoords] = field(default_factory=dict)
+    texcoords: Mapping[str, MeshTexcoords]
     """Texture-coordinate primvars by name (`st`, ...): what a textured material reads."""
-    texcoord_problems: Mapping[str, str] = field(default_factory=dict)
+    texcoord_problems: Mapping[str, str]
     """Primvars that could not be expanded to the corners, with the reason."""
+
+    def __init__(
+        self,
+        path: str,
+        positions: FloatArray | None = None,
+        normals: FloatArray | None = None,
+        face_normals: FloatArray | None = None,
+        face_centroids: FloatArray | None = None,
+        material: IntArray | None = None,
+        face: IntArray | None = None,
+        texcoords: Mapping[str, MeshTexcoords] | None = None,
+        texcoord_problems: Mapping[str, str] | None = None,
+        *,
+        vertices: FloatArray | None = None,
+        vertex_normals: FloatArray | None = None,
+        triangles: IntArray | None = None,
+    ) -> None:
+        """Either unrolled `positions` and `normals` ((m, 3, 3) each: every corner its own
+        vertex; they win over the indexed arguments, as `dataclasses.replace` passes both),
+        or `vertices`, `vertex_normals` and `triangles`."""
+        if positions is not None:
+            soup = np.asarray(positions)
+            count = soup.shape[0]
+            vertices = soup.reshape(-1, 3)
+            triangles = np.arange(3 * count, dtype=np.int64).reshape(count, 3)
+            vertex_normals = None if normals is None else np.asarray(normals).reshape(-1, 3)
+        if vertices is None or vertex_normals is None or triangles is None:
+            raise TypeError("RenderMesh needs positions and normals, or vertices, "
+                            "vertex_normals and triangles")  # fmt: skip
+        if face_normals is None or face_centroids is None or material is None or face is None:
+            raise TypeError("RenderMesh needs face_normals, face_centroids, material and face")
+        for name, value in (
+            ("path", path),
+            ("vertices", vertices),
+            ("vertex_normals", vertex_normals),
+            ("triangles", triangles),
+            ("face_normals", face_normals),
+            ("face_centroids", face_centroids),
+            ("material", material),
+            ("face", face),
+            ("texcoords", {} if texcoords is None else texcoords),
+            ("texcoord_problems", {} if texcoord_problems is None else texcoord_problems),
+        ):
+            object.__setattr__(self, name, value)
 
     @property
     def n_triangles(self) -> int:
-        return int(self.positions.shape[0])
+        return int(self.triangles.shape[0])
+
+    @property
+    def positions(self) -> FloatArray:
+        """(m, 3, 3) float64 corner c of triangle t (a new, unrolled array)."""
+        out: FloatArray = np.asarray(self.vertices)[self.triangles]
+        return out
+
+    @property
+    def normals(self) -> FloatArray:
+        """(m, 3, 3) float64 unit normal at corner c of triangle t (a new, unrolled array)."""
+        out: FloatArray = np.asarray(self.vertex_normals)[self.triangles]
+        return out
+
+    def drawn_vertices(self) -> FloatArray:
+        """(k, 3) the vertices some triangle uses (a point of no triangle is not drawn)."""
+        used = np.zeros(np.asarray(self.vertices).shape[0], dtype=np.bool_)
+        used[np.asarray(self.triangles).reshape(-1)] = True
+        out: FloatArray = np.asarray(self.vertices)[used]
+        return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -140,10 +215,9 @@ class RenderScene:
 
     def bounds(self) -> tuple[FloatArray, FloatArray]:
         """(lo, hi) corners of every drawn triangle's box; zeros for an empty scene."""
-        if not self.meshes:
+        drawn = [m.drawn_vertices() for m in self.meshes if m.n_triangles]
+        if not drawn:
             return np.zeros(3), np.zeros(3)
-        lo = np.min([m.positions.reshape(-1, 3).min(axis=0) for m in self.meshes if m.n_triangles]
-                    or [np.zeros(3)], axis=0)  # fmt: skip
-        hi = np.max([m.positions.reshape(-1, 3).max(axis=0) for m in self.meshes if m.n_triangles]
-                    or [np.zeros(3)], axis=0)  # fmt: skip
+        lo = np.min([d.min(axis=0) for d in drawn], axis=0)
+        hi = np.max([d.max(axis=0) for d in drawn], axis=0)
         return lo, hi

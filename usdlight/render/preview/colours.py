@@ -10,19 +10,22 @@ only interpolates (or repeats) these colours.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Final
 
 import numpy as np
 
 from usdlight.render.preview.triangles import (
     Gathered,
+    Patch,
     SpecularLobe,
     Triangles,
     View,
     gather,
     has_links,
+    patch,
     view_of,
 )
-from usdlight.scene.arrays import FloatArray
+from usdlight.scene.arrays import FloatArray, IntArray
 from usdlight.shading.model import ShadingNeeds, scene_needs, shade
 from usdlight.shading.scene import RenderScene, ShadingMaterial
 from usdlight.shading.texturing import TextureCache, material_arrays
@@ -34,7 +37,9 @@ __all__ = [
     "flat_colours",
     "gouraud",
     "gouraud_colours",
+    "gouraud_patch",
     "shade_points",
+    "triangle_facing",
 ]
 
 
@@ -60,24 +65,28 @@ def shade_points(
     cache: TextureCache | None = None,
     notes: list[str] | None = None,
     needs: ShadingNeeds | None = None,
+    triangle: IntArray | None = None,
 ) -> FloatArray:
     """`shade` at `points`/`normals` (n, 3), `per_point` points per triangle (1: the source
     polygon's centroid, 3: the corners); textured terms looked up there through `cache`.
-    `needs`: the parts of the model evaluated (None: `scene_needs` of `rs`)."""
+    `needs`: the parts of the model evaluated (None: `scene_needs` of `rs`). With
+    `triangle` ((n,) a triangle of each point, `per_point` 1, no textures) the points are
+    vertices shared by triangles that agree on their material and mesh."""
     view = view_of(rs.camera)
+    of = np.repeat(np.arange(tris.count), per_point) if triangle is None else triangle
     paths = None
     if has_links(rs.lights):
-        paths = np.asarray(tris.paths, dtype=object)[np.repeat(tris.mesh, per_point)]
+        paths = np.asarray(tris.paths, dtype=object)[tris.mesh[of]]
     weights = None
     if per_point == 3:
         weights = np.tile(np.eye(3), (tris.count, 1))
     evaluated = scene_needs(rs, lobe) if needs is None else needs
     arrays, texture_notes = material_arrays(
         materials,
-        np.repeat(tris.material, per_point),
+        tris.material[of],
         tris.meshes,
-        np.repeat(tris.mesh, per_point),
-        np.repeat(tris.local, per_point),
+        tris.mesh[of],
+        tris.local[of],
         weights,
         cache,
         evaluated,
@@ -97,6 +106,22 @@ def shade_points(
         mesh_paths=paths,
         needs=evaluated,
     )
+
+
+FACING_CHUNK: Final = 1 << 20
+"""Triangles whose facing is computed at once: the corner and cross-product temporaries of
+a chunk stay near 100 MB however large the mesh."""
+
+
+def triangle_facing(tris: Triangles, view: View) -> FloatArray:
+    """(t,) +1 where the camera sees a triangle's front (its winding), −1 its back."""
+    sign = np.zeros(tris.count)
+    for lo in range(0, tris.count, FACING_CHUNK):
+        t = tris.triangles[lo : lo + FACING_CHUNK]
+        p0 = tris.vertices[t[:, 0]]
+        geometric = np.cross(tris.vertices[t[:, 1]] - p0, tris.vertices[t[:, 2]] - p0)
+        sign[lo : lo + FACING_CHUNK] = facing_sign(geometric, p0, view)
+    return sign
 
 
 def flat(
@@ -130,14 +155,78 @@ def gouraud(
     tris, materials, _ = g
     if tris.count == 0:
         return np.zeros((0, 3, 3))
-    p = tris.positions
-    geometric = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    sign = facing_sign(geometric, p[:, 0], view_of(rs.camera))
+    sign = triangle_facing(tris, view_of(rs.camera))
     normals = (tris.normals * sign[:, None, None]).reshape(-1, 3)
     colours = shade_points(
-        rs, tris, materials, p.reshape(-1, 3), normals, 3, lobe, normalized, cache, notes, needs
+        rs,
+        tris,
+        materials,
+        tris.positions.reshape(-1, 3),
+        normals,
+        3,
+        lobe,
+        normalized,
+        cache,
+        notes,
+        needs,
     )
     return colours.reshape(-1, 3, 3)
+
+
+def gouraud_patch(
+    rs: RenderScene,
+    g: Gathered,
+    lobe: SpecularLobe,
+    normalized: bool,
+    cache: TextureCache | None = None,
+    notes: list[str] | None = None,
+    needs: ShadingNeeds | None = None,
+) -> tuple[Patch, FloatArray]:
+    """Every triangle for ``gouraud``, and the colour (n, 3) of each of its points.
+
+    Indexed, one colour per vertex, when every triangle around a vertex gives it the same
+    colour: the same material and the same side seen (the normal is flipped on back
+    faces), and no texture (looked up per corner). Otherwise unrolled, `gouraud`'s colour
+    per corner. Either way each corner gets exactly the colour `gouraud` gives it: the model
+    of the same point, normal and material."""
+    tris, materials, _ = g
+    everything = np.arange(tris.count)
+    textured = cache is not None and any(
+        materials[int(i)].textures for i in np.unique(tris.material)
+    )
+    sign = triangle_facing(tris, view_of(rs.camera)) if tris.count else np.zeros(0)
+    if not textured and tris.count:
+        key = tris.material * 2 + (sign > 0.0)
+        corner_key = np.repeat(key, 3)
+        vertex_key = np.full(tris.vertices.shape[0], -1, dtype=np.int64)
+        vertex_key[tris.triangles.reshape(-1)] = corner_key
+        if bool(np.all(vertex_key[tris.triangles.reshape(-1)] == corner_key)):
+            # a triangle of each vertex (the last to write it: any agrees)
+            of = np.full(tris.vertices.shape[0], -1, dtype=np.int64)
+            of[tris.triangles.reshape(-1)] = np.repeat(everything, 3)
+            drawn = np.flatnonzero(of >= 0)
+            normals = tris.vertex_normals[drawn] * sign[of[drawn]][:, None]
+            colours = np.zeros((tris.vertices.shape[0], 3))
+            colours[drawn] = shade_points(
+                rs,
+                tris,
+                materials,
+                tris.vertices[drawn],
+                normals,
+                1,
+                lobe,
+                normalized,
+                None,
+                notes,
+                needs,
+                triangle=of[drawn],
+            )
+            shared = patch(tris, everything)
+            if shared.vertex.shape[0] == colours.shape[0]:
+                return shared, colours
+            return shared, colours[shared.vertex]
+    corners = gouraud(rs, g, lobe, normalized, cache, notes, needs)
+    return patch(tris, everything, unrolled=True), corners.reshape(-1, 3)
 
 
 def cache_for(

@@ -21,22 +21,25 @@ import numpy as np
 
 from usdlight.render.backend import load_vtk, numpy_support
 from usdlight.render.camera import configure_vtk_camera
-from usdlight.render.preview.colours import cache_for, flat, gouraud
+from usdlight.render.preview.colours import cache_for, flat, gouraud_patch
 from usdlight.render.preview.glsl import STRIDE, fragment_lighting, light_table, textured_terms
 from usdlight.render.preview.stock import stock_actor, stock_lights, vtk_light_losses
 from usdlight.render.preview.triangles import (
     DrawnLight,
     Gathered,
+    Patch,
     SpecularLobe,
+    Triangles,
     View,
     drawable_lights,
     gather,
     groups,
     has_links,
+    patch,
     view_of,
 )
 from usdlight.render.preview.vtk_objects import download_float, shader_actor, unlit_actor
-from usdlight.scene.arrays import BoolArray, FloatArray
+from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
 from usdlight.shading.model import light_illuminates, scene_needs
 from usdlight.shading.scene import RenderScene
 from usdlight.shading.texturing import TextureCache
@@ -77,6 +80,10 @@ class PreviewRenderer:
 
     def __init__(self) -> None:
         self._window: Any = None
+        self._gathered: tuple[RenderScene, Gathered] | None = None
+        """The last scene rendered and its gathered triangles (the next mode reuses them)."""
+        self._last: tuple[list[list[Any]], list[Any], RenderScene, bool, str] | None = None
+        """The last render's passes of actors, stock lights, scene, buffer and route."""
 
     def __enter__(self) -> PreviewRenderer:
         return self
@@ -89,8 +96,14 @@ class PreviewRenderer:
     ) -> None:
         self.close()
 
+    def forget(self) -> None:
+        """Drop the last scene's triangles and actors (the window and its compiled shader
+        programs stay): what a batch does between stages."""
+        self._gathered = self._last = None
+
     def close(self) -> None:
-        """Release the window and its OpenGL context."""
+        """Release the window and its OpenGL context (and the last scene's data)."""
+        self.forget()
         if self._window is not None:
             self._window.Finalize()
             self._window = None
@@ -134,7 +147,7 @@ class PreviewRenderer:
         if width < 1 or height < 1:
             raise ValueError(f"the image must be at least 1x1, not {width}x{height}")
         t0 = time.perf_counter()
-        gathered = gather(rs)
+        gathered = self._gather(rs)
         tris, materials, notes = gathered
         view = view_of(rs.camera)
         lights = drawable_lights(rs.lights)
@@ -167,18 +180,19 @@ class PreviewRenderer:
         passes: list[list[Any]] = []
         if mode == "flat":
             colours = flat(rs, gathered, specular, energy_normalized, cache, texture_notes)
-            corners = np.repeat(colours[:, None, :], 3, axis=1)
-            actors.append(unlit_actor(tris.positions, corners, flat=True))
+            # one colour per triangle through a flat varying: three points of its own each
+            flat_patch = patch(tris, np.arange(tris.count), unrolled=True)
+            corners = np.repeat(colours, 3, axis=0)
+            actors.append(unlit_actor(_points(tris, flat_patch), None, corners, flat=True))
         elif mode == "gouraud":
-            actors.append(
-                unlit_actor(
-                    tris.positions,
-                    gouraud(rs, gathered, specular, energy_normalized, cache, texture_notes),
-                    False,
-                )
+            shared, colours = gouraud_patch(
+                rs, gathered, specular, energy_normalized, cache, texture_notes
             )
+            actors.append(unlit_actor(_points(tris, shared), _cells(shared), colours, flat=False))
         else:
-            losses = vtk_light_losses(rs, specular=specular, energy_normalized=energy_normalized)
+            losses = vtk_light_losses(
+                rs, specular=specular, energy_normalized=energy_normalized, gathered=gathered
+            )
             info["vtk_light_losses"] = losses
             few = len(lights) <= VTK_STOCK_MAX_LIGHTS
             stock_ok = not losses and few and not textured
@@ -207,17 +221,8 @@ class PreviewRenderer:
         if not passes:
             passes = [actors]
         timings["setup"] = timings["render"] = timings["readback"] = 0.0
-        if len(passes) == 1:
-            rgba = self._draw(passes[0], vtk_lights, rs, float_output, info["route"], timings)
-        else:
-            # light batches: sum the float passes; RGBA8 output rounds the sum as GL would
-            rgba = np.zeros((height, width, 4))
-            for pass_actors in passes:
-                layer = self._draw(pass_actors, [], rs, True, info["route"], timings)
-                rgba[..., :3] += layer[..., :3]
-                rgba[..., 3] = np.maximum(rgba[..., 3], layer[..., 3])
-            if not float_output:
-                rgba[..., :3] = np.round(np.clip(rgba[..., :3], 0.0, 1.0) * 255.0) / 255.0
+        self._last = (passes, vtk_lights, rs, float_output, str(info["route"]))
+        rgba = self._frame(timings)
         t3 = time.perf_counter()
         rgba = rgba[::-1]
         image = np.ascontiguousarray(rgba[..., :3], dtype=np.float64)  # one copy, flipped
@@ -225,6 +230,28 @@ class PreviewRenderer:
         timings["readback"] += time.perf_counter() - t3
         timings["total"] = time.perf_counter() - t0
         return image, coverage, info
+
+    def _frame(self, timings: dict[str, float]) -> FloatArray:
+        """The last render's passes drawn: (H, W, 4), rows bottom-up."""
+        assert self._last is not None
+        passes, vtk_lights, rs, float_output, route = self._last
+        if len(passes) == 1:
+            return self._draw(passes[0], vtk_lights, rs, float_output, route, timings)
+        # light batches: sum the float passes; RGBA8 output rounds the sum as GL would
+        rgba = np.zeros((int(rs.height), int(rs.width), 4))
+        for pass_actors in passes:
+            layer = self._draw(pass_actors, [], rs, True, route, timings)
+            rgba[..., :3] += layer[..., :3]
+            rgba[..., 3] = np.maximum(rgba[..., 3], layer[..., 3])
+        if not float_output:
+            rgba[..., :3] = np.round(np.clip(rgba[..., :3], 0.0, 1.0) * 255.0) / 255.0
+        return rgba
+
+    def _gather(self, rs: RenderScene) -> Gathered:
+        """`gather(rs)`, once per scene: the modes of one scene drawn in turn share it."""
+        if self._gathered is None or self._gathered[0] is not rs:
+            self._gathered = (rs, gather(rs))
+        return self._gathered[1]
 
     def _draw(
         self,
@@ -362,17 +389,39 @@ def render_preview(
         )
 
 
+def _points(tris: Triangles, p: Patch) -> FloatArray:
+    """The patch's points: the vertices themselves when it uses every one as it is."""
+    if not p.unrolled and p.triangles is tris.triangles:
+        return tris.vertices
+    out: FloatArray = tris.vertices[p.vertex]
+    return out
+
+
+def _cells(p: Patch) -> IntArray | None:
+    """The patch's triangles for `polydata` (None: unrolled, three points each in order)."""
+    return None if p.unrolled else p.triangles
+
+
 def _stock_actors(
     rs: RenderScene, gathered: Gathered, energy_normalized: bool, lit: bool
 ) -> list[Any]:
     """Route ``phong-vtk``: one stock actor per material."""
     tris, materials, _ = gathered
-    return [
-        stock_actor(
-            tris.positions[sel], tris.normals[sel], materials[mat], rs, energy_normalized, lit=lit
+    actors = []
+    for mat, _, sel in groups(tris, by_mesh=False):
+        p = patch(tris, sel)
+        actors.append(
+            stock_actor(
+                _points(tris, p),
+                _cells(p),
+                tris.vertex_normals[p.vertex],
+                materials[mat],
+                rs,
+                energy_normalized,
+                lit=lit,
+            )
         )
-        for mat, _, sel in groups(tris, by_mesh=False)
-    ]
+    return actors
 
 
 def _shader_passes(
@@ -424,10 +473,12 @@ def _shader_passes(
                     first == 0,
                     texture_notes,
                 )
+            p = patch(tris, sel, unrolled=terms is not None)  # texture coordinates per corner
             pass_actors.append(
                 shader_actor(
-                    tris.positions[sel],
-                    tris.normals[sel],
+                    _points(tris, p),
+                    _cells(p),
+                    tris.vertex_normals[p.vertex],
                     materials[mat],
                     rs,
                     view,

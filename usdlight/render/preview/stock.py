@@ -21,6 +21,7 @@ from usdlight.render.preview.triangles import (
     KIND_SPOT,
     NO_CUT,
     DrawnLight,
+    Gathered,
     SpecularLobe,
     base_colour,
     drawable_lights,
@@ -29,7 +30,7 @@ from usdlight.render.preview.triangles import (
     gather,
 )
 from usdlight.render.preview.vtk_objects import new_actor, polydata, vtk_array
-from usdlight.scene.arrays import FloatArray
+from usdlight.scene.arrays import FloatArray, IntArray
 from usdlight.shading.model import light_illuminates
 from usdlight.shading.scene import RenderScene, ShadingMaterial
 from usdlight.tolerances import NORMAL_MIN_LENGTH, VTK_FLOOR_LEVEL
@@ -56,7 +57,11 @@ of VTK's shader (what it does), not a tolerance of ours (that is `VTK_FLOOR_LEVE
 
 
 def vtk_light_losses(
-    rs: RenderScene, *, specular: SpecularLobe = "phong", energy_normalized: bool = True
+    rs: RenderScene,
+    *,
+    specular: SpecularLobe = "phong",
+    energy_normalized: bool = True,
+    gathered: Gathered | None = None,
 ) -> list[str]:
     """Why stock vtkLight/vtkProperty cannot draw `rs` exactly (empty: they can).
 
@@ -64,11 +69,12 @@ def vtk_light_losses(
     a glossy material under an orthographic camera; degenerate normals; per light split
     diffuse/specular scales, light links, a negative falloff offset, whether the falloff
     floor ``max(·, d2_min)`` can be reached inside the scene's bounds, 90°..180° cones,
-    shaped 180° spots and spot exponents above 128."""
+    shaped 180° spots and spot exponents above 128. `gathered`: `gather(rs)` when the
+    caller has it already."""
     losses: list[str] = []
     if specular == "blinn":
         losses.append("VTK's lobe is Phong (R·e)^p; Blinn (n·h)^p needs the shader")
-    tris, materials, _ = gather(rs)
+    tris, materials, _ = gather(rs) if gathered is None else gathered
     lights = drawable_lights(rs.lights)
     brightest = max(
         (float(np.max(np.abs(lt.source.color))) * lt.source.specular_scale for lt in lights),
@@ -94,7 +100,9 @@ def vtk_light_losses(
             "camera position, not the parallel view direction"
         )
     if tris.count:
-        lengths = np.linalg.norm(tris.normals, axis=2)
+        drawn = tris.drawn()  # the normals of the vertices some triangle uses
+        normals = tris.vertex_normals if bool(drawn.all()) else tris.vertex_normals[drawn]
+        lengths = np.linalg.norm(normals, axis=1)
         if not bool(np.all(np.isfinite(lengths) & (lengths >= NORMAL_MIN_LENGTH))):
             losses.append("degenerate normals (VTK normalizes them to NaN)")
     lo, hi = rs.bounds()
@@ -129,15 +137,17 @@ def vtk_light_losses(
 
 
 def stock_actor(
-    positions: FloatArray,
+    points: FloatArray,
+    triangles: IntArray | None,
     normals: FloatArray,
     material: ShadingMaterial,
     rs: RenderScene,
     energy_normalized: bool,
     lit: bool,
 ) -> Any:
-    """Triangles of one material drawn by VTK's own per-fragment Phong."""
-    poly = polydata(positions)
+    """Triangles of one material (`polydata`'s `points` and `triangles`, `normals` (n, 3)
+    per point) drawn by VTK's own per-fragment Phong."""
+    poly = polydata(points, triangles)
     poly.GetPointData().SetNormals(vtk_array(normals.reshape(-1, 3), "Normals"))
     actor, _ = new_actor(poly)
     prop = actor.GetProperty()

@@ -1,11 +1,11 @@
 """What the previews draw: every triangle of a RenderScene concatenated, the view, the lights.
 
 The numbers every preview route shares, pure numpy: `gather` concatenates the meshes'
-triangles (and gives a triangle whose material index is out of range the §4 fallback
+indexed triangles (and gives a triangle whose material index is out of range the §4 fallback
 material), `view_of` reads the camera, `drawable_lights` keeps the lights that can light
 something exactly as `usdlight.shading.model` drops the others, and `groups` splits the
 triangles into one VTK actor's worth each (a material, and a mesh where light links or
-textures differ per mesh).
+textures differ per mesh) and `patch` gives one such group's vertices and triangles.
 """
 
 from __future__ import annotations
@@ -13,11 +13,12 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Final
+from typing import Any, Final
 
 import numpy as np
+import numpy.typing as npt
 
-from usdlight.scene.arrays import FloatArray, IntArray
+from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
 from usdlight.scene.lights import NormalizedLight
 from usdlight.scene.materials import DEFAULT_DIFFUSE
 from usdlight.shading.model import Specular, light_form, specular_normalization
@@ -33,6 +34,7 @@ __all__ = [
     "NO_CUT",
     "DrawnLight",
     "Gathered",
+    "Patch",
     "SpecularLobe",
     "Triangles",
     "View",
@@ -43,6 +45,7 @@ __all__ = [
     "gather",
     "groups",
     "has_links",
+    "patch",
     "view_of",
 ]
 
@@ -62,12 +65,14 @@ NO_CUT: Final = -2.0
 
 @dataclass(frozen=True, slots=True)
 class Triangles:
-    """Every drawn triangle of the scene, concatenated."""
+    """Every drawn triangle of the scene, concatenated, indexed as the meshes are."""
 
-    positions: FloatArray
-    """(t, 3, 3) float64."""
-    normals: FloatArray
-    """(t, 3, 3) float64 corner normals as authored."""
+    vertices: FloatArray
+    """(v, 3) float64 the meshes' vertices, one after another."""
+    vertex_normals: FloatArray
+    """(v, 3) float64 their normals as authored."""
+    triangles: IntArray
+    """(t, 3) int64 rows of `vertices`."""
     face_normals: FloatArray
     """(t, 3) float64 source-polygon normals."""
     face_centroids: FloatArray
@@ -85,7 +90,61 @@ class Triangles:
 
     @property
     def count(self) -> int:
-        return int(self.positions.shape[0])
+        return int(self.triangles.shape[0])
+
+    @property
+    def positions(self) -> FloatArray:
+        """(t, 3, 3) float64 the corners, unrolled (a new array)."""
+        out: FloatArray = self.vertices[self.triangles]
+        return out
+
+    @property
+    def normals(self) -> FloatArray:
+        """(t, 3, 3) float64 the corner normals, unrolled (a new array)."""
+        out: FloatArray = self.vertex_normals[self.triangles]
+        return out
+
+    def drawn(self) -> BoolArray:
+        """(v,) whether some triangle uses each vertex."""
+        used = np.zeros(self.vertices.shape[0], dtype=np.bool_)
+        used[self.triangles.reshape(-1)] = True
+        return used
+
+
+@dataclass(frozen=True, slots=True)
+class Patch:
+    """The geometry of one VTK actor: `vertex` (n,) rows of `Triangles.vertices` (its
+    points, in order) and `triangles` (k, 3) rows of `vertex`."""
+
+    vertex: IntArray
+    triangles: IntArray
+
+    @property
+    def unrolled(self) -> bool:
+        """Every corner its own point (three points per triangle, in order)."""
+        return bool(self.vertex.shape[0] == 3 * self.triangles.shape[0])
+
+
+def patch(tris: Triangles, sel: IntArray, unrolled: bool = False) -> Patch:
+    """The triangles `sel` of `tris` as one actor draws them: indexed (each vertex they use
+    once, in ascending order) or `unrolled` (three points per triangle: what a per-triangle
+    ``flat`` varying and per-corner values need).
+
+    Only the vertices some triangle uses: VTK's float32 vertex buffer shifts and scales the
+    points by their range (`vtkOpenGLVertexBufferObject`'s automatic shift-scale), so an
+    unused point would change the drawn coordinates (the unrolled triangles had none)."""
+    count = sel.shape[0]
+    if unrolled:
+        corners = tris.triangles[sel].reshape(-1)
+        return Patch(corners, np.arange(3 * count, dtype=np.int64).reshape(count, 3))
+    if count == tris.count:  # every triangle: the vertices as they are, if all are used
+        used = tris.drawn()
+        if bool(used.all()):
+            return Patch(np.arange(tris.vertices.shape[0], dtype=np.int64), tris.triangles)
+        renumber = np.cumsum(used) - 1
+        return Patch(np.flatnonzero(used), renumber[tris.triangles])
+    vertex, inverse = np.unique(tris.triangles[sel], return_inverse=True)
+    return Patch(vertex, inverse.reshape(count, 3).astype(np.int64, copy=False))
 
 
 @dataclass(frozen=True, slots=True)
@@ -120,16 +179,18 @@ Gathered = tuple[Triangles, tuple[ShadingMaterial, ...], list[str]]
 
 
 def gather(rs: RenderScene) -> Gathered:
-    """Concatenate the meshes; materials out of range get the §4 fallback material."""
+    """Concatenate the meshes; materials out of range get the §4 fallback material.
+
+    One mesh is used as it is (no copy); several are concatenated once."""
     notes: list[str] = []
     materials = tuple(rs.materials)
     meshes = [m for m in rs.meshes if m.n_triangles > 0]
     if not meshes:
-        z3 = np.zeros((0, 3, 3))
         z = np.zeros((0, 3))
         zi = np.zeros(0, np.int64)
-        return Triangles(z3, z3.copy(), z, z.copy(), zi, zi.copy(), ()), materials, notes
-    material = np.concatenate([np.asarray(m.material, dtype=np.int64) for m in meshes])
+        z3i = np.zeros((0, 3), np.int64)
+        return Triangles(z, z.copy(), z3i, z.copy(), z.copy(), zi, zi.copy(), ()), materials, notes
+    material = _joined([np.asarray(m.material, dtype=np.int64) for m in meshes])
     bad = (material < 0) | (material >= len(materials))
     if bad.any():
         fallback = ShadingMaterial(
@@ -146,18 +207,28 @@ def gather(rs: RenderScene) -> Gathered:
             f"{int(bad.sum())} triangles have a material index outside the scene's "
             f"{len(rs.materials)} materials: drawn with k_d = {FALLBACK_KD}"
         )
+    first = np.zeros(len(meshes), dtype=np.int64)  # each mesh's first vertex row
+    first[1:] = np.cumsum([np.asarray(m.vertices).shape[0] for m in meshes])[:-1]
     tris = Triangles(
-        positions=np.concatenate([np.asarray(m.positions, np.float64) for m in meshes]),
-        normals=np.concatenate([np.asarray(m.normals, np.float64) for m in meshes]),
-        face_normals=np.concatenate([np.asarray(m.face_normals, np.float64) for m in meshes]),
-        face_centroids=np.concatenate([np.asarray(m.face_centroids, np.float64) for m in meshes]),
+        vertices=_joined([np.asarray(m.vertices, np.float64) for m in meshes]),
+        vertex_normals=_joined([np.asarray(m.vertex_normals, np.float64) for m in meshes]),
+        triangles=_joined(
+            [np.asarray(m.triangles, np.int64) + f for m, f in zip(meshes, first, strict=True)]
+        ),
+        face_normals=_joined([np.asarray(m.face_normals, np.float64) for m in meshes]),
+        face_centroids=_joined([np.asarray(m.face_centroids, np.float64) for m in meshes]),
         material=material,
-        mesh=np.concatenate([np.full(m.n_triangles, i, np.int64) for i, m in enumerate(meshes)]),
+        mesh=np.repeat(np.arange(len(meshes), dtype=np.int64), [m.n_triangles for m in meshes]),
         paths=tuple(m.path for m in meshes),
         meshes=tuple(meshes),
-        local=np.concatenate([np.arange(m.n_triangles, dtype=np.int64) for m in meshes]),
+        local=_joined([np.arange(m.n_triangles, dtype=np.int64) for m in meshes]),
     )
     return tris, materials, notes
+
+
+def _joined(parts: list[npt.NDArray[Any]]) -> npt.NDArray[Any]:
+    """The parts one after another: the one part itself (no copy) when there is one."""
+    return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
 
 def view_of(camera: Camera) -> View:
@@ -231,8 +302,16 @@ def has_links(lights: Sequence[NormalizedLight]) -> bool:
 
 
 def groups(tris: Triangles, by_mesh: bool) -> Iterator[tuple[int, int, IntArray]]:
-    """(material, mesh or −1, triangle indices), in ascending order."""
+    """(material, mesh or −1, triangle indices), in ascending order of the key and, within
+    one group, of the triangles (one stable sort, not one pass over every triangle per
+    group: a scene of 1,000 materials has 1,000 groups)."""
     key = tris.material * (len(tris.paths) + 1) + (tris.mesh if by_mesh else 0)
-    for k in np.unique(key):
-        sel = np.flatnonzero(key == k)
+    if key.size == 0:
+        return
+    if bool(np.all(key == key[0])):
+        yield int(tris.material[0]), int(tris.mesh[0]) if by_mesh else -1, np.arange(key.size)
+        return
+    order = np.argsort(key, kind="stable")
+    bounds = np.flatnonzero(np.diff(key[order])) + 1
+    for sel in np.split(order, bounds):
         yield int(tris.material[sel[0]]), int(tris.mesh[sel[0]]) if by_mesh else -1, sel

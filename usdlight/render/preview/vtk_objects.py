@@ -1,11 +1,11 @@
 """The preview's VTK objects: triangles as vtkPolyData, the unlit and shader actors, textures.
 
 Everything VTK the previews build, lazily imported through `usdlight.render.backend`:
-`polydata` (unrolled triangles, three points each), `unlit_actor` (flat / Gouraud: float
-colours per corner passed to the fragment shader as a varying, so values above 1 survive),
-`shader_actor` (route ``phong-shader``: the GLSL of `usdlight.render.preview.glsl` with its
-uniforms), `float_texture` (an atlas as RGBA32F texels, no filtering: the shader filters) and
-`download_float` (the Float32 framebuffer read back).
+`polydata` (indexed or unrolled triangles, arrays shared with VTK), `unlit_actor` (flat /
+Gouraud: float colours per point passed to the fragment shader as a varying, so values above
+1 survive), `shader_actor` (route ``phong-shader``: the GLSL of `usdlight.render.preview.glsl`
+with its uniforms), `float_texture` (an atlas as RGBA32F texels, no filtering: the shader
+filters) and `download_float` (the Float32 framebuffer read back).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import numpy as np
 from usdlight.render.backend import load_vtk, numpy_support
 from usdlight.render.preview.glsl import TexturedTerms
 from usdlight.render.preview.triangles import SpecularLobe, View, base_colour, energy_factor
-from usdlight.scene.arrays import FloatArray
+from usdlight.scene.arrays import FloatArray, IntArray
 from usdlight.shading.scene import RenderScene, ShadingMaterial
 from usdlight.shading.texturing import TextureAtlas
 
@@ -35,26 +35,35 @@ __all__ = [
 
 
 def vtk_array(values: FloatArray, name: str) -> Any:
+    """(n, k) values as a float32 VTK array (NaN drawn as 0), sharing the float32 copy's
+    memory (`numpy_to_vtk(deep=False)` keeps it alive)."""
     numpy_to_vtk = numpy_support().numpy_to_vtk
-    clean = np.nan_to_num(np.asarray(values, dtype=np.float64), nan=0.0)
-    arr = numpy_to_vtk(np.ascontiguousarray(clean, dtype=np.float32), deep=True)
+    clean = np.array(values, dtype=np.float32, order="C")  # the one copy VTK then reads
+    clean[np.isnan(clean)] = 0.0
+    arr = numpy_to_vtk(clean, deep=False)
     arr.SetName(name)
     return arr
 
 
-def polydata(positions: FloatArray) -> Any:
-    """Unrolled triangles (t, 3, 3) -> vtkPolyData with 3t points and t triangles."""
+def polydata(points: FloatArray, triangles: IntArray | None = None) -> Any:
+    """Triangles as vtkPolyData: `points` (n, 3) and `triangles` (k, 3) rows of them, or
+    unrolled corners (k, 3, 3) with `triangles` None (three points per triangle). The
+    points and indices are shared with VTK, not copied (`numpy_to_vtk(deep=False)`)."""
     vtk = load_vtk()
     numpy_to_vtk = numpy_support().numpy_to_vtk
-    count = positions.shape[0]
-    points = vtk.vtkPoints()
-    points.SetData(numpy_to_vtk(np.ascontiguousarray(positions.reshape(-1, 3)), deep=True))
+    rows = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
+    if triangles is None:
+        connectivity = np.arange(rows.shape[0], dtype=np.int64)
+    else:
+        connectivity = np.ascontiguousarray(np.asarray(triangles, dtype=np.int64).reshape(-1))
+    count = connectivity.shape[0] // 3
+    vtk_points = vtk.vtkPoints()
+    vtk_points.SetData(numpy_to_vtk(rows, deep=False))
     cells = vtk.vtkCellArray()
-    offsets = numpy_to_vtk(np.arange(0, 3 * count + 1, 3, dtype=np.int64), deep=True)
-    connectivity = numpy_to_vtk(np.arange(3 * count, dtype=np.int64), deep=True)
-    cells.SetData(offsets, connectivity)
+    offsets = np.arange(0, 3 * count + 1, 3, dtype=np.int64)
+    cells.SetData(numpy_to_vtk(offsets, deep=False), numpy_to_vtk(connectivity, deep=False))
     poly = vtk.vtkPolyData()
-    poly.SetPoints(points)
+    poly.SetPoints(vtk_points)
     poly.SetPolys(cells)
     return poly
 
@@ -86,11 +95,14 @@ def pass_through(actor: Any, names: Sequence[str], qualifier: str = "", fs_extra
     sp.AddFragmentShaderReplacement(tag_dec, True, f"{tag_dec}\n{fs_dec}", False)
 
 
-def unlit_actor(positions: FloatArray, colours: FloatArray, flat: bool) -> Any:
-    """Triangles (t, 3, 3) with float colours per corner (t, 3, 3), drawn unlit.
+def unlit_actor(
+    points: FloatArray, triangles: IntArray | None, colours: FloatArray, flat: bool
+) -> Any:
+    """Triangles (`polydata`'s arguments) with float colours per point (n, 3), drawn unlit.
 
-    ``flat`` uses a flat varying: one colour per triangle, bit-exact (no interpolation)."""
-    poly = polydata(positions)
+    ``flat`` uses a flat varying: one colour per triangle, bit-exact (no interpolation),
+    from its last corner (OpenGL's provoking vertex): give unrolled corners."""
+    poly = polydata(points, triangles)
     poly.GetPointData().AddArray(vtk_array(colours.reshape(-1, 3), "ulColour"))
     actor, mapper = new_actor(poly)
     mapper.MapDataArrayToVertexAttribute("ulColourIn", "ulColour", 0, -1)
@@ -103,7 +115,8 @@ def unlit_actor(positions: FloatArray, colours: FloatArray, flat: bool) -> Any:
 
 
 def shader_actor(
-    positions: FloatArray,
+    points: FloatArray,
+    triangles: IntArray | None,
     normals: FloatArray,
     material: ShadingMaterial,
     rs: RenderScene,
@@ -115,14 +128,16 @@ def shader_actor(
     with_base: bool = True,
     texturing: TexturedTerms | None = None,
 ) -> Any:
-    """Triangles of one material (and mesh) lit per fragment by the §5 replacement.
+    """Triangles of one material (and mesh) lit per fragment by the §5 replacement:
+    `polydata`'s `points` and `triangles`, `normals` (n, 3) per point.
 
     `table` holds the lights (`light_table`); without `with_base` the emission and ambient
     are left out (the later passes of a scene drawn in light batches). With `texturing`
-    (`textured_terms`) the material's terms are computed per fragment from its textures."""
-    poly = polydata(positions)
+    (`textured_terms`, whose texture coordinates are per corner: give unrolled corners) the
+    material's terms are computed per fragment from its textures."""
+    poly = polydata(points, triangles)
     pd = poly.GetPointData()
-    pd.AddArray(vtk_array(positions.reshape(-1, 3) - view.eye[None, :], "ulRel"))
+    pd.AddArray(vtk_array(points.reshape(-1, 3) - view.eye[None, :], "ulRel"))
     pd.AddArray(vtk_array(normals.reshape(-1, 3), "ulNormal"))
     names = ["ulRel", "ulNormal"]
     for name, corners in texturing.uvs if texturing is not None else ():
