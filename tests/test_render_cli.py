@@ -44,7 +44,8 @@ def test_render_all_modes_of_the_showcase(tmp_path: Path) -> None:
     both = alpha["phong"] & alpha["reference"]
     assert phong.pixels == int(both.sum())
     assert phong.max_lsb == np.abs(png["phong"] - png["reference"]).max(axis=2)[both].max()
-    # timings: a warm and a first-image figure per preview, the start-up once
+    # timings: a first-image figure per preview (the warm re-renders are opt-in), the
+    # start-up once
     assert result.startup_seconds is not None
     assert set(result.first_image_seconds) == set(MODES)
     assert all(result.seconds[m] > 0.0 for m in MODES)
@@ -147,14 +148,21 @@ def test_render_summary_reads_well(tmp_path: Path) -> None:
     assert lines[1].startswith("  VTK start-up ")
     phong = next(line for line in lines if line.startswith("  phong "))
     e = result.agreement["phong"]
-    assert " ms warm, " in phong
-    assert " ms first " in phong
+    assert " ms first image " in phong and " ms warm" not in phong  # re-renders are opt-in
     # the agreement in the user's units: display LSB, then the linear figures
     assert f"% within 1 display LSB, worst {e.max_lsb:.0f}; linear RMSE " in phong
     assert f"max rel {e.max_rel_linear:.1e}" in phong
     ref = next(line for line in lines if line.startswith("  reference "))
     assert "one render" in ref
     assert ref.index(str(tmp_path)) == phong.index(str(tmp_path))  # the paths line up
+    warm = render_stage(str(SAMPLES / "clean/showcase.usda"), str(tmp_path / "warm"),
+                        ("phong", "reference"), width=64, height=48, warm=True)  # fmt: skip
+    assert warm.warm and not result.warm
+    lines = warm.summary().splitlines()
+    phong = next(line for line in lines if line.startswith("  phong "))
+    assert " ms warm, " in phong and " ms first " in phong
+    ref = next(line for line in lines if line.startswith("  reference "))
+    assert ref.index(str(tmp_path)) == phong.index(str(tmp_path))  # still lined up
 
 
 def test_agreement_text_never_rounds_up_to_all() -> None:

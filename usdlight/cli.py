@@ -165,14 +165,20 @@ def build_parser() -> argparse.ArgumentParser:
         "likely_cause winding) instead of leaving them alone",
     )
 
-    ren = sub.add_parser("render", help="render previews and the exact reference of a stage")
-    ren.add_argument("stage", metavar="STAGE")
+    ren = sub.add_parser("render", help="render previews and the exact reference of stages")
+    ren.add_argument(
+        "stage",
+        metavar="STAGE",
+        nargs="+",
+        help="one stage, or several: a batch in one process and one VTK window, each "
+        "stage's images in FOLDER/<stage stem>/",
+    )
     ren.add_argument(
         "--output",
         required=True,
         metavar="FOLDER|FILE.png|FILE.exr",
         help="a folder for STAGE.MODE.png (and .exr) per mode, or one .png or .exr file of "
-        "the one --mode given (default phong)",
+        "the one --mode given (default phong) of one stage",
     )
     ren.add_argument(
         "--mode",
@@ -195,6 +201,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="k_s as is (default: energy-normalized, (p+2)/2)",
     )
     ren.add_argument("--exr", action="store_true", help="also write linear EXR images")
+    ren.add_argument(
+        "--warm",
+        action="store_true",
+        help="also time up to 3 re-renders of each preview (the warm frame time; costs "
+        "about one render each)",
+    )
     ren.add_argument(
         "--no-default-light",
         action="store_true",
@@ -484,48 +496,80 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
     if not vtk_available():
         raise UsageError(RENDER_EXTRA)
-    from usdlight.render.run import IMAGE_SUFFIXES, MODES, render_stage
+    from usdlight.render.run import IMAGE_SUFFIXES, MODES, render_stage, render_stages
     from usdlight.stage import StageOpenError
 
     width, height = _size(args.size)
+    stages: list[str] = list(args.stage)
     single = Path(args.output).suffix.lower() in IMAGE_SUFFIXES
     asked = args.mode or (["phong"] if single else ["all"])
     modes = MODES if "all" in asked else tuple(dict.fromkeys(asked))
     out = Path(args.output).resolve()
-    if out == Path(args.stage).resolve():
-        raise UsageError(f"--output {args.output} is the stage itself")
+    for stage in stages:
+        if out == Path(stage).resolve():
+            raise UsageError(f"--output {args.output} is the stage itself")
     if single:
+        if len(stages) != 1:
+            raise UsageError(f"--output {args.output} is one image: give one stage, or a "
+                             f"folder for the {len(stages)} stages")  # fmt: skip
         if len(modes) != 1:
             raise UsageError(f"--output {args.output} is one image: give one --mode, "
                              f"not {', '.join(modes)}")  # fmt: skip
         if args.exr:
             raise UsageError(f"--output {args.output} is one image: --exr needs a folder "
                              "(name a FILE.exr to write one EXR)")  # fmt: skip
-        _check_output_file(args.output, [args.stage])
+        _check_output_file(args.output, stages)
     else:
         _check_output_folder(args.output)
-    try:
-        result = render_stage(
-            args.stage,
-            args.output,
-            modes,
-            width=width,
-            height=height,
-            camera=args.camera,
-            time=args.time,
-            specular=args.specular,
-            energy_normalized=not args.lecture_exact,
-            exr=args.exr,
-            view=args.view,
-            default_light=not args.no_default_light,
-            exposure=args.exposure,
-        )
-    except StageOpenError as exc:
-        raise UsageError(f"{exc.path}: cannot be opened as a USD stage: {exc.reason}") from None
-    except ValueError as exc:  # an unknown camera path, ...
-        raise UsageError(one_line(str(exc))) from None
-    sys.stdout.write(result.summary())
+    options: dict[str, Any] = {
+        "width": width,
+        "height": height,
+        "camera": args.camera,
+        "time": args.time,
+        "specular": args.specular,
+        "energy_normalized": not args.lecture_exact,
+        "exr": args.exr,
+        "view": args.view,
+        "default_light": not args.no_default_light,
+        "exposure": args.exposure,
+        "warm": args.warm,
+    }
+    if len(stages) == 1:
+        try:
+            result = render_stage(stages[0], args.output, modes, **options)
+        except (StageOpenError, ValueError) as exc:  # ValueError: an unknown camera path, ...
+            raise UsageError(_render_failure(exc).removeprefix("error: ")) from None
+        sys.stdout.write(result.summary())
+        return EXIT_OK
+    failed = 0
+    for _, outcome in render_stages(stages, args.output, modes, **options):
+        if isinstance(outcome, Exception):
+            failed += 1
+            print(f"usdlight: {_render_failure(outcome)}", file=sys.stderr)
+        else:
+            sys.stdout.write(outcome.summary())
+        sys.stdout.flush()
+    if failed:
+        print(f"usdlight: error: {failed} of {len(stages)} stages not rendered", file=sys.stderr)
+        return EXIT_ERROR
     return EXIT_OK
+
+
+def _render_failure(exc: Exception) -> str:
+    """One line for a stage `render` could not draw, as `main` words it ("error: ..." for a
+    stage or an argument, "internal error: ..." for a usdlight bug)."""
+    from usdlight.stage import StageOpenError
+
+    if isinstance(exc, StageOpenError):
+        return f"error: {exc.path}: cannot be opened as a USD stage: {exc.reason}"
+    if isinstance(exc, FileNotFoundError):
+        return f"error: {exc.filename or exc}: no such file or folder"
+    if isinstance(exc, ValueError):  # an unknown camera path, ...
+        return f"error: {one_line(str(exc))}"
+    if os.environ.get("USDLIGHT_DEBUG"):
+        raise exc
+    return (f"internal error: {type(exc).__name__}: {one_line(str(exc))} "
+            "(set USDLIGHT_DEBUG=1 for the traceback)")  # fmt: skip
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:

@@ -16,13 +16,19 @@ transform.
 
 Timings. The previews share one off-screen window (`PreviewRenderer`): loading VTK and
 creating it (the EGL window and the OpenGL context) is `RenderResult.startup_seconds`,
-counted once. Each preview
-mode then has a *first image* (`first_image_seconds`: its shader programs compiled, its data
-built and drawn, read back) and a *warm* time (`seconds`: the median of up to
-`WARM_REPEATS` re-renders in the warm window, the per-frame cost a user pays once the
-renderer is up), so the first mode drawn no longer carries the start-up and modes compare
-fairly. The reference is drawn once (numpy, and a G-buffer window of its own every time):
-its `seconds` and `first_image_seconds` are that one render.
+counted once (a batch of stages, `render_stages`, shares one window and pays it once). Each
+preview mode has a *first image* (`first_image_seconds`: its shader programs compiled, its
+data built and drawn, read back); with ``warm=True`` also a *warm* time (`seconds`: the
+median of up to `WARM_REPEATS` re-renders in the warm window, the per-frame cost a user
+pays once the renderer is up, so modes compare fairly). The re-renders are opt-in: on a big
+mesh each costs about what the first image did, only to be timed. The reference is drawn
+once (numpy, and a G-buffer window of its own every time): its `seconds` and
+`first_image_seconds` are that one render.
+
+The modes of one run share the stage's read, its triangulation (`prepare_stage`: one
+RenderScene), the previews' gathered triangles (`PreviewRenderer` keeps the last scene's)
+and the window; the reference, when asked for, is also the automatic exposure's measure (no
+probe is drawn then).
 
 Exposure. Every image of one run is multiplied by the same ``2^EV`` before it is encoded
 (PNG) or written (EXR), and the agreement figures compare the exposed images, so the
@@ -44,22 +50,25 @@ agreement figure is printed as a success (`agreement` gives NaN for no common pi
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import statistics
 import time as _time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final
 
 import numpy as np
 
+from usdlight.progress import progress
 from usdlight.render.compare import ImageError, image_error
 from usdlight.tolerances import EMPTY_COVERED_SHARE
 from usdlight.vectors import unit_vector
 
 if TYPE_CHECKING:
+    from usdlight.render.preview import PreviewRenderer
     from usdlight.shading.scene import RenderScene
 
 __all__ = [
@@ -75,6 +84,8 @@ __all__ = [
     "exposure_note",
     "prepare_stage",
     "render_stage",
+    "render_stages",
+    "stage_folders",
     "warm_seconds",
 ]
 
@@ -102,8 +113,10 @@ class RenderResult:
     camera: str
     files: dict[str, list[str]] = field(default_factory=dict)
     seconds: dict[str, float] = field(default_factory=dict)
-    """Warm seconds per mode: the median re-render of a preview in the warm window; the
-    reference's one render."""
+    """Warm seconds per mode: the median re-render of a preview in the warm window (only
+    with ``warm=True``; else the first image's seconds); the reference's one render."""
+    warm: bool = False
+    """Whether the previews' `seconds` are warm re-renders (``render_stage(warm=True)``)."""
     first_image_seconds: dict[str, float] = field(default_factory=dict)
     """Seconds to each mode's first image (a preview's shader compilation included; not the
     window's creation, which is `startup_seconds`)."""
@@ -144,8 +157,10 @@ class RenderResult:
             warm, first = self.seconds[mode] * 1000, self.first_image_seconds[mode] * 1000
             if mode == "reference":
                 times = f"{warm:8.1f} ms one render{'':13}"  # as wide as a preview's
-            else:
+            elif self.warm:
                 times = f"{warm:8.1f} ms warm, {first:8.1f} ms first"
+            else:
+                times = f"{first:8.1f} ms first image{'':12}"
             line = f"  {mode:<9} {times}  {', '.join(self.files[mode])}"
             clipped = self.clipped.get(mode, 0.0)
             if clipped > 0.0:
@@ -230,7 +245,7 @@ def empty_reason(rs: Any, covered: int) -> str | None:
         if all(e.endswith(": invisible") for e in rs.excluded):
             return f"everything is invisible ({len(rs.excluded)} meshes)"
         return f"every mesh is excluded: {'; '.join(rs.excluded)}"
-    points = np.concatenate([m.positions.reshape(-1, 3) for m in rs.meshes])
+    points = np.concatenate([m.drawn_vertices() for m in rs.meshes])
     xyd = project(rs.camera, rs.width, rs.height, points)
     cam = rs.camera
     depth = xyd[:, 2]
@@ -352,13 +367,17 @@ def render_stage(
     view: str = "un-tone-mapped",
     default_light: bool = True,
     exposure: float | str = "auto",
+    warm: bool = False,
+    renderer: PreviewRenderer | None = None,
 ) -> RenderResult:
     """Render `stage_path` in each of `modes` into the folder `output` (created), or, when
     `output` ends in ``.png`` or ``.exr`` (`IMAGE_SUFFIXES`), into that one file: then
     `modes` must be one mode and `exr` False (the file's suffix says which kind is written).
 
     `exposure` is "auto" (see the module docs) or a finite number of stops applied to
-    every mode alike."""
+    every mode alike. `warm`: also time re-renders of each preview (`WARM_REPEATS`).
+    `renderer`: a preview window to draw in (left open; a batch reuses it), else one of
+    this call's own."""
     from usdlight.render.images import (
         apply_exposure,
         auto_exposure,
@@ -380,13 +399,16 @@ def render_stage(
     if single and exr:
         raise ValueError(f"--output {output} is one image: --exr writes EXRs beside the PNGs "
                          "of a folder (name a .exr file to write one EXR)")  # fmt: skip
-    rs, prepared_notes = prepare_stage(
-        stage_path, width, height, camera=camera, time=time, default_light=default_light
-    )
+    with progress(f"{Path(stage_path).name}: reading and triangulating"):
+        rs, prepared_notes = prepare_stage(
+            stage_path, width, height, camera=camera, time=time, default_light=default_light
+        )
     folder = Path(output).parent if single else Path(output)
     folder.mkdir(parents=True, exist_ok=True)
     stem = Path(stage_path).name.split(".")[0] or "stage"
-    result = RenderResult(stage_path, width, height, rs.camera.source, excluded=rs.excluded)
+    result = RenderResult(
+        stage_path, width, height, rs.camera.source, excluded=rs.excluded, warm=warm
+    )
     result.notes.extend(prepared_notes)
     lobe: Any = specular
     textures = TextureCache(rs.rendering_space) if rs.textured else None  # read once per run
@@ -395,13 +417,14 @@ def render_stage(
     covered_share = 0.0
     if "reference" in modes:
         start = _time.perf_counter()
-        image, covered, ref_info = render_reference(
-            rs,
-            specular=lobe,
-            energy_normalized=energy_normalized,
-            texture_cache=textures,
-            keep_mean_image=True,
-        )
+        with progress(f"{stem}: reference"):
+            image, covered, ref_info = render_reference(
+                rs,
+                specular=lobe,
+                energy_normalized=energy_normalized,
+                texture_cache=textures,
+                keep_mean_image=True,
+            )
         rendered["reference"] = (image, covered, _time.perf_counter() - start)
         covered_share = float(np.count_nonzero(covered)) / covered.size
     if exposure == "auto":
@@ -411,9 +434,11 @@ def render_stage(
         else:
             pw, ph = _probe_size(width, height)
             probe = dataclasses.replace(rs, width=pw, height=ph)
-            p_image, p_covered, ref_info = render_reference(
-                probe, specular=lobe, energy_normalized=energy_normalized, texture_cache=textures
-            )
+            with progress(f"{stem}: exposure ({pw}x{ph} reference)"):
+                p_image, p_covered, ref_info = render_reference(
+                    probe, specular=lobe, energy_normalized=energy_normalized,
+                    texture_cache=textures,
+                )  # fmt: skip
             ev, note = auto_exposure(p_image, p_covered)
             covered_share = max(covered_share, float(np.count_nonzero(p_covered)) / p_covered.size)
             result.exposure_source = f"auto from a {pw}x{ph} reference"
@@ -431,7 +456,9 @@ def render_stage(
         result.notes.append(mean_cost_note(cost, ev))
         del mean_image
     previews = [m for m in dict.fromkeys(modes) if m != "reference"]
-    with PreviewRenderer() as renderer:
+    with contextlib.ExitStack() as own:
+        if renderer is None:
+            renderer = own.enter_context(PreviewRenderer())
         if previews:
             result.startup_seconds = renderer.open()
         for mode in previews:
@@ -439,17 +466,21 @@ def render_stage(
 
             def draw(shading: Any = shading) -> tuple[Any, Any, dict[str, Any]]:
                 # float_output: the Float32 framebuffer, encoded for display in numpy below
+                assert renderer is not None
                 return renderer.render(rs, shading, specular=lobe,
                                        energy_normalized=energy_normalized,
                                        float_output=True, texture_cache=textures)  # fmt: skip
 
             start = _time.perf_counter()
-            image, covered, info = draw()
-            rendered[mode] = (image, covered, _time.perf_counter() - start)
-            result.seconds[mode] = warm_seconds(draw)
+            with progress(f"{stem}: {mode}"):
+                image, covered, info = draw()
+                rendered[mode] = (image, covered, _time.perf_counter() - start)
+                if warm:
+                    result.seconds[mode] = warm_seconds(draw)
             covered_share = max(covered_share, float(np.count_nonzero(covered)) / covered.size)
             for loss in info.get("losses", ()):
                 result.notes.append(f"{mode}: {loss}")
+        renderer.forget()  # the scene's triangles go with `rs`, not with the window
     reference = None
     for mode in sorted(rendered, key=lambda m: (m != "reference", MODES.index(m))):
         image, covered, seconds = rendered[mode]
@@ -487,3 +518,51 @@ def render_stage(
     covered_px = round(covered_share * width * height)
     result.empty_reason = empty_reason(rs, covered_px)
     return result
+
+
+def stage_folders(stage_paths: Sequence[str], output: str) -> list[Path]:
+    """Where a batch writes each stage's images: ``output/<stage stem>/``, in the order
+    given; a stem met again gets ``-2``, ``-3``, ... (two ``asset.usda`` in different
+    folders keep both sets of images)."""
+    seen: dict[str, int] = {}
+    folders = []
+    for path in stage_paths:
+        stem = Path(path).name.split(".")[0] or "stage"
+        seen[stem] = seen.get(stem, 0) + 1
+        name = stem if seen[stem] == 1 else f"{stem}-{seen[stem]}"
+        while name in seen and name != stem:  # a stage literally named "<stem>-2"
+            seen[stem] += 1
+            name = f"{stem}-{seen[stem]}"
+        seen.setdefault(name, 1)
+        folders.append(Path(output) / name)
+    return folders
+
+
+def render_stages(
+    stage_paths: Sequence[str],
+    output: str,
+    modes: tuple[str, ...] = MODES,
+    **options: Any,
+) -> Iterator[tuple[str, RenderResult | Exception]]:
+    """Render a batch of stages in one preview window: each stage's images into its
+    `stage_folders` folder, as `render_stage` writes one stage's (`options` are its keyword
+    arguments). VTK is loaded and the window created once, and shader programs compiled for
+    one stage are reused by the next.
+
+    Yields (stage path, its RenderResult or the exception that stopped it) in order: a
+    stage that cannot be opened or drawn does not stop the others (the caller says so)."""
+    from usdlight.render.preview import PreviewRenderer
+
+    with PreviewRenderer() as renderer:
+        folders = stage_folders(stage_paths, output)
+        with progress("rendering stages", total=len(stage_paths)) as tick:
+            for path, folder in zip(stage_paths, folders, strict=True):
+                try:
+                    result: RenderResult | Exception = render_stage(
+                        path, str(folder), modes, renderer=renderer, **options
+                    )
+                except Exception as exc:  # the caller words it; the batch goes on
+                    renderer.forget()
+                    result = exc
+                yield path, result
+                tick()

@@ -1,0 +1,270 @@
+"""The previews at scale: indexed meshes draw the pixels unrolled triangles drew, the
+groups of a thousand materials, one VTK import, and a batch of stages in one window.
+
+The indexed path (`RenderMesh.vertices` / `triangles`, `preview.triangles.patch`) is checked
+against the same triangles given the old way, unrolled (every corner its own vertex): the
+images must be equal to the last bit in every mode and route, since VTK rasterizes each
+triangle from its three corners whatever shares them.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from usdlight.cli import main
+from usdlight.render.preview import PreviewRenderer
+from usdlight.render.preview.triangles import gather, groups, patch
+from usdlight.render.run import render_stages, stage_folders
+from usdlight.scene.lights import NormalizedLight
+from usdlight.shading.scene import Camera, RenderMesh, RenderScene, ShadingMaterial
+
+SAMPLES = Path(__file__).resolve().parent.parent / "sample_stages"
+
+
+def _sphere(nu: int, nv: int, centre: tuple[float, float, float], path: str) -> RenderMesh:
+    """An indexed UV sphere (smooth normals), two materials (the upper and the lower half),
+    and one point no triangle uses, far away (it must not reach VTK)."""
+    u = np.linspace(0.0, 2.0 * np.pi, nu + 1)
+    v = np.linspace(0.05, np.pi - 0.05, nv + 1)
+    unit = np.stack(
+        [
+            np.outer(np.sin(v), np.cos(u)),
+            np.outer(np.sin(v), np.sin(u)),
+            np.outer(np.cos(v), 1 + 0 * u),
+        ],
+        axis=-1,
+    ).reshape(-1, 3)
+    row = nu + 1
+    a = (np.arange(nv)[:, None] * row + np.arange(nu)).reshape(-1)
+    tris = np.concatenate(
+        [np.stack([a, a + row, a + row + 1], 1), np.stack([a, a + row + 1, a + 1], 1)]
+    )
+    tris = tris[np.argsort(tris[:, 0], kind="stable")]
+    vertices = np.concatenate([unit + np.asarray(centre), [[50.0, -40.0, 30.0]]])
+    normals = np.concatenate([unit, [[0.0, 0.0, 1.0]]])
+    corners = vertices[tris]
+    fn = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    fn /= np.linalg.norm(fn, axis=1, keepdims=True)
+    material = (vertices[tris[:, 0], 2] < centre[2]).astype(np.int64)
+    return RenderMesh(
+        path,
+        vertices=vertices,
+        vertex_normals=normals,
+        triangles=tris.astype(np.int64),
+        face_normals=fn,
+        face_centroids=corners.mean(axis=1),
+        material=material,
+        face=np.arange(tris.shape[0], dtype=np.int64),
+    )
+
+
+def _unrolled(m: RenderMesh) -> RenderMesh:
+    """The same triangles the old way: three corners each, nothing shared."""
+    return RenderMesh(m.path, m.positions, m.normals, m.face_normals, m.face_centroids,
+                      m.material, m.face)  # fmt: skip
+
+
+def _scene(meshes: tuple[RenderMesh, ...], lights: tuple[NormalizedLight, ...]) -> RenderScene:
+    red = ShadingMaterial("/Red", (0.1, 0.0, 0.0), (0.7, 0.1, 0.1), (0.3, 0.3, 0.3), 40.0, 160.0)
+    blue = ShadingMaterial("/Blue", (0.0, 0.0, 0.1), (0.1, 0.2, 0.8), (0.2, 0.2, 0.2), 12.0, 48.0)
+    camera = Camera((0.6, -4.5, 1.8), (0.6, 0.0, 0.0), (0.0, 0.0, 1.0), 40.0, 0.1, 100.0)
+    return RenderScene("/s", meshes, (red, blue), lights, (0.05, 0.05, 0.05), camera, 96, 72)
+
+
+SUN = NormalizedLight(path="/Sun", part=0, source_type="DistantLight", form="directional",
+                      color=(2.0, 1.9, 1.7), direction=(-0.3, 0.8, -0.5))  # fmt: skip
+LAMP = NormalizedLight(path="/Lamp", part=0, source_type="SphereLight", form="point",
+                       color=(3.0, 3.0, 3.0), position=(2.0, -2.0, 2.0))  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("mode", "route"),
+    [("flat", "auto"), ("gouraud", "auto"), ("phong", "vtk"), ("phong", "shader")],
+)
+def test_indexed_meshes_draw_the_unrolled_pixels(
+    renderer: PreviewRenderer, mode: str, route: str
+) -> None:
+    meshes = (_sphere(24, 12, (0.0, 0.0, 0.0), "/A"), _sphere(16, 8, (1.3, 0.5, 0.2), "/B"))
+    indexed = _scene(meshes, (SUN, LAMP))
+    unrolled = _scene(tuple(_unrolled(m) for m in meshes), (SUN, LAMP))
+    assert indexed.meshes[0].vertices.shape[0] < unrolled.meshes[0].vertices.shape[0] / 5
+    a, cov_a, info_a = renderer.render(indexed, mode, phong_route=route)  # type: ignore[arg-type]
+    b, cov_b, info_b = renderer.render(unrolled, mode, phong_route=route)  # type: ignore[arg-type]
+    assert info_a["route"] == info_b["route"]
+    assert cov_a.sum() > 1000  # both spheres are in view
+    assert np.array_equal(cov_a, cov_b)
+    assert np.array_equal(a, b)
+
+
+def test_gouraud_shares_vertices_only_where_the_triangles_agree(
+    renderer: PreviewRenderer,
+) -> None:
+    """A fold seen from the camera: the crease's vertices belong to a front-facing and a
+    back-facing triangle (normals flipped on the back), so their colours differ per side and
+    the triangles cannot share them; the image is still the unrolled one's."""
+    vertices = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 0.0, 1.0], [0.5, -1.0, 0.4]])
+    tris = np.array([[0, 1, 2], [1, 0, 3]])  # the second is wound away from the camera
+    normals = np.tile([0.0, -1.0, 0.0], (4, 1))
+    corners = vertices[tris]
+    mesh = RenderMesh("/Fold", vertices=vertices, vertex_normals=normals, triangles=tris,
+                      face_normals=np.array([[0.0, -1.0, 0.0], [0.0, 0.5, -0.8]]),
+                      face_centroids=corners.mean(axis=1), material=np.zeros(2, np.int64),
+                      face=np.arange(2))  # fmt: skip
+    camera = Camera((0.5, -3.0, 0.8), (0.5, 0.0, 0.4), (0.0, 0.0, 1.0), 45.0, 0.1, 50.0)
+    mat = ShadingMaterial("/M", (0.1, 0.1, 0.1), (0.8, 0.8, 0.8), (0.4, 0.4, 0.4), 20.0, 80.0)
+    lights = (SUN,)
+    indexed = RenderScene("/s", (mesh,), (mat,), lights, (0.0, 0.0, 0.0), camera, 64, 64)
+    soup = RenderScene("/s", (_unrolled(mesh),), (mat,), lights, (0.0, 0.0, 0.0), camera, 64, 64)
+    a, cov_a, _ = renderer.render(indexed, "gouraud")
+    b, cov_b, _ = renderer.render(soup, "gouraud")
+    assert cov_a.sum() > 100
+    assert np.array_equal(cov_a, cov_b)
+    assert np.array_equal(a, b)
+
+
+def test_patch_keeps_only_used_vertices() -> None:
+    mesh = _sphere(8, 4, (0.0, 0.0, 0.0), "/A")
+    rs = _scene((mesh, _sphere(6, 3, (2.0, 0.0, 0.0), "/B")), ())
+    tris, _, _ = gather(rs)
+    np.testing.assert_array_equal(tris.positions, np.concatenate([m.positions for m in rs.meshes]))
+    whole = patch(tris, np.arange(tris.count))
+    far = tris.vertices.shape[0] - 1  # the second sphere's unused point
+    assert far not in whole.vertex
+    assert (mesh.vertices.shape[0] - 1) not in whole.vertex
+    np.testing.assert_array_equal(tris.vertices[whole.vertex][whole.triangles], tris.positions)
+    sel = np.flatnonzero(tris.material == 1)
+    part = patch(tris, sel)
+    np.testing.assert_array_equal(tris.vertices[part.vertex][part.triangles], tris.positions[sel])
+    assert np.all(np.diff(part.vertex) > 0)  # each used vertex once, in order
+    soup = patch(tris, sel, unrolled=True)
+    assert soup.unrolled
+    assert not part.unrolled
+    np.testing.assert_array_equal(tris.vertices[soup.vertex].reshape(-1, 3, 3), tris.positions[sel])
+
+
+def test_groups_match_a_pass_per_group() -> None:
+    """One stable sort gives the groups the old code found with one pass per key."""
+    rng = np.random.default_rng(7)
+    for n_mat, n_mesh in ((1, 1), (3, 40), (1000, 2000)):
+        meshes = tuple(_sphere(3, 2, (0.0, 0.0, 0.0), f"/M{k}") for k in range(2))
+        tris, _, _ = gather(_scene(meshes, ()))
+        count = 5000
+        fake = type(tris)(
+            vertices=tris.vertices, vertex_normals=tris.vertex_normals,
+            triangles=np.zeros((count, 3), np.int64), face_normals=np.zeros((count, 3)),
+            face_centroids=np.zeros((count, 3)),
+            material=rng.integers(0, n_mat, count), mesh=rng.integers(0, n_mesh, count),
+            paths=tuple(f"/M{k}" for k in range(n_mesh)),
+        )  # fmt: skip
+        for by_mesh in (False, True):
+            key = fake.material * (n_mesh + 1) + (fake.mesh if by_mesh else 0)
+            expected = [(int(fake.material[np.flatnonzero(key == k)[0]]), np.flatnonzero(key == k))
+                        for k in np.unique(key)]  # fmt: skip
+            got = list(groups(fake, by_mesh))
+            assert len(got) == len(expected)
+            for (mat, mesh, sel), (want_mat, want_sel) in zip(got, expected, strict=True):
+                assert mat == want_mat
+                np.testing.assert_array_equal(sel, want_sel)
+                assert mesh == (int(fake.mesh[sel[0]]) if by_mesh else -1)
+
+
+def test_modes_of_one_scene_gather_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    import usdlight.render.preview.renderer as module
+
+    calls: list[int] = []
+    real = module.gather
+
+    def counting(rs: RenderScene) -> object:
+        calls.append(1)
+        return real(rs)
+
+    monkeypatch.setattr(module, "gather", counting)
+    rs = _scene((_sphere(8, 4, (0.0, 0.0, 0.0), "/A"),), (SUN,))
+    with PreviewRenderer() as r:
+        for mode in ("flat", "gouraud", "phong"):
+            r.render(rs, mode)  # type: ignore[arg-type]
+        assert len(calls) == 1
+        r.forget()
+        r.render(rs, "phong")
+    assert len(calls) == 2
+
+
+def test_load_vtk_imports_only_what_the_renderers_use() -> None:
+    """The four modules and what they need (about 20 of VTK's ~150 modules), not all."""
+    code = (
+        "import sys\nfrom usdlight.render.backend import load_vtk\nvtk = load_vtk()\n"
+        "vtk.vtkRenderWindow, vtk.vtkValuePass, vtk.VTK_FLOAT\n"
+        "print('vtkmodules.all' in sys.modules, 'vtkmodules.vtkIOXML' in sys.modules,\n"
+        "      sum(m.startswith('vtkmodules.vtk') for m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    all_loaded, xml_loaded, count = out.stdout.split()
+    assert all_loaded == "False"
+    assert xml_loaded == "False"
+    assert int(count) < 40
+
+
+def test_stage_folders_keep_every_stage() -> None:
+    got = stage_folders(["a/x.usda", "b/x.usdc", "y.usd", "c/x.usda", "x-2.usda"], "out")
+    assert [p.as_posix() for p in got] == ["out/x", "out/x-2", "out/y", "out/x-3", "out/x-2-2"]
+
+
+def test_batch_renders_each_stage_into_its_folder(tmp_path: Path) -> None:
+    good = str(SAMPLES / "clean/minimal_triangle.usda")
+    bad = tmp_path / "broken.usda"
+    bad.write_text("#usda 1.0\nthis is not a stage\n")
+    other = str(SAMPLES / "clean/showcase.usda")
+    out = tmp_path / "out"
+    results = list(
+        render_stages([good, str(bad), other], str(out), ("phong",), width=32, height=24)
+    )
+    assert [p for p, _ in results] == [good, str(bad), other]
+    assert isinstance(results[1][1], Exception)
+    first, third = results[0][1], results[2][1]
+    assert not isinstance(first, Exception)
+    assert not isinstance(third, Exception)
+    assert first.startup_seconds is not None
+    assert first.startup_seconds > 0.0
+    assert third.startup_seconds == 0.0  # the batch's window, already open
+    assert (out / "minimal_triangle" / "minimal_triangle.phong.png").is_file()
+    assert (out / "showcase" / "showcase.phong.png").is_file()
+    assert not (out / "broken").exists() or not any((out / "broken").iterdir())
+
+
+def test_batch_images_are_the_single_stage_images(tmp_path: Path) -> None:
+    stages = [str(SAMPLES / "clean/showcase.usda"), str(SAMPLES / "clean/minimal_triangle.usda")]
+    for stage in stages:
+        assert main(["render", stage, "--output", str(tmp_path / "one" / Path(stage).stem),
+                     "--size", "40x30", "--mode", "flat", "--mode", "phong"]) == 0  # fmt: skip
+    assert main(["render", *stages, "--output", str(tmp_path / "batch"), "--size", "40x30",
+                 "--mode", "flat", "--mode", "phong"]) == 0  # fmt: skip
+    for stage in stages:
+        stem = Path(stage).stem
+        for mode in ("flat", "phong"):
+            one = (tmp_path / "one" / stem / f"{stem}.{mode}.png").read_bytes()
+            assert (tmp_path / "batch" / stem / f"{stem}.{mode}.png").read_bytes() == one
+
+
+def test_batch_cli_reports_a_failed_stage_and_goes_on(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    good = str(SAMPLES / "clean/minimal_triangle.usda")
+    missing = str(tmp_path / "nowhere.usda")
+    argv = ["render", missing, good, "--output", str(tmp_path / "o"), "--size", "16x16",
+            "--mode", "phong"]  # fmt: skip
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    err = [line for line in captured.err.splitlines() if line.startswith("usdlight:")]
+    assert len(err) == 2
+    assert "nowhere.usda" in err[0]
+    assert err[1].endswith("1 of 2 stages not rendered")
+    assert "minimal_triangle" in captured.out
+    assert (tmp_path / "o" / "minimal_triangle" / "minimal_triangle.phong.png").is_file()
+    # one image file takes one stage
+    assert main(["render", good, good, "--output", str(tmp_path / "x.png")]) == 2
+    assert "give one stage" in capsys.readouterr().err
