@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 from usdlight.analysis import Analysis
+from usdlight.progress import progress
 from usdlight.scene.geometry import normals_kind
+from usdlight.scene.geometry.kinds import NormalsInput, normals_kinds
 from usdlight.scene.lights import scene_ambient
 from usdlight.scene.materials import MeshShading
 from usdlight.scene.model import BindingRecord, MeshRecord, Scene
@@ -15,13 +18,11 @@ SCENE_SCHEMA = "usdlight.scene/1"
 
 def mesh_normals_kind(mesh: MeshRecord) -> str:
     """`none`, `invalid`, `flat`, `averaged`, `mixed` or `custom` for a mesh's normals."""
+    early = _precheck(mesh)
+    if early is not None:
+        return early
     n = mesh.normals
-    if n is None:
-        return "none"
-    if n.type_error is not None:
-        return "invalid"
-    if mesh.n_faces == 0:
-        return "custom"
+    assert n is not None
     # normals_kind answers "invalid" for out-of-range indices and counts that do not add up
     return normals_kind(
         mesh.points,
@@ -34,7 +35,50 @@ def mesh_normals_kind(mesh: MeshRecord) -> str:
     )
 
 
-def mesh_to_dict(mesh: MeshRecord, shading: MeshShading | None = None) -> dict[str, Any]:
+def _precheck(mesh: MeshRecord) -> str | None:
+    """A mesh's kind when it needs no look at the arrays, else None."""
+    n = mesh.normals
+    if n is None:
+        return "none"
+    if n.type_error is not None:
+        return "invalid"
+    if mesh.n_faces == 0:
+        return "custom"
+    return None
+
+
+def mesh_normals_kinds(meshes: Sequence[MeshRecord]) -> list[str]:
+    """`mesh_normals_kind` of every mesh, in order: small meshes classified together in
+    batches (`usdlight.scene.geometry.kinds.normals_kinds`), each mesh's answer its own."""
+    out: list[str | None] = [_precheck(m) for m in meshes]
+    todo = [i for i, kind in enumerate(out) if kind is None]
+    items = []
+    for i in todo:
+        mesh = meshes[i]
+        n = mesh.normals
+        assert n is not None
+        items.append(
+            NormalsInput(
+                mesh.points,
+                mesh.face_vertex_counts,
+                mesh.face_vertex_indices,
+                n.values,
+                n.interpolation,
+                n.indices,
+                mesh.orientation == "leftHanded",
+            )
+        )
+    with progress("classifying normals", total=len(items)) as tick:
+        kinds = normals_kinds(items, tick=tick)
+    for i, kind in zip(todo, kinds, strict=True):
+        out[i] = kind
+    return [kind or "invalid" for kind in out]
+
+
+def mesh_to_dict(
+    mesh: MeshRecord, shading: MeshShading | None = None, kind: str | None = None
+) -> dict[str, Any]:
+    """One mesh's entry; `kind` its normals' kind when already known (`mesh_normals_kinds`)."""
     n = mesh.normals
     out: dict[str, Any] = {
         "path": mesh.path,
@@ -47,7 +91,7 @@ def mesh_to_dict(mesh: MeshRecord, shading: MeshShading | None = None) -> dict[s
         "normals": {
             "source": n.source if n is not None else "none",
             "interpolation": n.interpolation if n is not None else None,
-            "kind": mesh_normals_kind(mesh),
+            "kind": mesh_normals_kind(mesh) if kind is None else kind,
         },
     }
     if shading is not None:
@@ -89,6 +133,7 @@ def scene_to_dict(source: Analysis | Scene) -> dict[str, Any]:
     domes = [n.ambient for n in normalized if n.ambient is not None]
     shading = analysis.materials
     by_mesh = {m.path: m for m in shading.meshes}
+    meshes = sorted(scene.meshes, key=lambda m: m.path)
     return {
         "schema": SCENE_SCHEMA,
         "stage": scene.stage.path,
@@ -101,7 +146,8 @@ def scene_to_dict(source: Analysis | Scene) -> dict[str, Any]:
         "rendering_color_space": analysis.rendering_space,
         "materials": [m.to_dict() for m in shading.listed()],
         "meshes": [
-            mesh_to_dict(m, by_mesh.get(m.path)) for m in sorted(scene.meshes, key=lambda m: m.path)
+            mesh_to_dict(m, by_mesh.get(m.path), kind)
+            for m, kind in zip(meshes, mesh_normals_kinds(meshes), strict=True)
         ],
         "undrawn": [
             {"path": u.path, "type": u.type_name, "kind": u.kind, "reason": u.reason}

@@ -29,7 +29,7 @@ from typing import Any, Final, Literal, Protocol
 import numpy as np
 import numpy.typing as npt
 
-from usdlight.scene.arrays import FloatArray, IntArray
+from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
 
 BATCH_CORNERS: Final = 1 << 16
 """Corners a batch of small meshes holds at most (`batches`): about a hundred 200-triangle
@@ -195,30 +195,59 @@ def batches(meshes: Sequence[MeshLike], max_corners: int = BATCH_CORNERS) -> Ite
         yield run
 
 
-def batch_meshes(meshes: Sequence[MeshLike]) -> MeshBatch:
-    """Stack `meshes` into one `MeshBatch` (see its docstring).
+def batch_meshes(meshes: Sequence[MeshLike], *, with_normals: bool = True) -> MeshBatch:
+    """Stack `meshes` into one `MeshBatch` (see its docstring); `with_normals=False` leaves
+    its `normals` None (for a caller that lays the normals out itself).
 
     Raises
     ------
     ValueError
       No mesh, or a member's topology is inconsistent (points not (n, 3), a negative count,
       counts not adding up to its indices, an index outside its own points): stacking it
-      would let its faces reach another member's points. Check such meshes alone.
+      would let its faces reach another member's points. Check such meshes alone, or use
+      `checked_batch`.
     """
     if not meshes:
         raise ValueError("batch_meshes needs at least one mesh")
+    batch, bad = _stack(meshes, with_normals)
+    if batch is None:
+        raise ValueError(f"member {int(np.flatnonzero(bad)[0])}: inconsistent topology")
+    return batch
+
+
+def checked_batch(
+    meshes: Sequence[MeshLike], *, with_normals: bool = True
+) -> tuple[MeshBatch | None, BoolArray]:
+    """`batch_meshes` of the members whose topology is consistent, and which those are:
+    (batch of the good members in order, or None if there is none; (M,) good mask). One
+    vectorised check for all; the good ones are stacked again only when some are bad."""
+    if not meshes:
+        return None, np.zeros(0, dtype=np.bool_)
+    batch, bad = _stack(meshes, with_normals)
+    if batch is None:
+        good = [m for m, b in zip(meshes, bad, strict=True) if not b]
+        batch = _stack(good, with_normals)[0] if good else None
+    return batch, ~bad
+
+
+_NO_POINTS: Final = np.zeros((0, 3), dtype=np.float32)
+_NO_INDICES: Final = np.zeros(0, dtype=np.int32)
+
+
+def _stack(meshes: Sequence[MeshLike], with_normals: bool) -> tuple[MeshBatch | None, BoolArray]:
+    """The members stacked and shifted, or None when any is bad; and the (M,) bad mask."""
+    n_members = len(meshes)
     pts = [np.asarray(m.points) for m in meshes]
+    shape_bad = np.array([p.ndim != 2 or p.shape[1] != 3 for p in pts], dtype=np.bool_)
     counts = [np.asarray(m.face_vertex_counts).reshape(-1) for m in meshes]
     fvi = [np.asarray(m.face_vertex_indices).reshape(-1) for m in meshes]
-    for i, p in enumerate(pts):
-        if p.ndim != 2 or p.shape[1] != 3:
-            raise ValueError(f"member {i}: points of shape {p.shape}, expected (n, 3)")
+    for k in np.flatnonzero(shape_bad):  # stacked as empty, reported bad
+        pts[k], counts[k], fvi[k] = _NO_POINTS, _NO_INDICES, _NO_INDICES
     point_offsets = _offsets([p.shape[0] for p in pts])
     face_offsets = _offsets([c.shape[0] for c in counts])
     corner_offsets = _offsets([f.shape[0] for f in fvi])
     face_counts = np.concatenate(counts).astype(np.int64, copy=False)
     local = np.concatenate(fvi).astype(np.int64, copy=False)
-    n_members = len(meshes)
     batch = MeshBatch(
         points=np.concatenate(pts, axis=0),
         face_counts=face_counts,
@@ -230,15 +259,16 @@ def batch_meshes(meshes: Sequence[MeshLike]) -> MeshBatch:
     # one vectorised check of every member's topology
     corner_member = batch.members("corner")
     n_points = np.diff(point_offsets)
-    bad_counts = batch.per_member_sum(face_counts < 0) > 0
-    bad_counts |= batch.per_member_sum(face_counts) != np.diff(corner_offsets)
+    bad = shape_bad | (batch.per_member_sum(face_counts < 0) > 0)
+    bad |= batch.per_member_sum(face_counts) != np.diff(corner_offsets)
     outside = (local < 0) | (local >= n_points[corner_member])
-    bad = bad_counts | (np.bincount(corner_member[outside], minlength=n_members) > 0)
+    if bool(np.any(outside)):
+        bad |= np.bincount(corner_member[outside], minlength=n_members) > 0
     if bool(np.any(bad)):
-        raise ValueError(f"member {int(np.flatnonzero(bad)[0])}: inconsistent topology")
+        return None, bad
     shifted = local + point_offsets[:-1][corner_member]
-    normals, interpolation = _stacked_normals(meshes, batch)
-    return MeshBatch(
+    normals, interpolation = _stacked_normals(meshes, batch) if with_normals else (None, None)
+    stacked = MeshBatch(
         points=batch.points,
         face_counts=face_counts,
         face_indices=shifted,
@@ -248,6 +278,7 @@ def batch_meshes(meshes: Sequence[MeshLike]) -> MeshBatch:
         normals=normals,
         normals_interpolation=interpolation,
     )
+    return stacked, bad
 
 
 def _offsets(sizes: Sequence[int]) -> IntArray:
