@@ -211,9 +211,9 @@ def test_a_points_only_mesh_rereads_its_points_only(
     read: list[str] = []
     real = extract._mesh_normals
 
-    def normals(mesh: Any, t: Any) -> Any:
+    def normals(mesh: Any, t: Any, *hint: Any) -> Any:  # (the mesh reader's Authored)
         read.append(str(mesh.GetPath()))
-        return real(mesh, t)
+        return real(mesh, t, *hint)
 
     monkeypatch.setattr(extract, "_mesh_normals", normals)
     result = lint_file(str(path), time="all")

@@ -6,15 +6,16 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Iterable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from pxr import Usd, UsdGeom, UsdLux
+from pxr import Sdf, Usd, UsdGeom, UsdLux, UsdShade
 
 from usdlight.scene.extract.values import to_matrix
-from usdlight.scene.model import READ_ALL, READ_EMITTER, Reads
-from usdlight.stage import layer_label, time_code
+from usdlight.scene.model import READ_ALL, READ_EMITTER, Diagnostic, Reads, ShaderNode
+from usdlight.stage import layer_label, time_code, trapped_diagnostics
 from usdlight.wording import one_line
 
 if TYPE_CHECKING:
@@ -42,23 +43,60 @@ class Context:
         """Paths of the meshes GeometryLights emit from (read whole when lights are read)."""
         self.skinning: Skinning | None = None
         """Set by `scene_from_stage`: skinned meshes are posed."""
+        self.bound: dict[Sdf.Path, tuple[UsdShade.Material, Usd.Relationship]] = {}
+        """Prim path -> what `ComputeBoundMaterial` (purpose preview) gives it, for the prims
+        `scene_from_stage` resolved in one `ComputeBoundMaterials` call (`prefetch_bindings`);
+        a prim not in it is resolved alone."""
+        self.subset_parents: frozenset[Sdf.Path] | None = None
+        """The paths of the prims that have a GeomSubset child, when the traversal has
+        listed them (`scene_from_stage`); None: not known, ask USD per mesh."""
+        self.diagnostics: list[Diagnostic] = []
+        """What USD said while resolving the bindings (`prefetch_bindings`), sorted."""
+        self.nodes: dict[str, ShaderNode] = {}
+        """Shading nodes read at this time code by path (`materials.material_from_prim`)."""
+        self._emitter_reads = reads.lights and bool(reads.lacks(READ_EMITTER))
+        self._labels: dict[str, str | None] = {}
+        self._ancestry: dict[Sdf.Path, Inherited] = {}
+        self._authored: tuple[Sdf.Path, Authored] | None = None
+        self._unsampled: Usd.TimeCode | None = None
 
     def mesh_reads(self, prim: Usd.Prim) -> Reads:
         """What is read of the mesh `prim`: `reads`, and when lights are read and a light
         emits from it (MeshLightAPI on it, or a GeometryLight's target: `emitters`), its
         points and topology too (`READ_EMITTER`)."""
         reads = self.reads
-        if not reads.lights or not reads.lacks(READ_EMITTER):
+        if not self._emitter_reads:
             return reads
         if str(prim.GetPath()) in self.emitters or prim.HasAPI(UsdLux.MeshLightAPI):
             return reads | READ_EMITTER
         return reads
 
-    def layer_of(self, prim: Usd.Prim) -> str | None:
+    def prefetch_bindings(self, prims: list[Usd.Prim]) -> None:
+        """Resolve the preview-purpose bindings of `prims` in one USD call (it shares its
+        binding and collection caches between them) for `meshes.binding_of`."""
+        if not prims:
+            return
+        with trapped_diagnostics() as found:  # posted from USD's worker threads, in any order
+            materials, rels = UsdShade.MaterialBindingAPI.ComputeBoundMaterials(
+                prims, UsdShade.Tokens.preview
+            )
+        self.diagnostics.extend(sorted(found, key=lambda d: (d.kind, d.message)))
+        self.bound.update(
+            (p.GetPath(), (m, r)) for p, m, r in zip(prims, materials, rels, strict=True)
+        )
+
+    def layer_of(self, prim: Usd.Prim, stack: list[Sdf.PrimSpec] | None = None) -> str | None:
+        """The label (`stage.layer_label`) of the strongest layer with an opinion on `prim`
+        (`stack`: its prim stack, when the caller has it)."""
         with contextlib.suppress(Exception):
-            stack = prim.GetPrimStack()
+            if stack is None:
+                stack = prim.GetPrimStack()
             if stack:
-                return layer_label(stack[0].layer, self.stage_dir)
+                layer = stack[0].layer
+                key = layer.identifier
+                if key not in self._labels:  # one label per layer, not per prim
+                    self._labels[key] = layer_label(layer, self.stage_dir)
+                return self._labels[key]
         return None
 
     def world(self, prim: Usd.Prim) -> np.ndarray[Any, Any]:
@@ -69,6 +107,92 @@ class Context:
         if not img:
             return True
         return bool(img.ComputeVisibility(self.time) != UsdGeom.Tokens.invisible)
+
+    @property
+    def unsampled_time(self) -> Usd.TimeCode:
+        """The time code to read an array attribute of an unclipped prim at: USD's default
+        time when no layer of the stage holds a time sample (every such value is then its
+        default value, which USD finds fastest), else `time`. (Arrays have no splines, the
+        one other time-varying kind of value.)"""
+        if self._unsampled is None:
+            sampled = any(layer.ListAllTimeSamples() for layer in self.stage.GetUsedLayers())
+            self._unsampled = self.time if sampled else Usd.TimeCode.Default()
+        return self._unsampled
+
+    def authored(self, prim: Usd.Prim, path: Sdf.Path, clipped: bool) -> Authored:
+        """`prim`'s `Authored` (`path` its path, `clipped` whether its ancestors author value
+        clips), kept for the last prim asked: the mesh being read, whose reader and
+        poser both ask."""
+        last = self._authored
+        if last is None or last[0] != path:
+            last = self._authored = (path, Authored(prim, clipped))
+        return last[1]
+
+    def inherited(self, prim: Usd.Prim, path: Sdf.Path | None = None) -> Inherited:
+        """What `prim` inherits from its parent (`Inherited`), computed by USD once per
+        parent and shared by its children (sibling meshes share every ancestor). `path`:
+        the prim's path, when the caller has it."""
+        found = self._ancestry.get((prim.GetPath() if path is None else path).GetParentPath())
+        if found is not None:
+            return found
+        chain = []  # the parent and its ancestors not met yet, nearest first
+        p = prim.GetParent()
+        while p and p.GetPath() not in self._ancestry:
+            chain.append(p)
+            p = p.GetParent()
+        clipped = self._ancestry[p.GetPath()].clipped if p else False
+        for p in reversed(chain):
+            img = UsdGeom.Imageable(p)  # USD computes both on any prim, Imageable or not
+            purpose = None
+            with contextlib.suppress(Exception):
+                purpose = img.ComputePurposeInfo()
+            clipped = clipped or bool(p.HasAuthoredMetadata("clips"))
+            found = Inherited(
+                clipped=clipped,
+                invisible=img.ComputeVisibility(self.time) == UsdGeom.Tokens.invisible,
+                purpose=purpose,
+            )
+            self._ancestry[p.GetPath()] = found
+        assert found is not None  # the loop ran: the parent was not met yet
+        return found
+
+
+class Authored:
+    """`name in Authored(prim, clipped)`: whether `prim` may have a value for the property
+    `name` other than its schema fallback: it has an opinion on the stage (it is one of
+    the prim's authored property names), or value clips apply to the prim (`clipped`: they
+    give values without an opinion, so then every name may). Also the prim stack."""
+
+    __slots__ = ("_names", "clipped", "stack")
+
+    def __init__(self, prim: Usd.Prim, clipped: bool) -> None:
+        self.stack: list[Sdf.PrimSpec] = prim.GetPrimStack()
+        """The prim's specs, strongest first."""
+        self.clipped = clipped or any(spec.HasInfo("clips") for spec in self.stack)
+        """Whether value clips apply to the prim (its own or an ancestor's `clips`)."""
+        self._names = frozenset(() if self.clipped else prim.GetAuthoredPropertyNames())
+
+    def __contains__(self, name: str) -> bool:
+        return self.clipped or name in self._names
+
+    def any_primvar(self) -> bool:
+        """Whether some `primvars:` property may have a value."""
+        return self.clipped or any(n.startswith("primvars:") for n in self._names)
+
+
+@dataclass(frozen=True, slots=True)
+class Inherited:
+    """What a prim's record inherits from its parent prim (`Context.inherited`)."""
+
+    clipped: bool
+    """Whether the parent or an ancestor authors value clips (`clips` metadata): a clip
+    gives values to attributes without a spec on the stage, so a child's authored property
+    names do not say which attributes have values."""
+    invisible: bool
+    """The parent's computed visibility is `invisible` (so every child's is)."""
+    purpose: Any
+    """The parent's computed `UsdGeom.Imageable.PurposeInfo` (None: USD could not compute
+    it)."""
 
 
 PREDICATE = Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)

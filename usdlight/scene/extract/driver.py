@@ -10,8 +10,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from pxr import Usd, UsdGeom, UsdShade
+from pxr import Usd, UsdGeom, UsdLux, UsdShade, UsdSkel
 
+from usdlight.progress import progress
 from usdlight.scene.extract.cameras import camera_from_prim
 from usdlight.scene.extract.context import Context, failure_reason, stage_prims
 from usdlight.scene.extract.instancing import (
@@ -23,7 +24,7 @@ from usdlight.scene.extract.instancing import (
     native_records,
     under_instancer,
 )
-from usdlight.scene.extract.lights import is_light_prim, light_from_prim
+from usdlight.scene.extract.lights import light_from_prim, typed_light
 from usdlight.scene.extract.materials import material_from_prim, mtlx_documents
 from usdlight.scene.extract.shapes import drawable, file_record, geometry_record, undrawn_record
 from usdlight.scene.extract.skinning import Skinning
@@ -112,6 +113,55 @@ def scene_from_stage(
     return scene
 
 
+class _TypeFacts:
+    """What a prim's type says about it, asked of USD once per type name (a prim's schema
+    type, so `IsA`, is its type name's within one stage)."""
+
+    __slots__ = ("camera", "drawable", "light", "material", "skel_root", "subset")
+
+    def __init__(self, prim: Usd.Prim) -> None:
+        self.drawable = drawable(prim)
+        self.material = bool(prim.IsA(UsdShade.Material))
+        self.camera = bool(prim.IsA(UsdGeom.Camera))
+        self.subset = bool(prim.IsA(UsdGeom.Subset))
+        self.skel_root = bool(prim.IsA(UsdSkel.Root))
+        self.light = typed_light(prim)
+        """A light by its type alone (`is_light_prim` also asks for LightAPI)."""
+
+
+def _classified(prims: list[Usd.Prim]) -> list[tuple[Usd.Prim, _TypeFacts, str | None]]:
+    """Every prim with its type's facts and how the traversal reads it: `instancer`,
+    `undrawn`, `native` (an instance proxy), `geometry`, or None (not geometry, or drawn
+    only through a PointInstancer above it)."""
+    facts: dict[str, _TypeFacts] = {}
+    instancers: set[str] = set()
+    out = []
+    for prim in prims:
+        type_name = str(prim.GetTypeName())
+        fact = facts.get(type_name)
+        if fact is None:
+            fact = facts[type_name] = _TypeFacts(prim)
+        kind = fact.drawable
+        role: str | None
+        if kind is None or under_instancer(prim, instancers):
+            role = None
+        elif kind == "instancer":
+            instancers.add(str(prim.GetPath()))
+            role = "instancer"
+        elif kind == "undrawn":
+            role = "undrawn"
+        elif prim.IsInstanceProxy():
+            role = "native"
+        else:
+            role = "geometry"
+        out.append((prim, fact, role))
+    return out
+
+
+MESH_PROGRESS = "reading meshes"
+"""The progress line's label while the traversal reads the stage's geometry."""
+
+
 def _read(opened: OpenedStage, time: float | None, reads: Reads, emitters: frozenset[str]) -> Scene:
     stage = opened.stage
     ctx = Context(stage, time, stage_folder(stage), reads, emitters)
@@ -122,34 +172,41 @@ def _read(opened: OpenedStage, time: float | None, reads: Reads, emitters: froze
     undrawn: list[UndrawnGeometry] = []
     instanced = Instances()
     native: dict[tuple[Any, ...], list[Usd.Prim]] = {}
-    instancers: set[str] = set()
     with trapped_diagnostics() as diags:
+        prims = _classified(list(stage_prims(stage)))
         if reads.mesh_points or reads.lights:  # posing needs the points (emitters' too)
-            ctx.skinning = Skinning(stage, ctx)
-        for prim in stage_prims(stage):
-            kind = drawable(prim)
-            if kind is None or under_instancer(prim, instancers):
-                pass  # not geometry, or drawn only through its instancer
-            elif kind == "instancer":
-                path = str(prim.GetPath())
-                instancers.add(path)
-                try:
-                    expand_instancer(prim, ctx.world(prim)[None], ctx, instanced, path, 0)
-                except Exception as exc:  # a Tf.ErrorException from malformed data
-                    reason = failure_reason(exc)
-                    instanced.undrawn.append(undrawn_record(prim, ctx, f"UsdGeom failed: {reason}"))
-            elif kind == "undrawn":
-                undrawn.append(undrawn_record(prim, ctx))
-            elif prim.IsInstanceProxy():
-                native.setdefault(native_key(prim, ctx), []).append(prim)
-            else:
-                file_record(geometry_record(prim, ctx), meshes, undrawn)
-            if reads.materials and prim.IsA(UsdShade.Material):
-                materials.append(material_from_prim(prim, ctx))
-            elif reads.cameras and prim.IsA(UsdGeom.Camera):
-                cameras.append(camera_from_prim(prim, ctx))
-            if reads.lights and is_light_prim(prim):
-                lights.append(light_from_prim(prim, ctx))
+            ctx.skinning = Skinning(stage, ctx, [p for p, f, _ in prims if f.skel_root])
+        ctx.subset_parents = frozenset(p.GetPath().GetParentPath() for p, f, _ in prims if f.subset)
+        if reads.mesh_bindings:  # every binding the traversal resolves, in one USD call
+            ctx.prefetch_bindings(
+                [p for p, f, role in prims if role in ("geometry", "native")
+                 or (f.subset and p.GetPath().GetParentPath() in ctx.subset_parents)]
+            )  # fmt: skip
+        n_geometry = sum(role == "geometry" for _, _, role in prims)
+        with progress(MESH_PROGRESS, total=n_geometry) as tick:
+            for prim, fact, role in prims:
+                if role == "instancer":
+                    path = str(prim.GetPath())
+                    try:
+                        expand_instancer(prim, ctx.world(prim)[None], ctx, instanced, path, 0)
+                    except Exception as exc:  # a Tf.ErrorException from malformed data
+                        reason = failure_reason(exc)
+                        instanced.undrawn.append(
+                            undrawn_record(prim, ctx, f"UsdGeom failed: {reason}")
+                        )
+                elif role == "undrawn":
+                    undrawn.append(undrawn_record(prim, ctx))
+                elif role == "native":
+                    native.setdefault(native_key(prim, ctx), []).append(prim)
+                elif role == "geometry":
+                    file_record(geometry_record(prim, ctx), meshes, undrawn)
+                    tick()
+                if reads.materials and fact.material:
+                    materials.append(material_from_prim(prim, ctx))
+                elif reads.cameras and fact.camera:
+                    cameras.append(camera_from_prim(prim, ctx))
+                if reads.lights and (fact.light or prim.HasAPI(UsdLux.LightAPI)):
+                    lights.append(light_from_prim(prim, ctx))
         for made in instanced_records(instanced, ctx) + native_records(native, ctx):
             file_record(made, meshes, undrawn)
         undrawn += instanced.undrawn
@@ -159,7 +216,7 @@ def _read(opened: OpenedStage, time: float | None, reads: Reads, emitters: froze
         path=opened.path,
         root_layer=layer_label(stage.GetRootLayer(), ctx.stage_dir) or opened.path,
         meta=meta,
-        diagnostics=opened.diagnostics + tuple(diags),
+        diagnostics=opened.diagnostics + tuple(ctx.diagnostics) + tuple(diags),
     )
     if reads.materials:
         record, meshes, materials = mtlx_documents(stage, ctx, record, meshes, materials)

@@ -19,10 +19,17 @@ _LIGHT_ATTRIBUTE_SKIP = ("points", "faceVertexCounts", "faceVertexIndices", "nor
 
 
 def is_light_prim(prim: Usd.Prim) -> bool:
-    if prim.HasAPI(UsdLux.LightAPI) or prim.IsA(UsdLux.LightFilter):
+    """A prim with LightAPI, a light filter, or a typed prim UsdLux does not know whose
+    type name says it is a light (`typed_light`)."""
+    return bool(prim.HasAPI(UsdLux.LightAPI)) or typed_light(prim)
+
+
+def typed_light(prim: Usd.Prim) -> bool:
+    """Whether `prim`'s type alone makes it a light prim (whatever its API schemas): a
+    light filter, or a typed prim from an old or foreign schema (e.g. "DirectionalLight")
+    that UsdLux does not recognise, kept so the light rules can say it is not modelled."""
+    if prim.IsA(UsdLux.LightFilter):
         return True
-    # A typed prim from an old or foreign schema (e.g. "DirectionalLight") that UsdLux
-    # does not recognise: kept so the light rules can say it is not modelled.
     name = prim.GetTypeName()
     return bool(name) and name.endswith("Light") and not prim.IsA(UsdGeom.Gprim)
 

@@ -25,6 +25,7 @@ from usdlight.scene.model import (
     ShaderNode,
     StageRecord,
     SubsetRecord,
+    Value,
 )
 from usdlight.stage import pxr_get
 
@@ -58,17 +59,34 @@ def _shader_id(prim: Usd.Prim) -> str | None:
     return None
 
 
+_TEXT_TYPES = frozenset(
+    (Sdf.ValueTypeNames.String, Sdf.ValueTypeNames.Token, Sdf.ValueTypeNames.Asset)
+)
+"""Scalar types whose values pxr decodes as UTF-8 (read through `stage.pxr_get`)."""
+
+
+def _input_value(attr: Usd.Attribute, type_name: Sdf.ValueTypeName, t: Usd.TimeCode) -> Value:
+    """An authored input's value as plain Python; an asset path anchored at the layer that
+    authors it (a `<UDIM>` pattern's tiles are found from there)."""
+    raw = pxr_get(attr, t) if type_name.scalarType in _TEXT_TYPES else attr.Get(t)
+    anchor = None
+    if isinstance(raw, Sdf.AssetPath):
+        stack = attr.GetPropertyStack(t)
+        anchor = stack[0].layer if stack else None
+    return py_value(raw, anchor)
+
+
 def _node(prim: Usd.Prim, t: Usd.TimeCode) -> ShaderNode:
     api = UsdShade.ConnectableAPI(prim)
     inputs: dict[str, ShaderInput] = {}
     for inp in api.GetInputs():
         attr = inp.GetAttr()
-        authored = attr.HasAuthoredValue()
-        stack = attr.GetPropertyStack(t) if authored else []
-        value = py_value(pxr_get(attr, t), stack[0].layer if stack else None) if authored else None
-        inputs[inp.GetBaseName()] = ShaderInput(
-            name=str(inp.GetBaseName()),
-            type_name=str(inp.GetTypeName()),
+        base = inp.GetBaseName()
+        type_name = inp.GetTypeName()
+        value = _input_value(attr, type_name, t) if attr.HasAuthoredValue() else None
+        inputs[base] = ShaderInput(
+            name=str(base),
+            type_name=str(type_name),
             value=value,
             connections=_connections(inp),
             color_space=Usd.ColorSpaceAPI.ComputeColorSpaceName(attr, None) or None,
@@ -98,7 +116,9 @@ def material_from_prim(prim: Usd.Prim, ctx: Context) -> RawMaterial:
         key = str(p.GetPath())
         if key in nodes:
             continue
-        node = _node(p, ctx.time)
+        node = ctx.nodes.get(key)
+        if node is None:  # a node two materials share (a NodeGraph) is read once
+            node = ctx.nodes[key] = _node(p, ctx.time)
         nodes[key] = node
         for conns in [i.connections for i in node.inputs.values()] + list(node.outputs.values()):
             for c in conns:

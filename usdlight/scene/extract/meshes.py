@@ -20,7 +20,7 @@ import numpy as np
 from pxr import Sdf, Usd, UsdGeom, UsdShade
 
 import usdlight.scene.extract as package
-from usdlight.scene.extract.context import Context
+from usdlight.scene.extract.context import Authored, Context, Inherited
 from usdlight.scene.extract.values import int_values, numeric_array, placed_box
 from usdlight.scene.model import (
     BindingRecord,
@@ -70,33 +70,49 @@ _PURPOSES = ("preview", "full")
 """Binding purposes a relationship name can carry (the empty purpose is all-purpose)."""
 
 
-def binding_of(prim: Usd.Prim) -> BindingRecord | None:
-    """The binding `ComputeBoundMaterial` picks for `prim` (purpose preview, then all-purpose).
+def binding_of(
+    prim: Usd.Prim, ctx: Context | None = None, path: Sdf.Path | None = None
+) -> BindingRecord | None:
+    """The binding `ComputeBoundMaterial` picks for `prim` (purpose preview, then all-purpose):
+    the one `ctx` resolved already for it (`Context.prefetch_bindings`), else resolved now.
+    `path`: the prim's path, when the caller has it.
 
     Collections, `bindMaterialAs` strength and bindings on prims without MaterialBindingAPI
     are all resolved by USD itself (it warns about the last; the warning is trapped).
     """
-    material, rel = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial(UsdShade.Tokens.preview)
+    found = None
+    if ctx is not None:
+        found = ctx.bound.get(prim.GetPath() if path is None else path)
+    if found is None:
+        api = UsdShade.MaterialBindingAPI(prim)
+        found = api.ComputeBoundMaterial(UsdShade.Tokens.preview)
+    material, rel = found
     if not rel:
         return None
-    name = str(rel.GetName())
+    rel_path = rel.GetPath()
+    name = str(rel_path.name)
     parts = name.split(":")
+    # A bound material is the prim at the binding's target path: its path is the target.
+    material_path = material.GetPath() if material else None
     if UsdShade.MaterialBindingAPI.CollectionBinding.IsCollectionBindingRel(rel):
         via = "collection"
-        target_path = UsdShade.MaterialBindingAPI.CollectionBinding(rel).GetMaterialPath()
+        target_path = material_path or (
+            UsdShade.MaterialBindingAPI.CollectionBinding(rel).GetMaterialPath()
+        )
         purpose = parts[3] if len(parts) == 5 and parts[3] in _PURPOSES else ""
     else:
         via = "direct"
-        target_path = UsdShade.MaterialBindingAPI.DirectBinding(rel).GetMaterialPath()
+        target_path = material_path or (
+            UsdShade.MaterialBindingAPI.DirectBinding(rel).GetMaterialPath()
+        )
         purpose = parts[2] if len(parts) == 3 else ""
-    holder = rel.GetPrim()
     return BindingRecord(
-        material=str(material.GetPath()) if material else None,
-        relationship=str(rel.GetPath()),
-        holder=str(holder.GetPath()),
+        material=str(material_path) if material_path is not None else None,
+        relationship=str(rel_path),
+        holder=str(rel_path.GetPrimPath()),
         purpose=purpose or "allPurpose",
         via=via,
-        api_applied=bool(holder.HasAPI(UsdShade.MaterialBindingAPI)),
+        api_applied=bool(rel.GetPrim().HasAPI(UsdShade.MaterialBindingAPI)),
         target=str(target_path) if target_path and not target_path.isEmpty else None,
         strength=str(UsdShade.MaterialBindingAPI.GetMaterialBindingStrength(rel)),
     )
@@ -147,12 +163,17 @@ def _mesh_points(mesh: UsdGeom.Mesh, t: Usd.TimeCode) -> np.ndarray[Any, Any]:
     return points if points.dtype.kind == "f" else points.astype(np.float64)
 
 
-def _mesh_normals(mesh: UsdGeom.Mesh, t: Usd.TimeCode) -> PrimvarData | None:
-    """`primvars:normals` (which wins) else the `normals` attribute, at `t`."""
-    normals = primvar_data(UsdGeom.PrimvarsAPI(mesh.GetPrim()).GetPrimvar("normals"), t, 3)
-    if normals is None:
+def _mesh_normals(
+    mesh: UsdGeom.Mesh, t: Usd.TimeCode, authored: Authored | None = None
+) -> PrimvarData | None:
+    """`primvars:normals` (which wins) else the `normals` attribute, at `t`. `authored`:
+    the prim's `Authored`, when the caller has it (a property it lacks is not asked for)."""
+    normals = None
+    if authored is None or "primvars:normals" in authored:
+        normals = primvar_data(UsdGeom.PrimvarsAPI(mesh.GetPrim()).GetPrimvar("normals"), t, 3)
+    if normals is None and (authored is None or "normals" in authored):
         attr = mesh.GetNormalsAttr()
-        if attr.HasAuthoredValue():
+        if authored is not None or attr.HasAuthoredValue():  # (no value reads None)
             interp = str(mesh.GetNormalsInterpolation())
             normals = _array_data(attr, t, 3, interp, "attribute")
     return normals
@@ -174,17 +195,35 @@ def authored_extent(prim: Usd.Prim, t: Usd.TimeCode) -> np.ndarray[Any, Any] | N
     attr = UsdGeom.Boundable(prim).GetExtentAttr()
     if not attr or not attr.HasAuthoredValue():
         return None
-    arr = numeric_array(attr.Get(t), 3)
+    return _extent(attr.Get(t))
+
+
+def _extent(value: Any) -> np.ndarray[Any, Any] | None:
+    """An `extent` value as (2, 3) float64, or None when it is not two 3-vectors (an
+    attribute without a value, or blocked, reads None)."""
+    arr = numeric_array(value, 3)
     if arr is None or arr.shape[0] != 2:
         return None
     return arr.astype(np.float64)
 
 
-def subsets_of(mesh: UsdGeom.Mesh, t: Usd.TimeCode) -> tuple[SubsetRecord, ...]:
-    """Every GeomSubset of the mesh with its binding, sorted by path."""
+def subsets_of(
+    mesh: UsdGeom.Mesh,
+    t: Usd.TimeCode,
+    ctx: Context | None = None,
+    path: Sdf.Path | None = None,
+) -> tuple[SubsetRecord, ...]:
+    """Every GeomSubset of the mesh with its binding, sorted by path (none, without asking
+    USD, for a mesh the traversal found no GeomSubset under: `Context.subset_parents`).
+    `path`: the mesh's path, when the caller has it."""
+    if ctx is not None and ctx.subset_parents is not None:
+        if path is None:
+            path = mesh.GetPath()
+        if path not in ctx.subset_parents:
+            return ()
     subsets = []
     for subset in UsdGeom.Subset.GetAllGeomSubsets(mesh):
-        sub_binding = binding_of(subset.GetPrim())
+        sub_binding = binding_of(subset.GetPrim(), ctx)
         subsets.append(
             SubsetRecord(
                 path=str(subset.GetPath()),
@@ -204,57 +243,95 @@ _NO_INDICES = np.zeros((0,), dtype=np.int32)
 
 def mesh_from_prim(prim: Usd.Prim, ctx: Context) -> MeshRecord:
     """Read a UsdGeomMesh at `ctx.time`: what `ctx.mesh_reads(prim)` asks of points,
-    topology, normals, primvars, binding and subsets; the rest always (`Reads`)."""
+    topology, normals, primvars, binding and subsets; the rest always (`Reads`).
+
+    One schema object and one list of the prim's authored property names: an attribute
+    with no opinion on the stage (not in the list) reads as its schema fallback, so it is
+    not asked for (unless value clips, which give values without an opinion, apply)."""
     mesh = UsdGeom.Mesh(prim)
+    sdf_path = prim.GetPath()
     t = ctx.time
     reads = ctx.mesh_reads(prim)
+    inherited = ctx.inherited(prim, sdf_path)
+    names = ctx.authored(prim, sdf_path, inherited.clipped)
+    # Arrays (never splines) read the same at every time when nothing on the stage is
+    # sampled or clipped: then read at the default time, USD's cheapest.
+    ta = t if inherited.clipped or names.clipped else ctx.unsampled_time
     points_attr = mesh.GetPointsAttr()
-    points = package._mesh_points(mesh, t) if reads.mesh_points else _NO_POINTS
+    points = package._mesh_points(mesh, ta) if reads.mesh_points else _NO_POINTS
     counts, indices = _NO_INDICES, _NO_INDICES
     if reads.mesh_topology:
-        counts = int_values(mesh.GetFaceVertexCountsAttr().Get(t))
-        indices = int_values(mesh.GetFaceVertexIndicesAttr().Get(t))
-    normals = package._mesh_normals(mesh, t) if reads.mesh_normals else None
-    binding = binding_of(prim) if reads.mesh_bindings else None
-    subsets = subsets_of(mesh, t) if reads.mesh_bindings else ()
-    pv_api = UsdGeom.PrimvarsAPI(prim)
+        counts = int_values(mesh.GetFaceVertexCountsAttr().Get(ta))
+        indices = int_values(mesh.GetFaceVertexIndicesAttr().Get(ta))
+    normals = package._mesh_normals(mesh, ta, names) if reads.mesh_normals else None
+    binding = binding_of(prim, ctx, sdf_path) if reads.mesh_bindings else None
+    subsets = () if not reads.mesh_bindings else subsets_of(mesh, t, ctx, sdf_path)
     primvars: dict[str, Any] = {}
     if reads.mesh_primvars:
-        authored = pv_api.GetAuthoredPrimvars()  # read once: the means and the texcoords
-        primvars = {
-            "display_color": primvar_data(pv_api.GetPrimvar("displayColor"), t, 3),
-            "display_opacity": primvar_data(pv_api.GetPrimvar("displayOpacity"), t, None),
-            "primvar_means": primvar_means(prim, t, authored),
-            "texcoords": texcoords_of(prim, t, authored),
-        }
+        primvars = _primvars(prim, t, names)
     point_count = None
     if not reads.mesh_points and any(
         d.interpolation in ("vertex", "varying") for d in primvars.get("texcoords", {}).values()
     ):  # texture coordinates per point reach the corners through the points' count
         point_count = _point_count(mesh, t)
     world = ctx.world(prim)
-    extent = authored_extent(prim, t)
+    extent = _extent(mesh.GetExtentAttr().Get(ta)) if "extent" in names else None
+    orientation = mesh.GetOrientationAttr().Get(ta) if "orientation" in names else None
+    scheme = mesh.GetSubdivisionSchemeAttr().Get(ta) if "subdivisionScheme" in names else None
     return MeshRecord(
-        path=str(prim.GetPath()),
-        layer=ctx.layer_of(prim),
+        path=str(sdf_path),
+        layer=ctx.layer_of(prim, names.stack),
         points=points,
         face_vertex_counts=counts,
         face_vertex_indices=indices,
         world_matrix=world,
-        orientation=str(mesh.GetOrientationAttr().Get(t) or UsdGeom.Tokens.rightHanded),
-        subdivision_scheme=str(mesh.GetSubdivisionSchemeAttr().Get(t) or "catmullClark"),
+        orientation=str(orientation or UsdGeom.Tokens.rightHanded),
+        subdivision_scheme=str(scheme or "catmullClark"),
         normals=normals,
         material=binding.material if binding else None,
         binding=binding,
         subsets=subsets,
-        visible=ctx.visible(prim),
-        points_time_varying=bool(points_attr.ValueMightBeTimeVarying()),
-        purpose=purpose_of(prim),
+        visible=_visible(mesh, ta, names, inherited),
+        points_time_varying="points" in names and bool(points_attr.ValueMightBeTimeVarying()),
+        purpose=_purpose(prim, names, inherited),
         authored_extent=extent,
         world_bounds=placed_box(extent, world[None]),
         point_count=point_count,
         **primvars,
     )
+
+
+def _primvars(prim: Usd.Prim, t: Usd.TimeCode, names: Authored) -> dict[str, Any]:
+    """The MeshRecord fields of the primvars (`Reads.mesh_primvars`)."""
+    if not names.any_primvar():
+        return {"display_color": None, "display_opacity": None, "primvar_means": {},
+                "texcoords": {}}  # fmt: skip
+    pv_api = UsdGeom.PrimvarsAPI(prim)
+    authored = pv_api.GetAuthoredPrimvars()  # read once: the means and the texcoords
+    return {
+        "display_color": primvar_data(pv_api.GetPrimvar("displayColor"), t, 3),
+        "display_opacity": primvar_data(pv_api.GetPrimvar("displayOpacity"), t, None),
+        "primvar_means": primvar_means(prim, t, authored),
+        "texcoords": texcoords_of(prim, t, authored),
+    }
+
+
+def _visible(mesh: UsdGeom.Mesh, t: Usd.TimeCode, names: Authored, inherited: Inherited) -> bool:
+    """`Context.visible` of a mesh: not invisible, nor any ancestor (USD's own rule)."""
+    if inherited.invisible:
+        return False
+    if "visibility" not in names:
+        return True  # the fallback, `inherited`
+    return bool(mesh.GetVisibilityAttr().Get(t) != UsdGeom.Tokens.invisible)
+
+
+def _purpose(prim: Usd.Prim, names: Authored, inherited: Inherited) -> str:
+    """`purpose_of` a mesh: its own purpose where authored, else an ancestor's that its
+    children inherit, else `default` (USD's rule, `ComputePurposeInfo`)."""
+    parent = inherited.purpose
+    if "purpose" in names or parent is None:
+        return purpose_of(prim)
+    return str(parent.purpose) if parent.isInheritable else "default"
 
 
 _TEXCOORD_SCALARS = frozenset(

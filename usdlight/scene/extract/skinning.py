@@ -19,11 +19,15 @@ from usdlight.tolerances import SKIN_RIGID_ATOL, SKIN_RIGID_RTOL
 from usdlight.vectors import unit_rows
 
 
-def _skel_bindings(stage: Usd.Stage) -> Iterator[tuple[Usd.Prim, Any, list[Any] | None]]:
-    """Every SkelRoot prim of `stage`, with the `UsdSkel.Cache` populated for it and its
-    skeleton bindings, or None for the bindings when UsdSkel raises reading them (a
-    Tf.ErrorException from a malformed skeleton). No cache is made for a stage without one."""
-    roots = [p for p in stage.Traverse(PREDICATE) if p.IsA(UsdSkel.Root)]
+def _skel_bindings(
+    stage: Usd.Stage, roots: list[Usd.Prim] | None = None
+) -> Iterator[tuple[Usd.Prim, Any, list[Any] | None]]:
+    """Every SkelRoot prim of `stage` (`roots`, when the caller's traversal found them),
+    with the `UsdSkel.Cache` populated for it and its skeleton bindings, or None for the
+    bindings when UsdSkel raises reading them (a Tf.ErrorException from a malformed
+    skeleton). No cache is made for a stage without one."""
+    if roots is None:
+        roots = [p for p in stage.Traverse(PREDICATE) if p.IsA(UsdSkel.Root)]
     if not roots:
         return
     cache = UsdSkel.Cache()
@@ -38,12 +42,17 @@ def _skel_bindings(stage: Usd.Stage) -> Iterator[tuple[Usd.Prim, Any, list[Any] 
         yield root, cache, bindings
 
 
+_JOINT_INDICES = "primvars:skel:jointIndices"
+"""The property of `UsdSkel.BindingAPI.GetJointIndicesPrimvar`."""
+
+
 class Skinning:
     """UsdSkel's skinning of every skinned mesh of the stage at the context's time."""
 
-    def __init__(self, stage: Usd.Stage, ctx: Context) -> None:
+    def __init__(self, stage: Usd.Stage, ctx: Context, roots: list[Usd.Prim] | None = None) -> None:
+        """`roots`: the stage's SkelRoot prims, when the caller's traversal listed them."""
         self.targets: dict[str, tuple[Any, Any, np.ndarray[Any, Any] | None, str | None]] = {}
-        for root, cache, bindings in _skel_bindings(stage):
+        for root, cache, bindings in _skel_bindings(stage, roots):
             if bindings is None:
                 for p in Usd.PrimRange(root, PREDICATE):
                     if p.HasAPI(UsdSkel.BindingAPI) and p.IsA(UsdGeom.Mesh):
@@ -68,10 +77,14 @@ class Skinning:
     def pose(self, record: MeshRecord, prim: Usd.Prim, ctx: Context) -> MeshRecord:
         """`record` posed at the context's time (points, and normals where authored, in the
         skeleton's space), or as it was with `skinning` saying why it stays unposed."""
-        entry = self.targets.get(str(prim.GetPath()))
+        path = prim.GetPath()
+        entry = self.targets.get(str(path))
         if entry is None:
-            if prim.HasAPI(UsdSkel.BindingAPI) and (
-                UsdSkel.BindingAPI(prim).GetJointIndicesPrimvar().HasAuthoredValue()
+            names = ctx.authored(prim, path, ctx.inherited(prim, path).clipped)
+            if (
+                _JOINT_INDICES in names  # else not authored: no USD call for most meshes
+                and prim.HasAPI(UsdSkel.BindingAPI)
+                and UsdSkel.BindingAPI(prim).GetJointIndicesPrimvar().HasAuthoredValue()
             ):
                 return dataclasses.replace(
                     record,

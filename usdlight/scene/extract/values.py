@@ -7,6 +7,7 @@ Python loop).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -71,12 +72,38 @@ def placed_box(
     without an extent, without a matrix, or when the result is not finite."""
     if extent is None or matrices.shape[0] == 0:
         return None
+    if matrices.shape[0] == 1:
+        return _placed_box_one(extent, matrices)
     lo, hi = np.asarray(extent, dtype=np.float64).reshape(2, 3)
     corners = np.where(_BOX_CORNERS, hi, lo)  # (8, 3)
     m = np.asarray(matrices, dtype=np.float64).reshape(-1, 4, 4)
     world = np.einsum("cj,kjl->kcl", corners, m[:, :3, :3]) + m[:, None, 3, :3]
     box = np.stack([world.min(axis=(0, 1)), world.max(axis=(0, 1))])
     return box if bool(np.isfinite(box).all()) else None
+
+
+def _placed_box_one(
+    extent: np.ndarray[Any, Any], matrix: np.ndarray[Any, Any]
+) -> np.ndarray[Any, Any] | None:
+    """`placed_box` for one matrix, in Python floats: the same float64 operations in the
+    same order as its `einsum` (each coordinate `0 + ((x m0 + y m1) + z m2)`, then the
+    translation), so the same bits, without numpy's per-call cost on 24 numbers (a stage
+    of 10,000 small meshes makes 10,000 of these calls)."""
+    lo, hi = np.asarray(extent, dtype=np.float64).reshape(2, 3).tolist()
+    r0, r1, r2, r3 = np.asarray(matrix, dtype=np.float64).reshape(4, 4).tolist()
+    box_lo: list[float] = []
+    box_hi: list[float] = []
+    for col in range(3):
+        xs = (lo[0] * r0[col], hi[0] * r0[col])
+        ys = (lo[1] * r1[col], hi[1] * r1[col])
+        zs = (lo[2] * r2[col], hi[2] * r2[col])
+        t = r3[col]
+        values = [(0.0 + ((x + y) + z)) + t for z in zs for y in ys for x in xs]
+        if not all(math.isfinite(v) for v in values):
+            return None  # numpy's bounds of these are not finite either
+        box_lo.append(min(values))
+        box_hi.append(max(values))
+    return np.array([box_lo, box_hi], dtype=np.float64)
 
 
 def int_values(value: Any) -> np.ndarray[Any, Any]:
