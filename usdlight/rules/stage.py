@@ -15,6 +15,7 @@ from usdlight.findings import Finding, Severity
 from usdlight.rules.base import RuleContext, rule
 from usdlight.scene.arrays import FloatArray, IntArray
 from usdlight.scene.geometry import face_normals
+from usdlight.scene.geometry.batches import BATCH_CORNERS, MeshArrays, batch_meshes, batches
 from usdlight.scene.model import Diagnostic, MeshRecord, Scene, StageFailure, StageRecord
 from usdlight.scene.mtlx import MTLX_UNREADABLE
 from usdlight.tolerances import (
@@ -287,6 +288,11 @@ checks")."""
 _AXES: Final = ("X", "Y", "Z")
 
 
+_Faces = tuple[FloatArray, FloatArray, FloatArray]
+"""Per examined face: unit world normal (oriented), area (times the sampling stride) and
+centroid; in the order of the meshes."""
+
+
 def _ground_areas(
     meshes: Sequence[MeshRecord],
 ) -> tuple[FloatArray, float, FloatArray, FloatArray, int]:
@@ -294,44 +300,32 @@ def _ground_areas(
     centroid lies in the lowest `UP_AXIS_LOW_BAND` of the world bounds along it; the total
     area; the world bounds; and the number of faces examined. Visible meshes with a valid
     topology and a finite, non-singular transform only (the others are other rules'
-    findings); normals follow the winding, `orientation` and a mirroring transform."""
-    faces: list[tuple[FloatArray, FloatArray, FloatArray]] = []
+    findings); normals follow the winding, `orientation` and a mirroring transform.
+
+    Small meshes are examined a batch at a time (`geometry.batches`: one pass over their
+    stacked faces; the same per-face arithmetic, so the same values), big ones alone."""
+    faces: list[_Faces] = []
     lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
     examined = 0
-    for mesh in meshes:
-        if not mesh.visible:
-            continue
-        counts = np.asarray(mesh.face_vertex_counts).reshape(-1)
-        fvi = np.asarray(mesh.face_vertex_indices).reshape(-1)
-        pts = np.asarray(mesh.points).reshape(-1, 3)
-        m = np.asarray(mesh.world_matrix, dtype=np.float64).reshape(4, 4)
-        if counts.size == 0 or pts.shape[0] == 0 or not np.all(np.isfinite(m)):
-            continue
-        det = float(np.linalg.det(m[:3, :3]))
-        if not (math.isfinite(det) and det != 0.0):
-            continue
-        if int(counts.min()) < 0 or int(counts.sum(dtype=np.int64)) != fvi.size:
-            continue
-        box = _world_box(pts, m)
-        if box is None:
-            continue
-        stride = max(1, -(-counts.size // UP_AXIS_MAX_FACES))
-        sel_counts, sel_fvi = _sampled_faces(counts, fvi, stride)
-        if sel_fvi.size and (int(sel_fvi.min()) < 0 or int(sel_fvi.max()) >= pts.shape[0]):
-            continue
-        lo, hi = np.minimum(lo, box[0]), np.maximum(hi, box[1])
-        corners = np.asarray(pts[sel_fvi], dtype=np.float64) @ m[:3, :3] + m[3, :3]
-        normals, areas = face_normals(corners, sel_counts, np.arange(sel_fvi.size))
-        if (mesh.orientation == "leftHanded") != (det < 0.0):
-            normals = -normals
-        starts = np.zeros(sel_counts.size, dtype=np.int64)
-        starts[1:] = np.cumsum(sel_counts)[:-1]
-        nonempty = sel_counts > 0
-        centroids = np.zeros((sel_counts.size, 3))
-        centroids[nonempty] = np.add.reduceat(corners, starts[nonempty], axis=0)
-        centroids /= np.maximum(sel_counts, 1)[:, None]
-        faces.append((normals, areas * stride, centroids))
-        examined += int(sel_counts.size)
+    drawn = [m for m in meshes if m.visible]
+    if drawn:  # the meshes without a finite, non-singular transform are not examined
+        mats = np.stack([np.asarray(m.world_matrix, dtype=np.float64).reshape(4, 4) for m in drawn])
+        with np.errstate(all="ignore"):
+            finite = np.all(np.isfinite(mats), axis=(1, 2))
+            dets = np.linalg.det(np.where(finite[:, None, None], mats, 0.0)[:, :3, :3])
+        keep = finite & np.isfinite(dets) & (dets != 0.0)
+        drawn = [m for m, k in zip(drawn, keep, strict=True) if k]
+    for run in batches(drawn, BATCH_CORNERS):
+        members = [drawn[i] for i in run]
+        together = _batch_faces(members) if len(members) > 1 else None
+        found = [together] if together is not None else [_mesh_faces(m) for m in members]
+        for got in found:
+            if got is None:
+                continue
+            box, sampled, n_faces = got
+            lo, hi = np.minimum(lo, box[0]), np.maximum(hi, box[1])
+            faces.append(sampled)
+            examined += n_faces
     ground = np.zeros(3)
     if not faces:
         return ground, 0.0, np.zeros(3), np.zeros(3), 0
@@ -345,6 +339,129 @@ def _ground_areas(
     return ground, float(areas.sum()), lo, hi, examined
 
 
+_Examined = tuple[tuple[FloatArray, FloatArray], _Faces, int]
+"""One mesh's (or one batch's) world box, faces and how many faces were examined."""
+
+
+def _valid_transform(m: FloatArray) -> float | None:
+    """The determinant of a finite, non-singular transform's 3x3 part, else None."""
+    if not np.all(np.isfinite(m)):
+        return None
+    det = float(np.linalg.det(m[:3, :3]))
+    return det if math.isfinite(det) and det != 0.0 else None
+
+
+def _mesh_faces(mesh: MeshRecord) -> _Examined | None:
+    """One mesh's box and sampled faces (None when it is not examined: see `_ground_areas`)."""
+    counts = np.asarray(mesh.face_vertex_counts).reshape(-1)
+    fvi = np.asarray(mesh.face_vertex_indices).reshape(-1)
+    pts = np.asarray(mesh.points).reshape(-1, 3)
+    m = np.asarray(mesh.world_matrix, dtype=np.float64).reshape(4, 4)
+    if counts.size == 0 or pts.shape[0] == 0:
+        return None
+    det = _valid_transform(m)
+    if det is None:
+        return None
+    if int(counts.min()) < 0 or int(counts.sum(dtype=np.int64)) != fvi.size:
+        return None
+    box = _world_box(pts, m)
+    if box is None:
+        return None
+    stride = max(1, -(-counts.size // UP_AXIS_MAX_FACES))
+    sel_counts, sel_fvi = _sampled_faces(counts, fvi, stride)
+    if sel_fvi.size and (int(sel_fvi.min()) < 0 or int(sel_fvi.max()) >= pts.shape[0]):
+        return None
+    corners = np.asarray(pts[sel_fvi], dtype=np.float64) @ m[:3, :3] + m[3, :3]
+    flip = (mesh.orientation == "leftHanded") != (det < 0.0)
+    normals, areas, centroids = _oriented_faces(corners, sel_counts, flip)
+    return box, (normals, areas * stride, centroids), int(sel_counts.size)
+
+
+def _oriented_faces(
+    corners: FloatArray, counts: IntArray, flip: bool | FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Unit normals (negated where `flip`: per face, or for all), areas and centroids of
+    faces given by their world corners, in order."""
+    normals, areas = face_normals(corners, counts, np.arange(corners.shape[0]))
+    if isinstance(flip, bool):
+        if flip:
+            normals = -normals
+    else:
+        normals = normals * flip[:, None]  # +-1 per face: exact
+    k = int(counts[0]) if counts.size else 0
+    if k > 0 and bool(np.all(counts == k)):  # the same sum, corner by corner in order
+        centroids = corners[0::k].copy()
+        for i in range(1, k):
+            centroids += corners[i::k]
+    else:
+        starts = np.zeros(counts.size, dtype=np.int64)
+        starts[1:] = np.cumsum(counts)[:-1]
+        nonempty = counts > 0
+        centroids = np.zeros((counts.size, 3))
+        centroids[nonempty] = np.add.reduceat(corners, starts[nonempty], axis=0)
+    centroids /= np.maximum(counts, 1)[:, None]
+    return normals, areas, centroids
+
+
+def _batch_faces(members: Sequence[MeshRecord]) -> _Examined | None:
+    """`_mesh_faces` of all the members together (their boxes' union, their faces in
+    order, how many), from one pass over their stacked faces; None when a member is to be
+    examined alone (a bad topology, transform or point, which `_mesh_faces` leaves out)."""
+    stacks = [MeshArrays(m.points, m.face_vertex_counts, m.face_vertex_indices) for m in members]
+    try:
+        batch = batch_meshes(stacks)
+    except ValueError:
+        return None
+    mats = np.stack([np.asarray(m.world_matrix, dtype=np.float64).reshape(4, 4) for m in members])
+    if not bool(np.all(np.isfinite(mats))):
+        return None
+    m3, shift = mats[:, :3, :3], mats[:, 3, :3]
+    dets = np.linalg.det(m3)
+    n_faces = np.diff(batch.face_offsets)
+    if not bool(np.all(np.isfinite(dets) & (dets != 0.0))):
+        return None
+    if bool(np.any(np.diff(batch.point_offsets) == 0) | np.any(n_faces == 0)):
+        return None
+    if int(n_faces.max()) > UP_AXIS_MAX_FACES:  # sampled: alone
+        return None
+    pts = batch.points
+    starts = batch.point_offsets[:-1]
+    local_lo = np.stack([np.minimum.reduceat(pts[:, k], starts) for k in range(3)], axis=1)
+    local_hi = np.stack([np.maximum.reduceat(pts[:, k], starts) for k in range(3)], axis=1)
+    local_lo, local_hi = local_lo.astype(np.float64), local_hi.astype(np.float64)
+    if not bool(np.all(np.isfinite(local_lo)) and np.all(np.isfinite(local_hi))):
+        return None
+    # `local @ m3 + t` (the boxes' corners, every face's corners): the diagonal transforms
+    # (scale and translation) all at once, as `local * scale + t`, the same arithmetic
+    # (the product's terms with the matrix's zeros are exact zeros); the others member by
+    # member, as `_mesh_faces` does
+    diagonal = np.all((m3 == 0.0) | np.eye(3, dtype=np.bool_)[None], axis=(1, 2))
+    scale = np.diagonal(m3, axis1=1, axis2=2)
+    box_corners = np.where(_BOX_CORNERS[None], local_hi[:, None, :], local_lo[:, None, :])
+    world = (box_corners * scale[:, None, :] + shift[:, None, :])[diagonal].reshape(-1, 3)
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    if world.size:
+        lo, hi = world.min(axis=0), world.max(axis=0)
+    point_member = batch.members("point")  # each point moved once, then gathered
+    moved = np.asarray(pts, dtype=np.float64) * scale[point_member] + shift[point_member]
+    corners = moved[batch.face_indices]
+    for i in np.flatnonzero(~diagonal):
+        span = batch.span(int(i), "corner")
+        local = np.asarray(pts[batch.face_indices[span]], dtype=np.float64)
+        corners[span] = local @ m3[i] + shift[i]
+        box = _world_box(pts[batch.span(int(i), "point")], mats[i])
+        assert box is not None  # its points are finite
+        lo, hi = np.minimum(lo, box[0]), np.maximum(hi, box[1])
+    left = np.array([m.orientation == "leftHanded" for m in members])
+    flip = np.where(left != (dets < 0.0), -1.0, 1.0)
+    sampled = _oriented_faces(corners, batch.face_counts, flip[batch.members("face")])
+    return (lo, hi), sampled, int(n_faces.sum())
+
+
+_BOX_CORNERS: Final = np.array([[(k >> j) & 1 for j in range(3)] for k in range(8)], dtype=bool)
+"""The 8 corners of a box, as which of (lo, hi) each coordinate takes."""
+
+
 def _world_box(pts: FloatArray, m: FloatArray) -> tuple[FloatArray, FloatArray] | None:
     """World bounds of a mesh's points, or None when a point is not finite. A transform
     without rotation (scale and translation only) maps the local box exactly, so only its
@@ -356,8 +473,7 @@ def _world_box(pts: FloatArray, m: FloatArray) -> tuple[FloatArray, FloatArray] 
         return None
     m3 = m[:3, :3]
     if np.count_nonzero(m3 - np.diag(np.diag(m3))) == 0:
-        sel = np.array([[(k >> j) & 1 for j in range(3)] for k in range(8)], dtype=bool)
-        world = np.where(sel, local_hi, local_lo) @ m3 + m[3, :3]
+        world = np.where(_BOX_CORNERS, local_hi, local_lo) @ m3 + m[3, :3]
     else:
         world = np.asarray(pts, dtype=np.float64) @ m3 + m[3, :3]
     lo = np.array([world[:, k].min() for k in range(3)])
