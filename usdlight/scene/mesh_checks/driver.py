@@ -424,7 +424,7 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
         # Judging the normals of each block of faces right after its face normals, while
         # they are in the cache, is what this mesh layout allows (a few per cent of the
         # checks of a big grid, and its face normals are never allocated).
-        fused = judged is not None and orient and judged.direct and columns is not None
+        fused = judged is not None and orient and columns is not None
         per_run = max(1, _NORMALS_CHUNK // (k or 1))
 
         def judge(f0: int, f1: int, rows: FloatArray, _: BoolArray, sound: BoolArray) -> None:
