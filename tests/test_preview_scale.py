@@ -9,6 +9,7 @@ triangle from its three corners whatever shares them.
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 from pathlib import Path
@@ -26,9 +27,12 @@ from usdlight.shading.scene import Camera, RenderMesh, RenderScene, ShadingMater
 SAMPLES = Path(__file__).resolve().parent.parent / "sample_stages"
 
 
-def _sphere(nu: int, nv: int, centre: tuple[float, float, float], path: str) -> RenderMesh:
-    """An indexed UV sphere (smooth normals), two materials (the upper and the lower half),
-    and one point no triangle uses, far away (it must not reach VTK)."""
+def _sphere(
+    nu: int, nv: int, centre: tuple[float, float, float], path: str, material_index: int = -1
+) -> RenderMesh:
+    """An indexed UV sphere (smooth normals), two materials (the upper and the lower half;
+    or `material` everywhere), and one point no triangle uses, far away (it must not reach
+    VTK)."""
     u = np.linspace(0.0, 2.0 * np.pi, nu + 1)
     v = np.linspace(0.05, np.pi - 0.05, nv + 1)
     unit = np.stack(
@@ -51,6 +55,8 @@ def _sphere(nu: int, nv: int, centre: tuple[float, float, float], path: str) -> 
     fn = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     fn /= np.linalg.norm(fn, axis=1, keepdims=True)
     material = (vertices[tris[:, 0], 2] < centre[2]).astype(np.int64)
+    if material_index >= 0:
+        material[:] = material_index
     return RenderMesh(
         path,
         vertices=vertices,
@@ -125,6 +131,56 @@ def test_gouraud_shares_vertices_only_where_the_triangles_agree(
     assert cov_a.sum() > 100
     assert np.array_equal(cov_a, cov_b)
     assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("lights", ["two", "many"])
+def test_one_actor_for_many_materials_draws_the_per_material_pixels(
+    renderer: PreviewRenderer, monkeypatch: pytest.MonkeyPatch, lights: str
+) -> None:
+    """The shader route's one actor of every material (terms per vertex) against one actor
+    per material (terms as uniforms): the same pixels covered, the colours equal to
+    float32's rounding (llvmpipe compiles a uniform's and a varying's arithmetic apart: on
+    the 2,000-mesh scale stage 6 % of the pixels differ, by at most 1.4e-6 relative, one
+    pixel by one display LSB); with more lights than one shader pass holds too (the later
+    passes without emission and ambient)."""
+    import usdlight.render.preview.renderer as module
+
+    spheres = tuple(
+        _sphere(12, 6, (0.8 * k - 1.2, 0.3 * (k % 2), 0.1 * k), f"/S{k}", material_index=k % 2)
+        for k in range(4)
+    )
+    many = tuple(
+        NormalizedLight(path=f"/L{k}", part=0, source_type="SphereLight", form="point",
+                        color=(0.02, 0.02, 0.02), position=(np.cos(k), -3.0, np.sin(k)))
+        for k in range(module.SHADER_MAX_LIGHTS + 3)
+    )  # fmt: skip
+    rs = _scene(spheres, (SUN, LAMP) if lights == "two" else many)
+    monkeypatch.setattr(module, "MERGE_MIN_ACTORS", 2)  # two materials: two actors, merged
+    merged, cov_a, info = renderer.render(rs, "phong", phong_route="shader")
+    assert info["passes"] == (1 if lights == "two" else 2)
+    monkeypatch.setattr(module, "MERGE_MIN_ACTORS", 3)  # as the default: actors of their own
+    separate, cov_b, _ = renderer.render(dataclasses.replace(rs), "phong", phong_route="shader")
+    assert cov_a.sum() > 500
+    assert np.array_equal(cov_a, cov_b)
+    np.testing.assert_allclose(merged, separate, rtol=1e-5)  # a few float32 roundings
+
+
+def test_materials_sharing_a_vertex_are_not_merged() -> None:
+    from usdlight.render.preview.renderer import _merged_materials
+
+    shared = _sphere(8, 4, (0.0, 0.0, 0.0), "/A")  # two materials meet at the equator
+    tris, _, _ = gather(_scene((shared,), ()))
+    sels = [np.flatnonzero(tris.material == k) for k in (0, 1)]
+    assert _merged_materials(tris, sels) is None
+    apart = (_sphere(8, 4, (0.0, 0.0, 0.0), "/A", 0), _sphere(8, 4, (3.0, 0.0, 0.0), "/B", 1))
+    tris, _, _ = gather(_scene(apart, ()))
+    sels = [np.flatnonzero(tris.material == k) for k in (1, 0)]
+    got = _merged_materials(tris, sels)
+    assert got is not None
+    p, of_point = got
+    order = np.concatenate(sels)
+    np.testing.assert_array_equal(tris.vertices[p.vertex][p.triangles], tris.positions[order])
+    np.testing.assert_array_equal(of_point[p.triangles[:, 2]], tris.material[order])
 
 
 def test_patch_keeps_only_used_vertices() -> None:

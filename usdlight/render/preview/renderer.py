@@ -38,13 +38,20 @@ from usdlight.render.preview.triangles import (
     patch,
     view_of,
 )
-from usdlight.render.preview.vtk_objects import download_float, shader_actor, unlit_actor
+from usdlight.render.preview.vtk_objects import (
+    download_float,
+    material_terms,
+    materials_actor,
+    shader_actor,
+    unlit_actor,
+)
 from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
 from usdlight.shading.model import light_illuminates, scene_needs
 from usdlight.shading.scene import RenderScene
 from usdlight.shading.texturing import TextureCache
 
 __all__ = [
+    "MERGE_MIN_ACTORS",
     "MODES",
     "SHADER_MAX_LIGHTS",
     "VTK_STOCK_MAX_LIGHTS",
@@ -63,6 +70,13 @@ VTK_STOCK_MAX_LIGHTS: Final = 8
 """``auto`` uses stock lights only up to this many: VTK unrolls its shader per light and
 llvmpipe's compile time grows steeply with the number of lights, while the replacement
 loops over a uniform light table and compiles once, whatever the count."""
+MERGE_MIN_ACTORS: Final = 32
+"""From this many per-material actors on, route ``phong-shader`` draws them as one actor
+with the materials' terms per vertex (`materials_actor`). Each actor costs a few
+milliseconds to build and draw (its polydata, mapper, shader bindings), so a scene of
+1,000 materials spends seconds on them, while a few dozen cost a fraction of the frame: below
+this count the actors stay one per material, their terms uniforms (llvmpipe compiles a
+uniform's and a varying's arithmetic apart, so the colours differ in float32's last bits)."""
 SHADER_MAX_LIGHTS: Final = 256
 """Lights per shader pass. The light table is a uniform array of 20 floats per light and
 llvmpipe's default uniform block holds ~20k floats (1024 lights fail to link); more lights
@@ -389,6 +403,20 @@ def render_preview(
         )
 
 
+def _merged_materials(tris: Triangles, sels: Sequence[IntArray]) -> tuple[Patch, IntArray] | None:
+    """The triangles of `sels` one group after another as one patch, and the material of
+    each of its points; None when a point is shared by triangles of two materials (a flat
+    varying would give one of them the other's terms)."""
+    order = np.concatenate(list(sels))
+    p = patch(tris, order)
+    material = np.repeat(tris.material[order], 3)
+    of_point = np.full(p.vertex.shape[0], -1, dtype=np.int64)
+    of_point[p.triangles.reshape(-1)] = material
+    if not bool(np.all(of_point[p.triangles.reshape(-1)] == material)):
+        return None
+    return p, of_point
+
+
 def _points(tris: Triangles, p: Patch) -> FloatArray:
     """The patch's points: the vertices themselves when it uses every one as it is."""
     if not p.unrolled and p.triangles is tris.triangles:
@@ -438,7 +466,11 @@ def _shader_passes(
 
     One actor per material (and per mesh where light links or textures differ per mesh);
     an actor's rows of the light table are switched off for lights whose link leaves its
-    mesh out. Only the first pass adds emission and ambient."""
+    mesh out. Without light links or textures, from `MERGE_MIN_ACTORS` materials on, their
+    triangles go into one actor that carries each material's terms per vertex
+    (`materials_actor`: a scene of 1,000 materials is one actor, not 1,000), in the order
+    the actors would have been drawn, unless a vertex is shared by two materials' triangles.
+    Only the first pass adds emission and ambient."""
     tris, materials, _ = gathered
     used = {int(i) for i in np.unique(tris.material)}
     textured = cache is not None and any(materials[i].textures for i in used)
@@ -451,12 +483,33 @@ def _shader_passes(
         path = tris.paths[mesh] if mesh >= 0 else None
         on = np.array([light_illuminates(lt.source, path) for lt in lights], float)
         actor_groups.append((mat, mesh, sel, on))
+    merged = None
+    if not linked and not textured and len(actor_groups) >= MERGE_MIN_ACTORS:
+        merged = _merged_materials(tris, [sel for _, _, sel, _ in actor_groups])
     passes = []
     for first in range(0, len(lights), batch) if batch else [0]:
         part = slice(first, first + batch)
         rows = np.zeros((batch, STRIDE))  # padding rows are off (column 19 = 0)
         rows[: len(table[part])] = table[part]
         pass_actors = []
+        if merged is not None:
+            p, vertex_material = merged
+            per_material = np.array([np.concatenate([*t[:3], [t[3]]]) for t in (
+                material_terms(m, rs, specular, energy_normalized, with_base=first == 0)
+                for m in materials)])  # fmt: skip
+            pass_actors.append(
+                materials_actor(
+                    _points(tris, p),
+                    p.triangles,
+                    tris.vertex_normals[p.vertex],
+                    per_material[vertex_material],
+                    view,
+                    code,
+                    rows,
+                )
+            )
+            passes.append(pass_actors)
+            continue
         for mat, mesh, sel, on in actor_groups:
             actor_rows = rows.copy()
             actor_rows[: len(on[part]), 19] *= on[part]

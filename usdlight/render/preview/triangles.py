@@ -137,12 +137,15 @@ def patch(tris: Triangles, sel: IntArray, unrolled: bool = False) -> Patch:
     if unrolled:
         corners = tris.triangles[sel].reshape(-1)
         return Patch(corners, np.arange(3 * count, dtype=np.int64).reshape(count, 3))
-    if count == tris.count:  # every triangle: the vertices as they are, if all are used
+    if count == tris.count and bool(np.all(np.bincount(sel, minlength=count) == 1)):
+        # every triangle (in any order): the used vertices by a mask, not a sort
+        in_order = bool(np.all(sel == np.arange(count)))
+        chosen = tris.triangles if in_order else tris.triangles[sel]
         used = tris.drawn()
         if bool(used.all()):
-            return Patch(np.arange(tris.vertices.shape[0], dtype=np.int64), tris.triangles)
+            return Patch(np.arange(tris.vertices.shape[0], dtype=np.int64), chosen)
         renumber = np.cumsum(used) - 1
-        return Patch(np.flatnonzero(used), renumber[tris.triangles])
+        return Patch(np.flatnonzero(used), renumber[chosen])
     vertex, inverse = np.unique(tris.triangles[sel], return_inverse=True)
     return Patch(vertex, inverse.reshape(count, 3).astype(np.int64, copy=False))
 

@@ -23,8 +23,11 @@ from usdlight.shading.scene import RenderScene, ShadingMaterial
 from usdlight.shading.texturing import TextureAtlas
 
 __all__ = [
+    "MATERIAL_VARYINGS",
     "download_float",
     "float_texture",
+    "material_terms",
+    "materials_actor",
     "new_actor",
     "pass_through",
     "polydata",
@@ -81,14 +84,22 @@ def new_actor(poly: Any) -> tuple[Any, Any]:
     return actor, mapper
 
 
-def pass_through(actor: Any, names: Sequence[str], qualifier: str = "", fs_extra: str = "") -> None:
-    """Vertex attributes ``<name>In`` -> varyings ``<name>`` in the fragment shader.
+def pass_through(
+    actor: Any,
+    names: Sequence[str],
+    qualifier: str = "",
+    fs_extra: str = "",
+    flat_names: Sequence[str] = (),
+) -> None:
+    """Vertex attributes ``<name>In`` -> varyings ``<name>`` in the fragment shader
+    (`flat_names` as ``flat`` varyings: the value of each triangle's last corner).
 
     One replacement per tag and shader: a second one for the same tag would replace it."""
     sp = actor.GetShaderProperty()
-    vs_dec = "".join(f"in vec3 {n}In;\n{qualifier}out vec3 {n};\n" for n in names)
-    vs_impl = "".join(f"  {n} = {n}In;\n" for n in names)
-    fs_dec = "".join(f"{qualifier}in vec3 {n};\n" for n in names) + fs_extra
+    every = [(n, qualifier) for n in names] + [(n, "flat ") for n in flat_names]
+    vs_dec = "".join(f"in vec3 {n}In;\n{q}out vec3 {n};\n" for n, q in every)
+    vs_impl = "".join(f"  {n} = {n}In;\n" for n, _ in every)
+    fs_dec = "".join(f"{q}in vec3 {n};\n" for n, q in every) + fs_extra
     tag_dec, tag_impl = "//VTK::Normal::Dec", "//VTK::Normal::Impl"
     sp.AddVertexShaderReplacement(tag_dec, True, f"{tag_dec}\n{vs_dec}", False)
     sp.AddVertexShaderReplacement(tag_impl, True, f"{tag_impl}\n{vs_impl}", False)
@@ -167,15 +178,73 @@ def shader_actor(
         return actor
     sp.AddFragmentShaderReplacement("//VTK::Light::Impl", True, body, False)
     uniforms = sp.GetFragmentCustomUniforms()
+    base, kd, ks, exponent = material_terms(material, rs, lobe, energy_normalized, with_base)
+    uniforms.SetUniform3f("ulBase", [float(x) for x in base])
+    uniforms.SetUniform3f("ulKd", [float(x) for x in kd])
+    uniforms.SetUniform3f("ulKs", [float(x) for x in ks])
+    uniforms.SetUniformf("ulP", float(exponent))
+    if table.size:
+        uniforms.SetUniform1fv("ulL", int(table.size), [float(x) for x in table.reshape(-1)])
+    return actor
+
+
+MATERIAL_VARYINGS = ("ulBase", "ulKd", "ulKs", "ulPm")
+"""A `materials_actor`'s material terms, per vertex as flat varyings (``ulPm.x`` is the
+exponent): the names the fragment code reads as uniforms in a `shader_actor`."""
+
+
+def material_terms(
+    material: ShadingMaterial,
+    rs: RenderScene,
+    lobe: SpecularLobe,
+    energy_normalized: bool,
+    with_base: bool = True,
+) -> tuple[FloatArray, FloatArray, FloatArray, float]:
+    """What the fragment code reads of a material: ``ulBase`` (emission + c_a k_a, or 0
+    without `with_base`), ``ulKd``, ``ulKs`` (the energy factor included) and ``ulP`` (the
+    lobe's exponent, 0 when not positive, at most float32's largest)."""
     ks = np.asarray(material.ks, float) * energy_factor(material, lobe, energy_normalized)
     exponent = material.p_blinn if lobe == "blinn" else material.p
     exponent = 0.0 if not exponent > 0.0 else min(exponent, float(np.finfo(np.float32).max))
     base = base_colour(material, rs.ambient) if with_base else np.zeros(3)
-    uniforms.SetUniform3f("ulBase", [float(x) for x in base])
-    uniforms.SetUniform3f("ulKd", [float(x) for x in material.kd])
-    uniforms.SetUniform3f("ulKs", [float(x) for x in ks])
-    uniforms.SetUniformf("ulP", float(exponent))
+    return base, np.asarray(material.kd, float), ks, float(exponent)
+
+
+def materials_actor(
+    points: FloatArray,
+    triangles: IntArray,
+    normals: FloatArray,
+    terms: FloatArray,
+    view: View,
+    code: tuple[str, str],
+    table: FloatArray,
+) -> Any:
+    """Triangles of many materials in one actor, lit per fragment by the §5 replacement:
+    `shader_actor`'s arithmetic with the material's terms per point (`terms` (n, 10): base,
+    k_d, k_s, exponent, as `material_terms` gives them) instead of uniforms. Every triangle
+    takes its last corner's terms (flat varyings), so the points of one triangle must carry
+    its material's (`points` shared only within a material)."""
+    poly = polydata(points, triangles)
+    pd = poly.GetPointData()
+    pd.AddArray(vtk_array(points.reshape(-1, 3) - view.eye[None, :], "ulRel"))
+    pd.AddArray(vtk_array(normals.reshape(-1, 3), "ulNormal"))
+    exponent = np.zeros((terms.shape[0], 3))
+    exponent[:, 0] = terms[:, 9]
+    for name, values in zip(
+        MATERIAL_VARYINGS, (terms[:, 0:3], terms[:, 3:6], terms[:, 6:9], exponent), strict=True
+    ):
+        pd.AddArray(vtk_array(values, name))
+    actor, mapper = new_actor(poly)
+    for name in ("ulRel", "ulNormal", *MATERIAL_VARYINGS):
+        mapper.MapDataArrayToVertexAttribute(f"{name}In", name, 0, -1)
+    actor.GetProperty().LightingOff()
+    decl, body = code
+    pass_through(actor, ["ulRel", "ulNormal"], fs_extra=decl, flat_names=MATERIAL_VARYINGS)
+    sp = actor.GetShaderProperty()
+    sp.AddFragmentShaderReplacement("//VTK::Light::Impl", True, "  float ulP = ulPm.x;" + body,
+                                    False)  # fmt: skip
     if table.size:
+        uniforms = sp.GetFragmentCustomUniforms()
         uniforms.SetUniform1fv("ulL", int(table.size), [float(x) for x in table.reshape(-1)])
     return actor
 
