@@ -30,7 +30,6 @@ from usdlight.scene.geometry.batches import MeshBatch, batch_meshes, batches, ch
 from usdlight.scene.geometry.mesh import (
     _ROWS,
     WEIGHTINGS,
-    _as_counts,
     _average_of,
     _corner_angles,
     _corner_topology,
@@ -244,6 +243,28 @@ def _topology_ok(member: _Member) -> bool:
     return not (fvi.size and (int(fvi.min()) < 0 or int(fvi.max()) >= member.points.shape[0]))
 
 
+def _runs(counts: IntArray) -> list[tuple[int, int, int, int]]:
+    """`face_chunks(counts, _RUN_CORNERS)`; for faces of one size (a triangle mesh) the
+    same runs by arithmetic, without its corner-offset arrays (two of the mesh's size)."""
+    n_faces = counts.shape[0]
+    k = int(counts[0]) if n_faces else 0
+    if k <= 0 or k > _RUN_CORNERS or int(counts.min()) != k or int(counts.max()) != k:
+        return face_chunks(counts, _RUN_CORNERS)
+    step = _RUN_CORNERS // k
+    return [(f0, min(f0 + step, n_faces), f0 * k, min(f0 + step, n_faces) * k)
+            for f0 in range(0, n_faces, step)]  # fmt: skip
+
+
+def _all_have_direction(values: FloatArray) -> bool:
+    """Whether every row is finite and not zero: where `usdlight.vectors.unit_rows` says ok
+    (its rows without a direction are exactly those), checked in the values' own dtype."""
+    for r0 in range(0, values.shape[0], _ROWS):
+        part = values[r0 : r0 + _ROWS]
+        if not (bool(np.isfinite(part).all()) and bool((part != 0).any(axis=1).all())):
+            return False
+    return True
+
+
 def _rows(a: FloatArray, at: IntArray) -> FloatArray:
     """The rows `at` of `a`: np.take along the rows, the same values as `a[at]` several
     times faster for (n, 3) rows (fancy indexing takes a slow path for row copies)."""
@@ -312,7 +333,7 @@ class _Batch:
         if self.m == 1:
             (one,) = members
             self.points = one.points
-            self.counts = _as_counts(one.face_vertex_counts)
+            self.counts = one.face_vertex_counts  # as authored, like the indices
             self.fvi = one.face_vertex_indices  # as authored: int32 is gathered as is
             self.point_offsets = np.array([0, one.points.shape[0]], dtype=np.int64)
             self.face_offsets = np.array([0, self.counts.shape[0]], dtype=np.int64)
@@ -330,12 +351,19 @@ class _Batch:
             authored = [m.normals for m in members]
         self.cols = newell.point_columns(self.points)
         self.n_points = int(self.point_offsets[-1])
-        sizes = [a.shape[0] for a in authored]
-        values = authored[0] if self.m == 1 else np.concatenate(authored, axis=0)
-        unit, _, ok = unit_rows_in_runs(values)
         # any authored normal non-finite or zero-length (used or not): invalid
-        self.invalid = self._count_by(ok.shape[0], ~ok, sizes) > 0
-        self.table = self._indexed(unit, sizes, members)
+        self.table: FloatArray | None
+        if self.m == 1:
+            # a big mesh's unit normals are made run by run where needed (`rows_of`,
+            # `span_of`), never held whole: a float64 copy of 4M corners' normals is 288 MB
+            self.authored, self.indices = members[0].normals, members[0].indices
+            self.invalid = np.array([not _all_have_direction(self.authored)])
+            self.table = None
+        else:
+            sizes = [a.shape[0] for a in authored]
+            unit, _, ok = unit_rows_in_runs(np.concatenate(authored, axis=0))
+            self.invalid = self._count_by(ok.shape[0], ~ok, sizes) > 0
+            self.table = self._indexed(unit, sizes, members)
         self.sign = None
         if any(m.left_handed for m in members):
             self.sign = np.array([-1.0 if m.left_handed else 1.0 for m in members])
@@ -391,22 +419,38 @@ class _Batch:
             return np.array([int(np.count_nonzero(mask))], dtype=np.int64)
         return np.bincount(owner[mask], minlength=self.m)
 
+    def rows_of(self, elements: IntArray) -> FloatArray:
+        """The unit normals of `elements` (points, faces, corners or members, as the mode
+        has them, after the normals' indices)."""
+        if self.table is not None:
+            return _rows(self.table, elements)
+        at = elements if self.indices is None else np.take(self.indices, elements)
+        return unit_rows(_rows(self.authored, at)).unit
+
+    def span_of(self, e0: int, e1: int) -> FloatArray:
+        """The unit normals of elements e0:e1 (see `rows_of`)."""
+        if self.table is not None:
+            return self.table[e0:e1]
+        if self.indices is None:
+            return unit_rows(self.authored[e0:e1]).unit
+        return unit_rows(_rows(self.authored, self.indices[e0:e1])).unit
+
     def corner_normals(self, f0: int, c0: int, c1: int, fid: IntArray, fvi: IntArray) -> FloatArray:
         """The unit normal of corners c0:c1 (faces from f0; `fid` local to the run)."""
         if self.mode == "point":
-            return _rows(self.table, fvi)
+            return self.rows_of(fvi)
         if self.mode == "corner":
-            return self.table[c0:c1]
+            return self.span_of(c0, c1)
         if self.mode == "face":
-            return _rows(self.table, fid + f0)
+            return _rows(self.span_of(f0, f0 + int(fid[-1]) + 1 if fid.size else f0), fid)
         if self.face_member is None:  # constant, one member
-            return np.broadcast_to(self.table[0], (c1 - c0, 3))
-        return _rows(self.table, self.face_member[fid + f0])
+            return np.broadcast_to(self.span_of(0, 1)[0], (c1 - c0, 3))
+        return self.rows_of(self.face_member[fid + f0])
 
     def runs(self) -> list[tuple[int, int, int, int]]:
         """Runs of faces: a big mesh in runs of `_RUN_CORNERS`, a batch of small ones whole."""
         if self.m == 1:
-            return face_chunks(self.counts, _RUN_CORNERS)
+            return _runs(self.counts)
         n_faces, n_corners = self.counts.shape[0], self.fvi.shape[0]
         return [(0, n_faces, 0, n_corners)] if n_faces else []
 
@@ -481,16 +525,20 @@ class _FlatOrAveraged:
             # every face live, the whole batch in one run (the usual case): members' faces and
             # corners are the batch's own contiguous ranges, counted without member lookups
             whole = n_live == f1 - f0 and b.m > 1
+            check_flat = not (one and flat_fail[0])
+            c_normal: FloatArray | None = None
             if n_live == f1 - f0:
                 c_face, c_vertex = fid, idx
-                c_normal = b.corner_normals(f0, c0, c1, fid, idx)
+                if check_flat or normal_sum is not None:
+                    c_normal = b.corner_normals(f0, c0, c1, fid, idx)
             else:
                 keep = alive[fid]
                 c_face, c_vertex = fid[keep], idx[keep]
-                c_normal = b.corner_normals(f0, c0, c1, fid, idx)[keep]
+                if check_flat or normal_sum is not None:
+                    c_normal = b.corner_normals(f0, c0, c1, fid, idx)[keep]
             f_owner = None if b.face_member is None else b.face_member[f0:f1]
             # flat: every corner carries its face's normal
-            if not (one and flat_fail[0]):
+            if check_flat and c_normal is not None:
                 off = _rowdot(c_normal, _rows(oriented, c_face)) < cos_tol
                 if whole:
                     flat_fail += b.count_in(off, b.corner_offsets)
@@ -519,7 +567,7 @@ class _FlatOrAveraged:
                     planar_fail += b.count(off, l_owner)
             sums = _PointSums(c_vertex, b.n_points if b.m > 1 else None)
             sums.mark(self.used)
-            if normal_sum is not None:
+            if normal_sum is not None and c_normal is not None:
                 sums.add(normal_sum, c_normal)
             # the area-weighted sum: each corner adds its face's normal times the face's area
             # (the product made once per face: the same numbers as per corner)
@@ -530,12 +578,13 @@ class _FlatOrAveraged:
         # averaged: one normal per point, a standard average of all its faces' normals
         self.p_owner = b.point_member
         if normal_sum is None:
-            v_normal = b.table
+            v_span: Callable[[int, int], FloatArray] = b.span_of  # a point's own normal
             shared = exactly_shared = np.ones(m, dtype=np.bool_)
         else:
             v_normal, _, v_ok = unit_rows(normal_sum)
             del normal_sum
             shared, exactly_shared = self._shared(v_normal, v_ok, has_live)
+            v_span = _span(v_normal)
         # Normals authored one per point (all corners of a point identical) are smooth normals
         # even when a fine tessellation also puts them within tolerance of each face's normal;
         # on a planar mesh the two cannot be told apart and it is called flat.
@@ -550,7 +599,7 @@ class _FlatOrAveraged:
             for weighting in _TRY_ORDER:  # "area" first: its sums were made above
                 summed = first_sums if first_sums is not None else self._sums(weighting)
                 first_sums = None
-                _add_hits(hit, v_normal, summed[0], summed[1], self.cos_tol)
+                _add_hits(hit, v_span, summed[0], summed[1], self.cos_tol)
                 del summed
                 averaged = trying & (b.count(self.used & ~hit, self.p_owner) == 0)
                 kinds[averaged] = "averaged"
@@ -609,15 +658,29 @@ class _FlatOrAveraged:
         return summed, total
 
 
+def _span(rows: FloatArray) -> Callable[[int, int], FloatArray]:
+    """rows[r0:r1] as a function of (r0, r1)."""
+
+    def span(r0: int, r1: int) -> FloatArray:
+        return rows[r0:r1]
+
+    return span
+
+
 def _add_hits(
-    hit: BoolArray, v_normal: FloatArray, summed: FloatArray, total: FloatArray, cos_tol: float
+    hit: BoolArray,
+    v_span: Callable[[int, int], FloatArray],
+    summed: FloatArray,
+    total: FloatArray,
+    cos_tol: float,
 ) -> None:
-    """hit |= the points whose normal `v_normal` is within tolerance of the average
-    (`summed`, `total`), where the average is defined; run by run of points."""
-    for r0 in range(0, hit.shape[0], _ROWS):
-        r1 = r0 + _ROWS
+    """hit |= the points whose normal (`v_span(r0, r1)`: points r0:r1) is within tolerance
+    of the average (`summed`, `total`), where the average is defined; run by run of points."""
+    n = hit.shape[0]
+    for r0 in range(0, n, _ROWS):
+        r1 = min(r0 + _ROWS, n)
         average, defined = _average_of(summed[r0:r1], total[r0:r1])
-        hit[r0:r1] |= defined & (_rowdot(v_normal[r0:r1], average) >= cos_tol)
+        hit[r0:r1] |= defined & (_rowdot(v_span(r0, r1), average) >= cos_tol)
 
 
 def _mixed_or_custom(b: _Batch, rest: BoolArray, cos_tol: float) -> npt.NDArray[np.object_]:
