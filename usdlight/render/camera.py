@@ -373,8 +373,12 @@ def project(camera: Camera, width: int, height: int, points: npt.ArrayLike) -> F
     return out
 
 
-def pixel_rays(camera: Camera, width: int, height: int) -> tuple[FloatArray, FloatArray]:
-    """The ray through every pixel centre.
+def pixel_rays(
+    camera: Camera, width: int, height: int, rows: tuple[int, int] | None = None
+) -> tuple[FloatArray, FloatArray]:
+    """The ray through every pixel centre (of the image rows `rows[0] <= r < rows[1]` only,
+    when given: the same numbers as those rows of the whole image's rays, bit for bit, as
+    every value is computed per pixel; H is then `rows[1] - rows[0]`).
 
     Returns
     -------
@@ -388,7 +392,8 @@ def pixel_rays(camera: Camera, width: int, height: int) -> tuple[FloatArray, Flo
     aspect = float(width) / float(height)
     cx, cy = camera.window_center
     ndc_x = (np.arange(width, dtype=np.float64) + 0.5) / width * 2.0 - 1.0
-    ndc_y = 1.0 - (np.arange(height, dtype=np.float64) + 0.5) / height * 2.0
+    first, last = (0, height) if rows is None else rows
+    ndc_y = 1.0 - (np.arange(first, last, dtype=np.float64) + 0.5) / height * 2.0
     pos = np.asarray(camera.position, dtype=np.float64)
     if camera.orthographic:
         sx = (ndc_x + cx) * camera.parallel_scale * aspect
@@ -398,17 +403,17 @@ def pixel_rays(camera: Camera, width: int, height: int) -> tuple[FloatArray, Flo
             + sx[None, :, None] * right[None, None, :]
             + sy[:, None, None] * up[None, None, :]
         )
-        directions = np.broadcast_to(forward, (height, width, 3)).copy()
+        directions = np.broadcast_to(forward, (last - first, width, 3)).copy()
         return origins, directions
     t = math.tan(math.radians(camera.view_angle_deg) / 2.0)
     sx = (ndc_x + cx) * t * aspect
     sy = (ndc_y + cy) * t
     # forward + sx·right + sy·up over |that| = sqrt(1 + sx² + sy²) (orthonormal frame).
     inv = 1.0 / np.sqrt(1.0 + sx[None, :] ** 2 + sy[:, None] ** 2)
-    d = np.zeros((height, width, 3))
+    d = np.zeros((last - first, width, 3))
     for k in range(3):
         d[:, :, k] = (forward[k] + sx[None, :] * right[k] + sy[:, None] * up[k]) * inv
-    return np.broadcast_to(pos, (height, width, 3)), d
+    return np.broadcast_to(pos, (last - first, width, 3)), d
 
 
 def configure_vtk_camera(camera: Camera, vtk_camera: Any) -> None:

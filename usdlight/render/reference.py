@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from usdlight.render.camera import camera_frame
-from usdlight.render.gbuffer import GBuffer, gbuffer
+from usdlight.render.gbuffer import BAND_PIXELS, GBuffer, gbuffer_bands, triangle_starts
 from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
 from usdlight.shading.model import (
     MaterialArrays,
@@ -77,8 +77,9 @@ def mean_cost_note(cost: dict[str, float], exposure_ev: float | None = None) -> 
 
 def pixel_triangles(rs: RenderScene, g: GBuffer) -> IntArray:
     """(H, W) each covered pixel's triangle within its mesh (-1 elsewhere)."""
-    starts = np.zeros(len(rs.meshes) + 1, dtype=np.int64)
-    starts[1:] = np.cumsum([m.n_triangles for m in rs.meshes])
+    if g.local_triangle is not None:
+        return g.local_triangle
+    starts = triangle_starts(rs.meshes)
     local: IntArray = np.where(g.triangle >= 0, g.triangle - starts[np.maximum(g.mesh, 0)], -1)
     return local
 
@@ -93,6 +94,7 @@ def render_reference(
     keep_mean_image: bool = False,
     texture_cache: TextureCache | None = None,
     needs: ShadingNeeds | None = None,
+    band_pixels: int = BAND_PIXELS,
 ) -> tuple[FloatArray, BoolArray, dict[str, Any]]:
     """Render `rs` with the reference evaluation.
 
@@ -112,6 +114,9 @@ def render_reference(
         not JSON: pop it), to measure the cost again after an exposure.
     needs : the parts of the model evaluated; None: what the scene uses (`scene_needs`),
         `ShadingNeeds.general(specular)` forces every part (the same image).
+    band_pixels : the G-buffer and the shading go band by band of about this many pixels
+        (`gbuffer.BAND_PIXELS`); every pixel is shaded alone, so the image is the same, bit
+        for bit, whatever the bands.
 
     Returns
     -------
@@ -127,47 +132,36 @@ def render_reference(
         figures (`texture_mean_cost`, textured scenes) and the seconds spent.
     """
     t0 = time.perf_counter()
-    g = gbuffer(rs)
-    t1 = time.perf_counter()
     h, w = rs.height, rs.width
-    image = np.zeros((h, w, 3), dtype=np.float64)
-    cov = g.covered
-    positions = g.position[cov]
-    normals = g.normal[cov]
-    mesh_idx = g.mesh[cov]
-    mat_idx = g.material[cov]
     cam = rs.camera
     if cam.orthographic:
         _, _, forward = camera_frame(cam)
         eye: Any = -forward
     else:
         eye = np.asarray(cam.position, dtype=np.float64)
-    paths = None
+    names = None
     if any(light.light_link is not None for light in rs.lights) and rs.meshes:
         names = np.array([m.path for m in rs.meshes], dtype=object)
-        paths = names[mesh_idx]
     textured = textures and rs.textured
     evaluated = scene_needs(rs, specular) if needs is None else needs
     cache = None
     if textured:
         shared = texture_cache is not None and texture_cache.rendering_space == rs.rendering_space
         cache = texture_cache if shared else TextureCache(rs.rendering_space)
-    arrays, notes = material_arrays(
-        rs.materials,
-        mat_idx,
-        rs.meshes,
-        mesh_idx,
-        pixel_triangles(rs, g)[cov] if cache is not None else [],  # where textures are read
-        g.barycentric[cov] if cache is not None else None,
-        cache,
-        evaluated,
-    )
+    mean_image = np.zeros((h, w, 3)) if textured and measure_mean else None
+    image = np.zeros((h, w, 3), dtype=np.float64)
+    covered = np.zeros((h, w), dtype=np.bool_)
+    counts = {"back": 0, "bad": 0, "dropped": 0}
+    bad_mesh: set[int] = set()
+    used: set[int] = set()
+    notes: set[str] = set()
+    seconds = {"gbuffer": 0.0, "shade": 0.0, "mean_image": 0.0}
 
-    def shaded(terms: MaterialArrays) -> FloatArray:
-        """The covered pixels shaded with the material terms `terms`."""
+    def shaded(x: FloatArray, n: FloatArray, terms: MaterialArrays, paths: Any) -> FloatArray:
+        """The points `x` (normals `n`, of the meshes `paths`) shaded with the terms `terms`."""
         return shade(
-            positions,
-            normals,
+            x,
+            n,
             eye,
             terms,
             rs.lights,
@@ -179,28 +173,63 @@ def render_reference(
             needs=evaluated,
         )
 
-    if positions.shape[0]:
-        image[cov] = shaded(arrays)
-    cost = None
-    kept: FloatArray | None = None
-    t_mean = time.perf_counter()
-    if textured and measure_mean:
-        mean_image = np.zeros_like(image)
+    bands = gbuffer_bands(rs, band_pixels=band_pixels)
+    while True:
+        t_band = time.perf_counter()
+        g = next(bands, None)
+        seconds["gbuffer"] += time.perf_counter() - t_band
+        if g is None:
+            break
+        t_shade = time.perf_counter()
+        rows = slice(g.row0, g.row0 + g.height)
+        cov = g.covered
+        covered[rows] = cov
+        positions = g.position[cov]
+        normals = g.normal[cov]
+        mesh_idx = g.mesh[cov]
+        mat_idx = g.material[cov]
+        paths = None if names is None else names[mesh_idx]
+        arrays, band_notes = material_arrays(
+            rs.materials,
+            mat_idx,
+            rs.meshes,
+            mesh_idx,
+            pixel_triangles(rs, g)[cov] if cache is not None else [],  # where textures are read
+            g.barycentric[cov] if cache is not None else None,
+            cache,
+            evaluated,
+        )
+        notes.update(band_notes)
+
         if positions.shape[0]:
+            image[rows][cov] = shaded(positions, normals, arrays, paths)
+        t_mean = time.perf_counter()
+        seconds["shade"] += t_mean - t_shade
+        if mean_image is not None and positions.shape[0]:
             means, _ = material_arrays(
                 rs.materials, mat_idx, rs.meshes, mesh_idx, [], None, None, evaluated
             )
-            mean_image[cov] = shaded(means)
-        cost = mean_cost(image, mean_image, cov)
+            mean_image[rows][cov] = shaded(positions, normals, means, paths)
+        seconds["mean_image"] += time.perf_counter() - t_mean
+        bad = bad_normal_mask(normals)
+        counts["back"] += int(np.count_nonzero(g.back_facing))
+        counts["bad"] += int(np.count_nonzero(bad))
+        counts["dropped"] += g.dropped
+        bad_mesh.update(int(k) for k in np.unique(mesh_idx[bad]))
+        used.update(int(k) for k in np.unique(mat_idx))
+        del g, positions, normals, arrays
+    cost = None
+    kept: FloatArray | None = None
+    t_cost = time.perf_counter()
+    if mean_image is not None:
+        cost = mean_cost(image, mean_image, covered)
         if keep_mean_image:
             kept = mean_image
         del mean_image
     t2 = time.perf_counter()
-    bad = bad_normal_mask(normals)
-    bad_meshes = sorted({rs.meshes[int(k)].path for k in np.unique(mesh_idx[bad])})
-    used = np.unique(mat_idx)
+    seconds["mean_image"] += t2 - t_cost
     translucent = sorted(
-        rs.materials[int(k)].name for k in used if rs.materials[int(k)].opacity < 1.0
+        rs.materials[k].name for k in sorted(used) if rs.materials[k].opacity < 1.0
     )
     report: dict[str, Any] = {
         "mode": "reference",
@@ -212,19 +241,19 @@ def render_reference(
         "meshes": len(rs.meshes),
         "triangles": int(sum(m.n_triangles for m in rs.meshes)),
         "lights": len(rs.lights),
-        "covered_pixels": int(np.count_nonzero(cov)),
-        "back_facing_pixels": int(np.count_nonzero(g.back_facing)),
-        "no_normal_pixels": int(np.count_nonzero(bad)),
-        "no_normal_meshes": bad_meshes,
-        "grazing_pixels_dropped": g.dropped,
+        "covered_pixels": int(np.count_nonzero(covered)),
+        "back_facing_pixels": counts["back"],
+        "no_normal_pixels": counts["bad"],
+        "no_normal_meshes": sorted({rs.meshes[k].path for k in bad_mesh}),
+        "grazing_pixels_dropped": counts["dropped"],
         "excluded": list(rs.excluded),
         "opacity_ignored": translucent,
-        "texture_notes": notes,
-        "seconds": {"gbuffer": t1 - t0, "shade": t_mean - t1, "total": t2 - t0},
+        "texture_notes": sorted(notes),
+        "seconds": {"gbuffer": seconds["gbuffer"], "shade": seconds["shade"], "total": t2 - t0},
     }
     if cost is not None:
         report["texture_mean_cost"] = cost
-        report["seconds"]["mean_image"] = t2 - t_mean
+        report["seconds"]["mean_image"] = seconds["mean_image"]
         if kept is not None:
             report["mean_image"] = kept
-    return image, cov, report
+    return image, covered, report
