@@ -190,13 +190,6 @@ def test_l_equals_minus_e_blinn(
     assert np.max(got) <= float(specular_normalization(p, "blinn")) * (1.0 + 4 * ROUND)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="shading/model.py computes |l + e|² as 2 + 2 l·e, which cancels to rounding "
-    "noise (absolute error ~7e-16, so |l + e| is resolved only above ~3e-8): at and within "
-    "the HALF_VECTOR_MIN = 1e-12 band the half vector is taken as defined and n·h is noise "
-    "(reported to the lead; shading/model.py is the specialise part's)",
-)
 @pytest.mark.parametrize(
     ("cos_t", "phi", "offset", "turn"),
     [

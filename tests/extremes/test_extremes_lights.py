@@ -271,13 +271,6 @@ def test_cone_1e_6_and_179_999_deg_model(
         assert np.all(got == 0.0)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="shading/model.py cuts a spot at `−l·d > cos θ_max`; near 1 float64 resolves "
-    "cosines only to 1.1e-16, i.e. angles to 1.5e-8 rad (8.5e-7°): a 1e-6° cone's edge is "
-    "placed by rounding, and a point at a quarter of its half-angle can be cut (a fix: "
-    "compare |l × d| < sin θ_max for cones below 90°). Reported to the lead.",
-)
 def test_cone_1e_6_deg_lights_its_axis_neighbourhood() -> None:
     """A point at a quarter of a 1e-6° cone's half-angle from its axis is inside the cone
     (cos(θ/4) > cos θ) and must be lit. The spot, its axis and the point's azimuth come

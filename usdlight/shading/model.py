@@ -15,7 +15,8 @@ Every guard of docs/model.md §5 is here, each with a test in `tests/unit/test_s
 * `S_i = 0` wherever `n·l_i <= 0` or the base of the power is `<= 0`, so `0^0` (roughness 1)
   never lights the back side;
 * dot products are clamped to [-1, 1] before `pow`; Blinn's `h` is undefined when
-  `l = -e`, and `S_i = 0` there;
+  `l = -e`, and `S_i = 0` there (`|l + e|²` summed from `l + e`, not as `2 + 2 l·e`, which
+  cancels to rounding noise there);
 * zero-length or non-finite normals (or positions) get no light from any light (`emission`
   and `c_a k_a`, which do not depend on the normal, remain) and are reported by
   `bad_normal_mask`;
@@ -23,7 +24,8 @@ Every guard of docs/model.md §5 is here, each with a test in `tests/unit/test_s
   at the shading point (`d = 0`, no direction) or with `f <= 0` gives nothing;
 * a spot cone `θ_max <= 0` gives no light; `θ_max >= 180°` has no cut (a point light, still
   shaped by its exponent when that is > 0); inside the cone the factor is
-  `max(0, −l·d)^f`, cut hard at `−l·d <= cos θ_max`;
+  `max(0, −l·d)^f`, cut hard at `−l·d <= cos θ_max` (below 90° by the sine,
+  `|l × d|² >= sin² θ_max` or `−l·d <= 0`, which places a 1e-6° cone's edge);
 * exponents up to 1e6 (and beyond) stay finite; no input makes numpy warn or return NaN.
 
 Only what a scene uses is evaluated. `ShadingNeeds` says which parts of the equation that
@@ -442,6 +444,8 @@ class _Source:
     """A spot's cos θ_max, None for no cut (θ_max >= 180°)."""
     exponent: float = 0.0
     """A spot's exponent (0: no factor)."""
+    sin2_cut: float | None = None
+    """sin² θ_max of a spot whose cone is below 90°, None otherwise."""
 
 
 def _source(light: NormalizedLight) -> _Source | None:
@@ -473,9 +477,22 @@ def _source(light: NormalizedLight) -> _Source | None:
     if cone <= 0.0 or axis is None:
         return None
     cos_cut = math.cos(math.radians(cone)) if cone < 180.0 else None
+    sin2_cut = math.sin(math.radians(cone)) ** 2 if cone < 90.0 else None
     exponent = _finite(light.falloff_exponent)
     return _Source(
-        light, "spot", color, cap, scale_d, scale_s, axis, pos, offset, floor, cos_cut, exponent
+        light,
+        "spot",
+        color,
+        cap,
+        scale_d,
+        scale_s,
+        axis,
+        pos,
+        offset,
+        floor,
+        cos_cut,
+        exponent,
+        sin2_cut,
     )
 
 
@@ -538,7 +555,10 @@ def _spot_arrival(src: _Source, x: FloatArray) -> _Arrival:
     """A spot: the point light's arrival, cut by the cone and shaped by the exponent."""
     l_dir, atten, ok = _positional(src, x)
     cos_to_axis = np.clip(-_dot3(l_dir, src.axis), -1.0, 1.0)
-    if src.cos_cut is not None:
+    if src.sin2_cut is not None:  # a cone below 90°: by the sine, which resolves small angles
+        across = np.cross(l_dir, src.axis, axis=0)
+        ok &= (cos_to_axis > 0.0) & (_dot3(across, across) < src.sin2_cut)
+    elif src.cos_cut is not None:
         ok &= cos_to_axis > src.cos_cut
     if src.exponent > 0.0:
         atten = atten * np.power(np.maximum(cos_to_axis, 0.0), src.exponent)
@@ -615,14 +635,15 @@ def _shade_chunk(
             spec_pts = front & has_spec
             if not spec_pts.any():
                 continue
-            le = _dot3(l_dir, e_t)
             if specular == "phong":
                 # R·e with R = 2(n·l)n − l
-                base = np.clip(2.0 * ndl * ne - le, -1.0, 1.0)
+                base = np.clip(2.0 * ndl * ne - _dot3(l_dir, e_t), -1.0, 1.0)
                 valid = spec_pts & (base > 0.0)
             else:
-                # n·h with h = (l + e)/|l + e|, |l + e|² = 2 + 2 l·e
-                h2 = 2.0 + 2.0 * le
+                # n·h with h = (l + e)/|l + e|; |l + e|² summed from l + e itself (as
+                # 2 + 2 l·e it cancels to rounding noise where l ≈ −e)
+                h = l_dir + e_t
+                h2 = _dot3(h, h)
                 defined = h2 > HALF_VECTOR_MIN * HALF_VECTOR_MIN
                 base = np.clip((ndl + ne) / np.sqrt(np.where(defined, h2, 1.0)), -1.0, 1.0)
                 valid = spec_pts & defined & (base > 0.0)
