@@ -251,8 +251,8 @@ def test_identical_members_share_no_edge(counted: list[str]) -> None:
 
 
 def test_big_and_odd_meshes_are_checked_alone(counted: list[str]) -> None:
-    """A mesh of BATCH_CORNERS corners or more, one without faces, and one whose normals
-    GEO303 reports are never batched."""
+    """A mesh of BATCH_CORNERS corners or more and one without faces are checked alone;
+    one whose normals GEO303 reports has its whole batch checked member by member."""
     rng = np.random.default_rng(5)
     small = _mesh(rng, "small", ())
     pts, polys = _grid(rng, 120, 100, "tri")  # 72,000 corners
@@ -269,8 +269,12 @@ def test_big_and_odd_meshes_are_checked_alone(counted: list[str]) -> None:
         face_vertex_indices=np.zeros(0, dtype=np.int32), normals=None,
     )  # fmt: skip
     meshes = [small, big, short, empty, dataclasses.replace(small, path="/World/small2")]
+    assert check_meshes([small, meshes[-1]]) is not None
+    assert counted == []  # the two small ones alone: batched
+
     out = check_meshes(meshes)
-    assert counted == ["/World/big", "/World/short", "/World/empty"]  # the two small: batched
+    assert counted == ["/World/big", "/World/empty", "/World/small", "/World/short",
+                       "/World/small2"]  # fmt: skip
     for record, mesh in zip(out, meshes, strict=True):
         _assert_same(record, check_mesh(mesh))
     assert out[2].normals_count_error is not None

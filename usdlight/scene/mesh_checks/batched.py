@@ -23,11 +23,11 @@ from every threshold.
 
 Which meshes are batched: fewer than `BATCH_CORNERS` corners, points (n, 3) float32 or
 float64, normals (if any) read as (n, 3) floats with the count their interpolation needs.
-Batches hold one kind of member (point precision, face size, normals interpolation,
-orientation), so one pass treats them alike. A batch's `max_unit_error` (largest distance
-of a normal's length from 1) is the float32 one of its lengths, as `check_mesh` reports it
-to float32 rounding; it reaches a finding only through GEO301, whose meshes are checked
-alone.
+Batches hold one kind of member (point precision, normals interpolation, orientation), so
+one pass treats them alike; a batch whose faces all have one size is checked as such. A
+batch's `max_unit_error` (largest distance of a normal's length from 1) is the float32 one
+of its lengths, as `check_mesh` reports it to float32 rounding; it reaches a finding only
+through GEO301, whose meshes are checked alone.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ from usdlight.scene.geometry import newell
 from usdlight.scene.geometry.batches import BATCH_CORNERS, MeshBatch, batch_meshes, batches
 from usdlight.scene.mesh_checks import facts, topology
 from usdlight.scene.mesh_checks.driver import check_mesh, uniform_size
-from usdlight.scene.mesh_checks.records import EdgeSet, Elements, MeshChecks
+from usdlight.scene.mesh_checks.records import ELEMENT_OF, EdgeSet, Elements, MeshChecks
 from usdlight.scene.model import MeshRecord
 from usdlight.tolerances import (
     NORMAL_UNIT_TOLERANCE,
@@ -60,9 +60,9 @@ _FAT_REL: Final = SLIVER_REL * (1.0 + SCREEN_SLIVER_MARGIN)
 _COS_LOW: Final = facts.SMOOTHING_COS + SCREEN_COS_MARGIN
 _LENGTH_ERROR: Final = NORMAL_UNIT_TOLERANCE - SCREEN_LENGTH_MARGIN
 
-_Kind = tuple[str, int | None, str | None, str]
-"""What a batch's members share: points dtype, face size (None: mixed), normals
-interpolation (None: no normals), orientation."""
+_Kind = tuple[str, str | None, str]
+"""What a batch's members share: points dtype, normals interpolation (None: no normals),
+orientation. Faces of one size (all triangles, all quads) are found on the stacked batch."""
 
 
 def check_meshes(meshes: Sequence[MeshRecord]) -> tuple[MeshChecks, ...]:
@@ -91,26 +91,26 @@ def check_meshes(meshes: Sequence[MeshRecord]) -> tuple[MeshChecks, ...]:
 
 def _kind(mesh: MeshRecord) -> _Kind | None:
     """What a batch of this mesh shares with its other members, or None when the mesh is
-    checked alone (big, empty, odd arrays or normals that GEO303/GEO311 report)."""
+    checked alone (big, empty, odd arrays, normals GEO311 reports). Attributes only: the
+    counts (GEO303) are checked on the stacked batch (`batch_meshes` stacks no normals
+    when a member's count is off, and the batch is then checked member by member)."""
     pts = mesh.points
-    n_corners = int(mesh.face_vertex_indices.shape[0])
-    if not 0 < n_corners < BATCH_CORNERS or mesh.n_faces == 0:
+    n_corners = mesh.face_vertex_indices.shape[0]
+    if not 0 < n_corners < BATCH_CORNERS or mesh.face_vertex_counts.shape[0] == 0:
         return None
     if pts.ndim != 2 or pts.shape[0] == 0 or pts.shape[1] != 3:
         return None
     if pts.dtype != np.float32 and pts.dtype != np.float64:
         return None
     n = mesh.normals
-    interpolation = None
-    if n is not None:
-        v = n.values
-        if n.type_error is not None or v.ndim != 2 or v.shape[1] != 3 or v.dtype.kind != "f":
-            return None
-        if facts.normals_shape_error(mesh, n_corners) is not None:
-            return None
-        interpolation = n.interpolation
-    return (pts.dtype.str, uniform_size(mesh.face_vertex_counts), interpolation,
-            mesh.orientation)  # fmt: skip
+    if n is None:
+        return pts.dtype.str, None, mesh.orientation
+    v = n.values
+    if n.type_error is not None or v.ndim != 2 or v.shape[1] != 3 or v.dtype.kind != "f":
+        return None
+    if n.interpolation not in ELEMENT_OF:
+        return None  # GEO303: an unknown interpolation
+    return pts.dtype.str, n.interpolation, mesh.orientation
 
 
 def _screen(members: Sequence[MeshRecord], kind: _Kind) -> list[MeshChecks | None]:
@@ -120,7 +120,10 @@ def _screen(members: Sequence[MeshRecord], kind: _Kind) -> list[MeshChecks | Non
         batch = batch_meshes(members)
     except ValueError:
         return [None] * len(members)
-    _, k, interpolation, orientation = kind
+    _, interpolation, orientation = kind
+    if interpolation is not None and batch.normals is None:
+        return [None] * len(members)  # a member's normals are not its count (GEO303)
+    k = uniform_size(batch.face_counts)
     suspect, unit_normals = _screen_faces(batch, k)
     n_edges = _screen_edges(batch, k, suspect)
     worst: FloatArray = np.zeros(batch.n_members)
@@ -214,9 +217,7 @@ def _screen_normals(
     suspect |= np.add.reduceat(off.astype(np.int64), starts) > 0
     worst: FloatArray = np.maximum.reduceat(error, starts).astype(np.float64)
     stacked = batch.normals
-    if stacked is None:  # cannot happen for members of one kind; checked alone if it did
-        suspect[:] = True
-        return worst
+    assert stacked is not None  # members of one kind with their counts (see `_screen`)
     if left:
         unit = [-u for u in unit]
     n_faces = batch.face_counts.shape[0]
