@@ -4,9 +4,11 @@ The mesh layout is UsdGeomMesh's (see `usdlight.scene.geometry`). Triangles are 
 *corner* indices (positions in ``face_vertex_indices``), so any per-corner data (faceVarying
 normals, UVs) follows them without a second lookup.
 
-* Triangles and quads are handled fully vectorized: a convex quad is split along the
-  diagonal from its first corner (a fan), a concave quad along the diagonal through its one
-  reflex corner (the only split whose two triangles both lie inside it).
+* Triangles and quads are handled fully vectorized: a triangle is kept as it is (it needs
+  no convexity test: an all-triangle mesh costs one Newell pass, for its degenerate faces),
+  a convex quad is split along the diagonal from its first corner (a fan), a concave quad
+  along the diagonal through its one reflex corner (the only split whose two triangles both
+  lie inside it).
 * Larger polygons are tested for convexity vectorized; convex ones are fanned from their
   first corner. Only the non-convex ones go through a Python loop: each is projected onto
   its Newell plane (`usdlight.scene.geometry.newell`) and ear-clipped (Meisters' two-ears
@@ -15,15 +17,22 @@ normals, UVs) follows them without a second lookup.
 
 Every triangle keeps its polygon's winding: its right-hand normal points the way of the
 polygon's Newell normal.
+
+A big mesh is read in runs of faces (`_RUN_CORNERS`), which bounds its temporaries and
+shows progress (`usdlight.progress`).
 """
 
 from __future__ import annotations
 
+from typing import Final
+
 import numpy as np
 import numpy.typing as npt
 
+from usdlight.progress import progress
 from usdlight.scene.arrays import BoolArray, FloatArray, IntArray
 from usdlight.scene.geometry import newell
+from usdlight.scene.geometry.mesh import face_chunks
 from usdlight.tolerances import EAR_CLIP_REL, POLYGON_CONVEX_REL
 from usdlight.vectors import unit_rows
 
@@ -38,45 +47,89 @@ def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
     return out
 
 
-def _polygon_frames(
-    pts: FloatArray, counts: IntArray, fvi: IntArray, starts: IntArray
-) -> tuple[FloatArray, FloatArray, BoolArray, BoolArray]:
-    """Newell normal, its unit direction, validity and convexity of every polygon.
+_RUN_CORNERS: Final = 1 << 20
+"""Corners whose faces are tested at once: (2^20, 3) float64 temporaries are 24 MiB, so a
+4M-triangle mesh never holds a dozen corner-sized arrays, and progress ticks per run."""
 
-    Returns
-    -------
-    newell : (n_faces, 3) float64, twice the vector area (`geometry.newell`).
-    unit : (n_faces, 3) float64, its direction (zero where it has none).
-    valid : (n_faces,) bool, at least 3 corners and an area (`newell.has_area`).
-    convex : (n_faces,) bool, no reflex corner (meaningful where valid).
-    """
-    n_faces = counts.shape[0]
-    newell_vec, edge_sq = newell.newell_vectors(newell.point_columns(pts), counts, fvi)
-    unit, length, _ = unit_rows(newell_vec)
-    valid = (counts >= 3) & newell.has_area(length, edge_sq)
-    convex = np.ones(n_faces, dtype=np.bool_)
-    if fvi.size == 0:
-        return newell_vec, unit, valid, convex
-    fid = np.repeat(np.arange(n_faces, dtype=np.int64), counts)
-    local = np.arange(fvi.size, dtype=np.int64) - starts[fid]
+
+def _corner_rows(cols: list[FloatArray], at: IntArray) -> FloatArray:
+    """(n, 3) float64 positions of the points `at`, gathered column by column."""
+    return np.stack([np.take(c, at) for c in cols], axis=-1)
+
+
+def _convex(
+    cols: list[FloatArray],
+    fvi: IntArray,
+    starts: IntArray,
+    counts: IntArray,
+    newell_vec: FloatArray,
+    length: FloatArray,
+) -> BoolArray:
+    """Whether each of the given polygons (first corner `starts`, `counts` >= 3 corners,
+    Newell vector and its length) has no reflex corner."""
+    n = counts.shape[0]
+    fid = np.repeat(np.arange(n, dtype=np.int64), counts)
+    first = np.zeros(n, dtype=np.int64)
+    if n > 1:
+        first[1:] = np.cumsum(counts)[:-1]
+    local = np.arange(fid.shape[0], dtype=np.int64) - first[fid]
     size = counts[fid]
-    nxt = starts[fid] + np.mod(local + 1, size)
-    prv = starts[fid] + np.mod(local - 1, size)
+    nxt = first[fid] + np.mod(local + 1, size)
+    prv = first[fid] + np.mod(local - 1, size)
     with np.errstate(all="ignore"):
-        corner = pts[fvi]
-        rel = corner - corner[starts[fid]]
-        e_in = rel - rel[prv]
-        e_out = rel[nxt] - rel
-        turn = np.einsum("ij,ij->i", _cross(e_in, e_out), newell_vec[fid])
+        corner = _corner_rows(cols, fvi[starts[fid] + local])
+        rel = corner - np.take(corner, first[fid], axis=0)
+        e_in = rel - np.take(rel, prv, axis=0)
+        e_out = np.take(rel, nxt, axis=0) - rel
+        turn = np.einsum("ij,ij->i", _cross(e_in, e_out), np.take(newell_vec, fid, axis=0))
         scale = (
             np.sqrt(np.einsum("ij,ij->i", e_in, e_in) * np.einsum("ij,ij->i", e_out, e_out))
             * length[fid]
         )
         reflex = turn < -POLYGON_CONVEX_REL * scale
-    bad = np.zeros(n_faces, dtype=np.bool_)
-    np.logical_or.at(bad, fid[reflex], True)
-    convex = ~bad
-    return newell_vec, unit, valid, convex
+    out: BoolArray = np.bincount(fid[reflex], minlength=n) == 0
+    return out
+
+
+def _polygon_frames(
+    cols: list[FloatArray], counts: IntArray, fvi: IntArray, starts: IntArray
+) -> tuple[BoolArray, BoolArray, IntArray, FloatArray]:
+    """Validity and convexity of every polygon, and the Newell vectors of the concave ones.
+
+    Triangles are not tested for convexity (they are kept whole whatever the answer), nor
+    are faces without an area.
+
+    Returns
+    -------
+    valid : (n_faces,) bool, at least 3 corners and an area (`newell.has_area`).
+    convex : (n_faces,) bool, no reflex corner (meaningful where valid, True for triangles).
+    concave : (k,) int64, the valid polygons of 4 or more corners that are not convex.
+    concave_newell : (k, 3) float64, their Newell vectors (twice the vector area).
+    """
+    n_faces = counts.shape[0]
+    valid = np.zeros(n_faces, dtype=np.bool_)
+    convex = np.ones(n_faces, dtype=np.bool_)
+    concave: list[IntArray] = []
+    concave_newell: list[FloatArray] = []
+    with progress("triangulating", total=n_faces) as tick:
+        for f0, f1, c0, c1 in face_chunks(counts, _RUN_CORNERS):
+            cnt = counts[f0:f1]
+            newell_vec, edge_sq = newell.newell_vectors(cols, cnt, fvi[c0:c1])
+            _, length, _ = unit_rows(newell_vec)
+            ok = (cnt >= 3) & newell.has_area(length, edge_sq)
+            valid[f0:f1] = ok
+            tested = np.flatnonzero(ok & (cnt >= 4))
+            if tested.size:
+                is_convex = _convex(
+                    cols, fvi, starts[f0 + tested], cnt[tested], newell_vec[tested], length[tested]
+                )
+                convex[f0 + tested] = is_convex
+                concave.append(f0 + tested[~is_convex])
+                concave_newell.append(newell_vec[tested[~is_convex]])
+            tick(f1 - f0)
+    if not concave:
+        return valid, convex, np.zeros(0, dtype=np.int64), np.zeros((0, 3), dtype=np.float64)
+    return valid, convex, np.concatenate(concave), np.concatenate(concave_newell, axis=0)
 
 
 def _fan(starts: IntArray, counts: IntArray) -> tuple[IntArray, IntArray]:
@@ -179,14 +232,15 @@ def triangulate(
     ValueError
         The topology is inconsistent.
     """
-    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    counts = np.asarray(face_vertex_counts, dtype=np.int64).reshape(-1)
-    fvi = np.asarray(face_vertex_indices, dtype=np.int64).reshape(-1)
+    pts = np.asarray(points).reshape(-1, 3)  # float32 stays: gathered into float64 columns
+    counts = _as_ints(face_vertex_counts)
+    fvi = _as_ints(face_vertex_indices)  # int32 as USD stores them: no int64 copy
     if counts.size and int(counts.min()) < 0:
         raise ValueError("a face vertex count is negative")
-    if int(counts.sum()) != fvi.size:
+    total = int(counts.sum(dtype=np.int64))
+    if total != fvi.size:
         raise ValueError(
-            f"face_vertex_counts add up to {int(counts.sum())} corners "
+            f"face_vertex_counts add up to {total} corners "
             f"but there are {fvi.size} face_vertex_indices"
         )
     if fvi.size and (int(fvi.min()) < 0 or int(fvi.max()) >= pts.shape[0]):
@@ -195,32 +249,43 @@ def triangulate(
     empty = (np.zeros((0, 3), dtype=np.int64), np.zeros(0, dtype=np.int64))
     if n_faces == 0:
         return empty
+    cols = newell.point_columns(pts)
     starts = np.zeros(n_faces, dtype=np.int64)
     if n_faces > 1:
-        starts[1:] = np.cumsum(counts)[:-1]
-    newell_vec, unit, valid, convex = _polygon_frames(pts, counts, fvi, starts)
+        np.cumsum(counts[:-1], out=starts[1:])
+    valid, convex, concave, concave_newell = _polygon_frames(cols, counts, fvi, starts)
+    all_triangles = int(counts.min()) == 3 and int(counts.max()) == 3
+    if all_triangles and bool(np.all(valid)):  # the mesh's own triangles, in order
+        return (
+            np.arange(fvi.size, dtype=np.int64).reshape(-1, 3),
+            np.arange(n_faces, dtype=np.int64),
+        )
 
     pieces: list[tuple[IntArray, IntArray]] = []
     fan_faces = np.flatnonzero(valid & (convex | (counts == 3)))
     if fan_faces.size:
-        tri, owner = _fan(starts[fan_faces], counts[fan_faces])
+        tri, owner = _fan(starts[fan_faces], counts[fan_faces].astype(np.int64))
         pieces.append((tri, fan_faces[owner]))
+    if concave.size == 0:  # fans only: already in polygon order
+        return pieces[0] if pieces else empty
 
-    quads = np.flatnonzero(valid & ~convex & (counts == 4))
+    is_quad = counts[concave] == 4
+    quads, quad_newell = concave[is_quad], concave_newell[is_quad]
     if quads.size:
         corner = starts[quads][:, None] + np.arange(4)[None, :]
-        q = pts[fvi[corner]]  # (nq, 4, 3)
+        q = _corner_rows(cols, fvi[corner])  # (nq, 4, 3)
         e_in = q - np.roll(q, 1, axis=1)
         e_out = np.roll(q, -1, axis=1) - q
         with np.errstate(all="ignore"):
-            turn = np.einsum("qkj,qj->qk", _cross(e_in, e_out), newell_vec[quads])
+            turn = np.einsum("qkj,qj->qk", _cross(e_in, e_out), quad_newell)
         tri, owner = _concave_quads(starts[quads], np.argmin(turn, axis=1).astype(np.int64))
         pieces.append((tri, quads[owner]))
 
-    for f in np.flatnonzero(valid & ~convex & (counts > 4)):
+    big, big_newell = concave[~is_quad], concave_newell[~is_quad]
+    big_unit = unit_rows(big_newell).unit
+    for f, nrm in zip(big.tolist(), big_unit, strict=True):
         s, k = int(starts[f]), int(counts[f])
-        poly = pts[fvi[s : s + k]]
-        nrm = unit[f]
+        poly = _corner_rows(cols, fvi[s : s + k])
         # An orthonormal (u, v) with u × v = n: the polygon is counter-clockwise in (u, v).
         helper = np.array([1.0, 0.0, 0.0]) if abs(nrm[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
         u = unit_rows(np.cross(helper, nrm)[None, :]).unit[0]
@@ -230,9 +295,15 @@ def triangulate(
         local = np.array(_ear_clip(p2), dtype=np.int64).reshape(-1, 3)
         pieces.append((local + s, np.full(local.shape[0], f, dtype=np.int64)))
 
-    if not pieces:
-        return empty
     tri = np.concatenate([p[0] for p in pieces]).astype(np.int64)
     face = np.concatenate([p[1] for p in pieces]).astype(np.int64)
     order = np.argsort(face, kind="stable")
     return tri[order], face[order]
+
+
+def _as_ints(values: npt.ArrayLike) -> IntArray:
+    """A flat integer array, int32 kept as is (other dtypes as int64)."""
+    a = np.asarray(values).reshape(-1)
+    if a.dtype.kind not in "iu" or a.dtype.itemsize > 8:
+        return a.astype(np.int64)
+    return a
