@@ -58,7 +58,7 @@ class Context:
         self._labels: dict[str, str | None] = {}
         self._ancestry: dict[Sdf.Path, Inherited] = {}
         self._authored: tuple[Sdf.Path, Authored] | None = None
-        self._unsampled: Usd.TimeCode | None = None
+        self._sampled: bool | None = None
 
     def mesh_reads(self, prim: Usd.Prim) -> Reads:
         """What is read of the mesh `prim`: `reads`, and when lights are read and a light
@@ -109,15 +109,14 @@ class Context:
         return bool(img.ComputeVisibility(self.time) != UsdGeom.Tokens.invisible)
 
     @property
-    def unsampled_time(self) -> Usd.TimeCode:
-        """The time code to read an array attribute of an unclipped prim at: USD's default
-        time when no layer of the stage holds a time sample (every such value is then its
-        default value, which USD finds fastest), else `time`. (Arrays have no splines, the
-        one other time-varying kind of value.)"""
-        if self._unsampled is None:
-            sampled = any(layer.ListAllTimeSamples() for layer in self.stage.GetUsedLayers())
-            self._unsampled = self.time if sampled else Usd.TimeCode.Default()
-        return self._unsampled
+    def sampled(self) -> bool:
+        """Whether some layer of the stage holds a time sample. When none does, a prim no
+        value clip applies to has the same array and token values at every time code (a
+        spline, the one other kind of varying value, holds a scalar float), and they are
+        read at USD's default time, which USD resolves fastest."""
+        if self._sampled is None:
+            self._sampled = any(layer.ListAllTimeSamples() for layer in self.stage.GetUsedLayers())
+        return self._sampled
 
     def authored(self, prim: Usd.Prim, path: Sdf.Path, clipped: bool) -> Authored:
         """`prim`'s `Authored` (`path` its path, `clipped` whether its ancestors author value

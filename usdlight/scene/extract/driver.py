@@ -129,12 +129,15 @@ class _TypeFacts:
         """A light by its type alone (`is_light_prim` also asks for LightAPI)."""
 
 
-def _classified(prims: list[Usd.Prim]) -> list[tuple[Usd.Prim, _TypeFacts, str | None]]:
+def _classified(
+    stage: Usd.Stage, prims: list[Usd.Prim]
+) -> list[tuple[Usd.Prim, _TypeFacts, str | None]]:
     """Every prim with its type's facts and how the traversal reads it: `instancer`,
     `undrawn`, `native` (an instance proxy), `geometry`, or None (not geometry, or drawn
     only through a PointInstancer above it)."""
     facts: dict[str, _TypeFacts] = {}
     instancers: set[str] = set()
+    proxies = bool(stage.GetPrototypes())  # else no prim is an instance proxy
     out = []
     for prim in prims:
         type_name = str(prim.GetTypeName())
@@ -150,7 +153,7 @@ def _classified(prims: list[Usd.Prim]) -> list[tuple[Usd.Prim, _TypeFacts, str |
             role = "instancer"
         elif kind == "undrawn":
             role = "undrawn"
-        elif prim.IsInstanceProxy():
+        elif proxies and prim.IsInstanceProxy():
             role = "native"
         else:
             role = "geometry"
@@ -173,7 +176,7 @@ def _read(opened: OpenedStage, time: float | None, reads: Reads, emitters: froze
     instanced = Instances()
     native: dict[tuple[Any, ...], list[Usd.Prim]] = {}
     with trapped_diagnostics() as diags:
-        prims = _classified(list(stage_prims(stage)))
+        prims = _classified(stage, list(stage_prims(stage)))
         if reads.mesh_points or reads.lights:  # posing needs the points (emitters' too)
             ctx.skinning = Skinning(stage, ctx, [p for p, f, _ in prims if f.skel_root])
         ctx.subset_parents = frozenset(p.GetPath().GetParentPath() for p, f, _ in prims if f.subset)
@@ -199,7 +202,7 @@ def _read(opened: OpenedStage, time: float | None, reads: Reads, emitters: froze
                 elif role == "native":
                     native.setdefault(native_key(prim, ctx), []).append(prim)
                 elif role == "geometry":
-                    file_record(geometry_record(prim, ctx), meshes, undrawn)
+                    file_record(geometry_record(prim, ctx, fact.drawable), meshes, undrawn)
                     tick()
                 if reads.materials and fact.material:
                     materials.append(material_from_prim(prim, ctx))

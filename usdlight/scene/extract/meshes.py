@@ -66,6 +66,8 @@ def primvar_data(pv: UsdGeom.Primvar, t: Usd.TimeCode, width: int | None) -> Pri
     return dataclasses.replace(data, indices=indices)
 
 
+_COLLECTION_BINDING = "material:binding:collection"
+"""How a collection binding's relationship name starts (USD's own test of one)."""
 _PURPOSES = ("preview", "full")
 """Binding purposes a relationship name can carry (the empty purpose is all-purpose)."""
 
@@ -94,7 +96,7 @@ def binding_of(
     parts = name.split(":")
     # A bound material is the prim at the binding's target path: its path is the target.
     material_path = material.GetPath() if material else None
-    if UsdShade.MaterialBindingAPI.CollectionBinding.IsCollectionBindingRel(rel):
+    if name.startswith(_COLLECTION_BINDING):  # CollectionBinding.IsCollectionBindingRel
         via = "collection"
         target_path = material_path or (
             UsdShade.MaterialBindingAPI.CollectionBinding(rel).GetMaterialPath()
@@ -106,13 +108,15 @@ def binding_of(
             UsdShade.MaterialBindingAPI.DirectBinding(rel).GetMaterialPath()
         )
         purpose = parts[2] if len(parts) == 3 else ""
+    holder_path = rel_path.GetPrimPath()
+    holder = prim if holder_path == (prim.GetPath() if path is None else path) else rel.GetPrim()
     return BindingRecord(
         material=str(material_path) if material_path is not None else None,
         relationship=str(rel_path),
-        holder=str(rel_path.GetPrimPath()),
+        holder=str(holder_path),
         purpose=purpose or "allPurpose",
         via=via,
-        api_applied=bool(rel.GetPrim().HasAPI(UsdShade.MaterialBindingAPI)),
+        api_applied=bool(holder.HasAPI(UsdShade.MaterialBindingAPI)),
         target=str(target_path) if target_path and not target_path.isEmpty else None,
         strength=str(UsdShade.MaterialBindingAPI.GetMaterialBindingStrength(rel)),
     )
@@ -254,9 +258,10 @@ def mesh_from_prim(prim: Usd.Prim, ctx: Context) -> MeshRecord:
     reads = ctx.mesh_reads(prim)
     inherited = ctx.inherited(prim, sdf_path)
     names = ctx.authored(prim, sdf_path, inherited.clipped)
-    # Arrays (never splines) read the same at every time when nothing on the stage is
-    # sampled or clipped: then read at the default time, USD's cheapest.
-    ta = t if inherited.clipped or names.clipped else ctx.unsampled_time
+    # Arrays and tokens (never splines) read the same at every time when nothing on the
+    # stage is sampled and no clip applies: then read at the default time, USD's cheapest.
+    may_vary = names.clipped or ctx.sampled
+    ta = t if may_vary else Usd.TimeCode.Default()
     points_attr = mesh.GetPointsAttr()
     points = package._mesh_points(mesh, ta) if reads.mesh_points else _NO_POINTS
     counts, indices = _NO_INDICES, _NO_INDICES
@@ -292,7 +297,9 @@ def mesh_from_prim(prim: Usd.Prim, ctx: Context) -> MeshRecord:
         binding=binding,
         subsets=subsets,
         visible=_visible(mesh, ta, names, inherited),
-        points_time_varying="points" in names and bool(points_attr.ValueMightBeTimeVarying()),
+        points_time_varying=may_vary
+        and "points" in names
+        and bool(points_attr.ValueMightBeTimeVarying()),
         purpose=_purpose(prim, names, inherited),
         authored_extent=extent,
         world_bounds=placed_box(extent, world[None]),

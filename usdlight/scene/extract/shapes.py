@@ -130,9 +130,12 @@ def undrawn_record(prim: Usd.Prim, ctx: Context, reason: str | None = None) -> U
     )  # fmt: skip
 
 
-def geometry_record(prim: Usd.Prim, ctx: Context) -> MeshRecord | UndrawnGeometry:
-    """A mesh (posed, when skinned and its points are read) or a tessellated gprim."""
-    if prim.IsA(UsdGeom.Mesh):
+def geometry_record(
+    prim: Usd.Prim, ctx: Context, kind: str | None = None
+) -> MeshRecord | UndrawnGeometry:
+    """A mesh (posed, when skinned and its points are read) or a tessellated gprim (`kind`:
+    the prim's `drawable`, when the caller knows it)."""
+    if kind == "mesh" if kind is not None else prim.IsA(UsdGeom.Mesh):
         record = package.mesh_from_prim(prim, ctx)
         if ctx.skinning is None or not ctx.mesh_reads(prim).mesh_points:
             return record  # posing reads the points
