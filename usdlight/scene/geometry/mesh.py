@@ -9,7 +9,9 @@ Everything here works on plain numpy arrays laid out the way UsdGeomMesh authors
 
 A *corner* is one entry of ``face_vertex_indices`` (a face-vertex). No function loops over
 faces, points or corners in Python; computations are float64 whatever the input dtype, never
-emit numpy floating-point warnings, and never return NaN.
+emit numpy floating-point warnings, and never return NaN. Rows of (n, 3) arrays are gathered
+with ``np.take(a, at, axis=0)``: the same values as ``a[at]``, several times faster (numpy's
+fancy indexing takes a slow path for copying rows).
 """
 
 from __future__ import annotations
@@ -175,10 +177,10 @@ def _corner_angles(
         return out
     with np.errstate(all="ignore"):
         for _, _, c0, c1 in face_chunks(counts, _ROWS):  # runs of whole faces
-            corner = pts[fvi[c0:c1]]
-            to_next = corner[nxt[c0:c1] - c0] - corner
-            to_prev = corner[prv[c0:c1] - c0] - corner
-            sine = _rowdot(_cross(to_next, to_prev), geometric[fid[c0:c1]])
+            corner = np.take(pts, fvi[c0:c1], axis=0)
+            to_next = np.take(corner, nxt[c0:c1] - c0, axis=0) - corner
+            to_prev = np.take(corner, prv[c0:c1] - c0, axis=0) - corner
+            sine = _rowdot(_cross(to_next, to_prev), np.take(geometric, fid[c0:c1], axis=0))
             cosine = _rowdot(to_next, to_prev)
             angle = np.arctan2(sine, cosine)
             angle = np.where(angle < 0.0, angle + 2.0 * np.pi, angle)
@@ -431,7 +433,7 @@ def expand_to_corners(
         idx = np.asarray(indices, dtype=np.int64).reshape(-1)
         if idx.size and (int(idx.min()) < 0 or int(idx.max()) >= vals.shape[0]):
             return None
-        vals = vals[idx]
+        vals = np.take(vals, idx, axis=0)
     n_corners = fvi.shape[0]
     required = expected_count(interpolation, n_points, counts.shape[0], n_corners)
     if required is None or vals.shape[0] != required:
@@ -439,9 +441,9 @@ def expand_to_corners(
     if interpolation == "constant":
         return np.repeat(vals, n_corners, axis=0)
     if interpolation == "uniform":
-        return vals[face_ids(counts)]
+        return np.take(vals, face_ids(counts), axis=0)
     if interpolation in ("vertex", "varying"):
-        return vals[fvi]
+        return np.take(vals, fvi, axis=0)
     return vals.copy() if copy else vals
 
 
@@ -510,5 +512,5 @@ def vertex_average_normals(
     else:
         angles = np.zeros(fid.shape[0], dtype=np.float64)
     weights = _corner_weights(weighting, ar, fid, angles)
-    average, _ = _group_average(fvi, n_points, weights, fn[fid])
+    average, _ = _group_average(fvi, n_points, weights, np.take(fn, fid, axis=0))
     return average
