@@ -18,7 +18,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from usdlight.scene.mesh_checks import batched, check_mesh, check_meshes
+from usdlight.scene.mesh_checks import batched, check_mesh, check_meshes, driver, topology
+from usdlight.scene.mesh_checks.driver import uniform_size
 from usdlight.scene.mesh_checks.records import EdgeSet, Elements, MeshChecks
 from usdlight.scene.model import MeshRecord, PrimvarData
 
@@ -278,3 +279,54 @@ def test_big_and_odd_meshes_are_checked_alone(counted: list[str]) -> None:
     for record, mesh in zip(out, meshes, strict=True):
         _assert_same(record, check_mesh(mesh))
     assert out[2].normals_count_error is not None
+
+
+def _shuffled(mesh: MeshRecord, rng: np.random.Generator) -> MeshRecord:
+    """The same mesh with its points renumbered at random (a badly ordered mesh: every run
+    of corners reaches every range of points)."""
+    perm = rng.permutation(mesh.n_points)
+    inverse = np.argsort(perm)
+    points = mesh.points[perm]
+    fvi = inverse[mesh.face_vertex_indices].astype(np.int32)
+    return dataclasses.replace(mesh, points=points, face_vertex_indices=fvi, normals=None)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_links_range_by_range_equal_one_sort(seed: int) -> None:
+    """`topology.linked_half_edges` sorting and linking a few points' half-edges at a time
+    gives the links of one sort of every key (the range-free path, the old one), on meshes
+    with non-manifold and same-direction edges, repeated vertices and bowties, well and
+    badly ordered, of one face size and of several."""
+    rng = np.random.default_rng(seed)
+    faces = ("tri", "quad", "mixed")[seed % 3]
+    picked = tuple(rng.choice(["nonmanifold_edge", "bowtie", "repeated", "unused"], size=2))
+    mesh = _mesh(rng, "m", picked, faces=faces, interpolation=None)
+    if seed % 2:
+        mesh = _shuffled(mesh, rng)
+    counts, fvi = mesh.face_vertex_counts, mesh.face_vertex_indices
+    k = uniform_size(counts)
+    face_ok = counts >= 3
+    whole = topology.linked_half_edges(fvi, counts, face_ok, k, mesh.n_points, 16, 8, 1 << 30)
+    for bucket in (64, 7, 1):
+        ranged = topology.linked_half_edges(fvi, counts, face_ok, k, mesh.n_points, 16, 8, bucket)
+        assert ranged.nonmanifold == whole.nonmanifold
+        assert ranged.flips == whole.flips
+        assert np.array_equal(ranged.step, whole.step)
+        # the open fans' starts, as a set: their order follows the link chunks, and which
+        # start of a point the fan walk takes does not change how many fans it finds
+        assert np.array_equal(np.sort(ranged.starts), np.sort(whole.starts))
+        assert np.array_equal(ranged.cut, whole.cut)
+        assert np.array_equal(ranged.ok_face, whole.ok_face)
+    if "nonmanifold_edge" in picked:
+        assert whole.nonmanifold.count == 1
+
+
+def test_check_mesh_range_by_range(monkeypatch: pytest.MonkeyPatch) -> None:
+    """check_mesh with the half-edges sorted a few at a time: the same records."""
+    rng = np.random.default_rng(21)
+    meshes = [_mesh(rng, f"m{i}", tuple(rng.choice(DEFECTS, size=2, replace=False)),
+                    faces=("tri", "quad", "mixed")[i % 3]) for i in range(30)]  # fmt: skip
+    want = [check_mesh(m) for m in meshes]
+    monkeypatch.setattr(driver, "_SORT_BUCKET", 5)
+    for mesh, expected in zip(meshes, want, strict=True):
+        _assert_same(check_mesh(mesh), expected)

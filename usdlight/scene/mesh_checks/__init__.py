@@ -13,9 +13,9 @@ read the record it returns. Where each fact is decided:
 * GEO307, a normal far from its face and from every average: `facts.far_from_face`, then
   `facts.smoothing_outliers`;
 * GEO308, faces with fewer than 3 corners or no area: `facts.small_faces`, `facts.zero_area`
-  (areas: `geometry.newell.has_area`; repeated vertices: `topology.sort_half_edges`);
-* GEO309, non-manifold edges and vertices, inconsistent winding: `topology.LinkJob`,
-  `topology.count_fans`;
+  (areas: `geometry.newell.has_area`; repeated vertices: `topology.key_layout`);
+* GEO309, non-manifold edges and vertices, inconsistent winding:
+  `topology.linked_half_edges` (`LinkJob`), `topology.count_fans`;
 * GEO310, unused points: `facts.unused_points`;
 * GEO312, non-finite points: `facts.nonfinite_points`;
 * GEO315, slivers folded over their neighbours: `facts.folded_slivers` (slivers:

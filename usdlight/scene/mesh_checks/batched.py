@@ -167,10 +167,8 @@ def _screen_edges(batch: MeshBatch, k: int | None, suspect: BoolArray) -> IntArr
     counts = batch.face_counts
     fvi = batch.face_indices.astype(_index_type(n_points))  # half the traffic of int64
     face_ok = counts >= 3
-    prepared = topology.sort_half_edges(fvi, counts, face_ok, k, n_points, _EDGE_CHUNK)
-    job = topology.LinkJob(prepared, fvi, counts, k, n_points, _EDGE_CHUNK)
-    job.work()
-    links = job.result()
+    links = topology.linked_half_edges(fvi, counts, face_ok, k, n_points, _EDGE_CHUNK,
+                                       _EDGE_CHUNK, _EDGE_CHUNK)  # fmt: skip
     last_corner = topology.last_corners(fvi, None, n_points, _EDGE_CHUNK)
     bad_point = facts.unused_points(last_corner)  # before fan_facts reuses last_corner
     _, _, nm_points = topology.fan_facts(links, fvi, counts, k, n_points, None, last_corner,

@@ -8,10 +8,10 @@ which it fuses, and nothing else:
   temporaries stay in the processor's cache, so a 4M-triangle mesh holds few corner-sized
   arrays (freshly touched memory costs page faults, more than the arithmetic done on it).
 * **Threads**: a mesh of at least `_THREAD_MIN_CORNERS` corners uses two (numpy releases the
-  GIL): one packs and sorts the half-edge keys while the other does the faces and the
-  normals; then both link the sorted half-edges (`topology.LinkJob`), and the fans are
-  walked on both. A smaller mesh is checked on the calling thread: a thread hand-off costs
-  more than its whole check.
+  GIL): one packs, sorts and links the half-edge keys (`topology.linked_half_edges`, range
+  of points by range, `_SORT_BUCKET`) while the other does the faces and the normals; then
+  the fans are walked on both. A smaller mesh is checked on the calling thread: a thread
+  hand-off costs more than its whole check.
 * **The fused pass**: meshes whose faces all have the same number of corners (all
   triangles, all quads) have their face normals computed block by block and the authored
   normals judged against each block at once, while it is in the cache; a half-edge's face
@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from typing import Final
 
@@ -68,6 +68,12 @@ step's arrays stay in the processor's cache (no slower than two halves)."""
 _KEY_CHUNK: Final = 1 << 18
 """Corners keyed at once: the chunk's few int32 and int64 temporaries (1-2 MiB each) stay in
 the processor's cache (no slower than runs of 2^20)."""
+_SORT_BUCKET: Final = 1 << 21
+"""Half-edges sorted and linked at once (`topology.linked_half_edges`): 2^21 int64 keys are
+16 MiB, where a 4M-triangle mesh's 12M keys at once were 96 MiB (its traced peak 2^21:
+166 MB, 2^22: 197 MB, all at once: 256 MB). A well-ordered mesh reads each run of corners
+for about one range of points only; the ranges cost a few tenths of a second of CPU more
+than one sort of everything on the 4M grid, for the memory (lint's, within 2x the floor)."""
 _THREAD_MIN_CORNERS: Final = 1 << 16
 """Meshes with fewer corners are checked on the calling thread: starting, feeding and
 joining a worker costs more than the edge work it would take over (on a mesh of a few
@@ -324,12 +330,12 @@ class _NormalsPass:
 # --- edges -------------------------------------------------------------------------------
 
 
-def _link_job(
+def _links(
     fvi: IntArray, counts: IntArray, face_ok: BoolArray, k: int | None, n_points: int
-) -> topology.LinkJob:
-    """The half-edges sorted, ready to link (`topology.sort_half_edges`, `LinkJob`)."""
-    prepared = topology.sort_half_edges(fvi, counts, face_ok, k, n_points, _KEY_CHUNK)
-    return topology.LinkJob(prepared, fvi, counts, k, n_points, _LINK_CHUNK)
+) -> topology.Links:
+    """The half-edges sorted and linked, range by range (`topology.linked_half_edges`)."""
+    return topology.linked_half_edges(fvi, counts, face_ok, k, n_points, _KEY_CHUNK,
+                                      _LINK_CHUNK, _SORT_BUCKET)  # fmt: skip
 
 
 def _edge_job(
@@ -339,20 +345,10 @@ def _edge_job(
     k: int | None,
     n_points: int,
     bad_corner: BoolArray | None,
-    ready: Future[topology.LinkJob],
-) -> tuple[topology.LinkJob, IntArray]:
-    """On the worker: sort the half-edges and hand the link job to `ready`; then find every
-    point's last corner, and link beside the thread that took the job. Returns the job and
-    the corners."""
-    try:
-        job = _link_job(fvi, counts, face_ok, k, n_points)
-    except BaseException as exc:  # the waiting thread must not wait forever
-        ready.set_exception(exc)
-        raise
-    ready.set_result(job)
-    last_corner = topology.last_corners(fvi, bad_corner, n_points, _CHUNK)
-    job.work()
-    return job, last_corner
+) -> tuple[topology.Links, IntArray]:
+    """On the worker: sort and link the half-edges, then find every point's last corner."""
+    links = _links(fvi, counts, face_ok, k, n_points)
+    return links, topology.last_corners(fvi, bad_corner, n_points, _CHUNK)
 
 
 # --- the whole mesh ----------------------------------------------------------------------
@@ -410,11 +406,9 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
     try:
         edges = None
         if pool is not None:
-            # sort and link on the worker while this thread does the faces and the normals,
-            # then links beside it
-            ready: Future[topology.LinkJob] = Future()
+            # sort and link on the worker while this thread does the faces and the normals
             edges = pool.submit(_edge_job, safe_fvi, counts, face_ok, k, n_points,
-                                bad_corner if any_bad else None, ready)  # fmt: skip
+                                bad_corner if any_bad else None)  # fmt: skip
         judged = (
             _NormalsPass(mesh, counts, safe_fvi, k, orient)
             if n is not None and type_error is None
@@ -461,14 +455,10 @@ def check_mesh(mesh: MeshRecord) -> MeshChecks:
                 judged.every_face(geometric, sound)
             normals = judged.result()
         if edges is not None:
-            ready.result().work()
-            job, last_corner = edges.result()
+            links, last_corner = edges.result()
         else:
-            job = _link_job(safe_fvi, counts, face_ok, k, n_points)
-            job.work()
-            last_corner = topology.last_corners(safe_fvi, bad_corner if any_bad else None,
-                                                n_points, _CHUNK)  # fmt: skip
-        links = job.result()
+            links, last_corner = _edge_job(safe_fvi, counts, face_ok, k, n_points,
+                                           bad_corner if any_bad else None)  # fmt: skip
         unused = facts.unused_points(last_corner)  # before the fan count reuses last_corner
         nonmanifold, flips, nm_points = topology.fan_facts(
             links, safe_fvi, counts, k, n_points, pool, last_corner, _WALK_CHUNK

@@ -66,26 +66,37 @@ _KEY_BITS: Final = 63
 corner) needs more is sorted with an argsort instead."""
 
 
-def _edge_chunks(
-    fvi: IntArray, counts: IntArray, k: int | None, chunk: int
-) -> Iterator[tuple[int, int, int, int, IntArray, IntArray]]:
-    """(c0, c1, f0, f1, from points, to points) of the half-edges of corners c0:c1 (about
-    `chunk` of them), which are the corners of faces f0:f1; the half-edge from corner c runs
-    to the next corner of its face."""
+def _edge_bounds(counts: IntArray, k: int | None, chunk: int) -> list[tuple[int, int, int, int]]:
+    """(c0, c1, f0, f1) of runs of about `chunk` corners c0:c1, the corners of faces f0:f1."""
     if k is not None:
         n_faces = counts.shape[0]
         step = max(1, chunk // k)
-        for f0 in range(0, n_faces, step):
-            f1 = min(f0 + step, n_faces)
-            a = fvi[f0 * k : f1 * k]
-            b = np.zeros_like(a)
-            b[:-1] = a[1:]  # the next corner, then the last of each face wraps to its first
-            b[k - 1 :: k] = a[::k]
-            yield f0 * k, f1 * k, f0, f1, a, b
-        return
-    for f0, f1, c0, c1 in face_chunks(counts, chunk):
-        a = fvi[c0:c1]
-        yield c0, c1, f0, f1, a, a[next_corners(counts[f0:f1], np.int64)]
+        return [(f0 * k, min(f0 + step, n_faces) * k, f0, min(f0 + step, n_faces))
+                for f0 in range(0, n_faces, step)]  # fmt: skip
+    return [(c0, c1, f0, f1) for f0, f1, c0, c1 in face_chunks(counts, chunk)]
+
+
+def _edges_of(
+    fvi: IntArray, counts: IntArray, k: int | None, bounds: tuple[int, int, int, int]
+) -> tuple[IntArray, IntArray]:
+    """(from points, to points) of the half-edges of one run of `_edge_bounds`: the
+    half-edge from corner c runs to the next corner of its face."""
+    c0, c1, f0, f1 = bounds
+    a = fvi[c0:c1]
+    if k is None:
+        return a, a[next_corners(counts[f0:f1], np.int64)]
+    b = np.zeros_like(a)
+    b[:-1] = a[1:]  # the next corner, then the last of each face wraps to its first
+    b[k - 1 :: k] = a[::k]
+    return a, b
+
+
+def _edge_chunks(
+    fvi: IntArray, counts: IntArray, k: int | None, chunk: int
+) -> Iterator[tuple[int, int, int, int, IntArray, IntArray]]:
+    """(c0, c1, f0, f1, from points, to points) of every run of `_edge_bounds`."""
+    for bounds in _edge_bounds(counts, k, chunk):
+        yield (*bounds, *_edges_of(fvi, counts, k, bounds))
 
 
 def _faces_at(local: IntArray, counts: IntArray, k: int | None, f0: int, f1: int) -> IntArray:
@@ -108,9 +119,63 @@ class SortedEdges:
     size, corner i of its face), None when it is the corner index itself."""
 
 
+@dataclass
+class KeyLayout:
+    """How `sorted_keys` packs a mesh's half-edges (the same for every range of points)."""
+
+    shift: int
+    corner_bits: int
+    span: np.int64
+    slot_bits: int | None
+    packed: bool
+    """False when (edge, direction, corner) needs more than 63 bits: an argsort instead."""
+    ok_face: BoolArray
+    chunk_lo: list[tuple[int, int]]
+    """(smallest, largest) lower point of an edge in each chunk of `_edge_chunks`."""
+
+
+def key_layout(
+    fvi: IntArray, counts: IntArray, face_ok: BoolArray, k: int | None, n_points: int,
+    chunk: int,
+) -> KeyLayout:  # fmt: skip
+    """The packing of `sort_half_edges`' keys, the faces with a repeated vertex left out of
+    `face_ok`, and the range of edges' lower points chunk by chunk."""
+    n_corners = fvi.shape[0]
+    ok_face = face_ok.copy()
+    gap = 0
+    chunk_lo: list[tuple[int, int]] = []
+    for _, _, f0, f1, aa, bb in _edge_chunks(fvi, counts, k, chunk):
+        d = np.subtract(bb, aa)  # valid indices: the difference fits their type
+        if int(np.count_nonzero(d)) != d.shape[0]:  # a face repeating a vertex
+            ok_face[_faces_at(np.flatnonzero(d == 0), counts, k, f0, f1)] = False
+        gap = max(gap, int(d.max(initial=0)), -int(d.min(initial=0)))
+        lo = np.minimum(aa, bb)
+        chunk_lo.append((int(lo.min(initial=0)), int(lo.max(initial=0))))
+    edge_bits = max(1, (max(n_points, 1) * (gap + 1) - 1).bit_length())
+    slot_bits = max(1, (k - 1).bit_length()) if k is not None else None
+    if slot_bits is not None:
+        n_faces = counts.shape[0]
+        corner_bits = max(1, ((max(n_faces - 1, 0) << slot_bits) | (k or 1) - 1).bit_length())
+    else:
+        corner_bits = max(1, max(n_corners - 1, 1).bit_length())
+    packed = edge_bits + 1 + corner_bits <= _KEY_BITS
+    shift = corner_bits + 1 if packed else 1
+    return KeyLayout(shift, corner_bits, np.int64(gap + 1), slot_bits if packed else None,
+                     packed, ok_face, chunk_lo)  # fmt: skip
+
+
 def sort_half_edges(
     fvi: IntArray, counts: IntArray, face_ok: BoolArray, k: int | None, n_points: int,
     chunk: int,
+) -> SortedEdges:  # fmt: skip
+    """Every half-edge's key, sorted (`sorted_keys` of one `key_layout`, all points)."""
+    layout = key_layout(fvi, counts, face_ok, k, n_points, chunk)
+    return sorted_keys(layout, fvi, counts, k, chunk)
+
+
+def sorted_keys(
+    layout: KeyLayout, fvi: IntArray, counts: IntArray, k: int | None, chunk: int,
+    points: tuple[int, int] | None = None,
 ) -> SortedEdges:  # fmt: skip
     """Non-manifold edges, inconsistently wound edges, and non-manifold points (exact).
 
@@ -129,34 +194,33 @@ def sort_half_edges(
 
     With faces of equal size k the from-corner is packed as the slot `face << s | i`
     (s = bits of k - 1), so its face position, and the next corner, come back without a
-    division."""
+    division.
+
+    `points` (p0, p1), packed keys only: just the half-edges whose edge's lower point is
+    in p0:p1 (the keys sort by it first, so consecutive ranges sort as the whole does);
+    only the chunks whose lower points reach the range are read (`KeyLayout.chunk_lo`)."""
     n_corners = fvi.shape[0]
-    ok_face = face_ok.copy()
-    gap = 0
-    for _, _, f0, f1, aa, bb in _edge_chunks(fvi, counts, k, chunk):
-        d = np.subtract(bb, aa)  # valid indices: the difference fits their type
-        if int(np.count_nonzero(d)) != d.shape[0]:  # a face repeating a vertex
-            ok_face[_faces_at(np.flatnonzero(d == 0), counts, k, f0, f1)] = False
-        gap = max(gap, int(d.max(initial=0)), -int(d.min(initial=0)))
-    span = np.int64(gap + 1)
-    edge_bits = max(1, (max(n_points, 1) * (gap + 1) - 1).bit_length())
-    slot_bits = max(1, (k - 1).bit_length()) if k is not None else None
-    if slot_bits is not None:
-        n_faces = counts.shape[0]
-        corner_bits = max(1, ((max(n_faces - 1, 0) << slot_bits) | (k or 1) - 1).bit_length())
-    else:
-        corner_bits = max(1, max(n_corners - 1, 1).bit_length())
-    packed = edge_bits + 1 + corner_bits <= _KEY_BITS
-    shift = corner_bits + 1 if packed else 1
-    double_span = np.int64(2 * (gap + 1))
-    key = np.zeros(n_corners, dtype=np.int64)
+    shift, corner_bits, ok_face = layout.shift, layout.corner_bits, layout.ok_face
+    packed, slot_bits = layout.packed, layout.slot_bits
+    double_span = np.int64(2 * layout.span)
+    assert points is None or packed
+    key = np.zeros(n_corners if points is None else 0, dtype=np.int64)
+    parts: list[IntArray] = []
     slots = None
     if packed and slot_bits is not None and k is not None:  # f << s | i of a chunk's faces
         per_chunk = max(1, min(chunk // k, counts.shape[0]))  # no more slots than faces
         slots = (np.arange(per_chunk, dtype=np.int64)[:, None] << slot_bits) + np.arange(k)
         slots = slots.reshape(-1)
-    for c0, c1, f0, f1, aa, bb in _edge_chunks(fvi, counts, k, chunk):
-        seg = key[c0:c1]
+    runs = _edge_bounds(counts, k, chunk)
+    for bounds, (lo_min, lo_max) in zip(runs, layout.chunk_lo, strict=True):
+        c0, c1, f0, f1 = bounds
+        if points is not None:
+            if lo_max < points[0] or lo_min >= points[1]:
+                continue  # no half-edge of this run is in the range: not read
+            seg = np.zeros(c1 - c0, dtype=np.int64)
+        else:
+            seg = key[c0:c1]
+        aa, bb = _edges_of(fvi, counts, k, bounds)
         # (lo * D + |d|) * 2 + (a > b), with d = b - a: 2|d| + (d < 0) is 2|d| - (d >> 31)
         np.multiply(np.minimum(aa, bb), double_span, out=seg)
         d = np.subtract(bb, aa)
@@ -180,6 +244,15 @@ def sort_half_edges(
             bad = ~ok_face[corner_faces(counts, f0, f1, None) + f0]
             if bool(np.any(bad)):
                 seg[bad] = -1
+        if points is not None:
+            keep = seg >= 0
+            if not points[0] <= lo_min <= lo_max < points[1]:
+                lo = np.minimum(aa, bb)
+                keep &= (lo >= points[0]) & (lo < points[1])
+            parts.append(seg[keep])
+    if points is not None:
+        key = np.concatenate(parts) if parts else key
+        del parts
     order = None
     if packed:
         key.sort()
@@ -190,7 +263,34 @@ def sort_half_edges(
     key = key[start:]
     if order is not None:
         order = order[start:]
-    return SortedEdges(key, order, shift, corner_bits, span, ok_face, slot_bits if packed else None)
+    return SortedEdges(key, order, shift, corner_bits, layout.span, ok_face, slot_bits)
+
+
+def linked_half_edges(
+    fvi: IntArray, counts: IntArray, face_ok: BoolArray, k: int | None, n_points: int,
+    chunk: int, link_chunk: int, bucket: int,
+) -> Links:  # fmt: skip
+    """Every half-edge sorted and linked (`sorted_keys`, `LinkJob`), about `bucket`
+    half-edges at a time: the points are cut into ranges, and each range's half-edges are
+    sorted and linked before the next range's keys exist, so a big mesh never holds all
+    its keys at once. The links are the same as one sort of every key gives (the ranges
+    follow the keys' order)."""
+    layout = key_layout(fvi, counts, face_ok, k, n_points, chunk)
+    n = 1 if not layout.packed else max(1, -(-fvi.shape[0] // bucket))
+    bounds = [n_points * i // n for i in range(n + 1)]
+    jobs: list[LinkJob] = []
+    shared: LinkJob | None = None
+    for i in range(n):
+        points = (bounds[i], bounds[i + 1]) if n > 1 else None
+        prepared = sorted_keys(layout, fvi, counts, k, chunk, points)
+        job = LinkJob(prepared, fvi, counts, k, n_points, link_chunk, shared)
+        del prepared
+        job.work()
+        job.release()
+        jobs.append(job)
+        if job.step is not None:
+            shared = job
+    return links_of(jobs)
 
 
 def _slot_corners(
@@ -264,7 +364,10 @@ class LinkJob:
         k: int | None,
         n_points: int,
         chunk: int,
+        shared: LinkJob | None = None,
     ) -> None:
+        """`shared`: an earlier job of the same mesh (another range of its points) whose
+        links, cut points and next corners this one fills in too."""
         self.key, self.order, self.shift = prepared.key, prepared.order, prepared.shift
         self.span, self.slot_bits = prepared.span, prepared.slot_bits
         self.ok_face = prepared.ok_face
@@ -273,9 +376,12 @@ class LinkJob:
         n_corners = fvi.shape[0]
         self.m = m = self.key.shape[0]
         self.index_type = _index_type(n_corners)
-        self.cut = np.zeros(n_points, dtype=np.bool_)
-        self.step: IntArray | None = None
-        self.following: IntArray | None = None  # faces of several sizes: every next corner
+        self.cut: BoolArray = (
+            shared.cut if shared is not None else np.zeros(n_points, dtype=np.bool_)
+        )
+        self.step: IntArray | None = shared.step if shared is not None else None
+        self.following: IntArray | None = shared.following if shared is not None else None
+        # (faces of several sizes: `following` is every corner's next corner)
         self.found: list[tuple[int, int, IntArray, int, IntArray, IntArray]] = []
         self.n_edges = 0
         self.chunk = chunk
@@ -290,8 +396,9 @@ class LinkJob:
             np.less(key[i + 1 : j + 1] ^ key[i:j], below, out=eq[i + 1 : j + 1])
         self.eq = eq
         self.n_edges = m - int(np.count_nonzero(eq))
-        self.step = np.arange(n_corners, dtype=self.index_type)
-        if k is None:
+        if self.step is None:
+            self.step = np.arange(n_corners, dtype=self.index_type)
+        if k is None and self.following is None:
             self.following = next_corners(counts, self.index_type)
 
     def ends(self, e: IntArray) -> tuple[IntArray, IntArray]:
@@ -315,7 +422,7 @@ class LinkJob:
 
     def work(self) -> None:
         """Link chunks until none is left (safe to run on several threads at once)."""
-        if self.step is None:
+        if self.step is None or self.m == 0:  # nothing to link (a range without half-edges)
             return
         key, eq, m, shift, cut, step = self.key, self.eq, self.m, self.shift, self.cut, self.step
         direction = np.int64(1 << (shift - 1))
@@ -350,7 +457,7 @@ class LinkJob:
                 other = ~same
                 k1, k2, pairs = k1[other], k2[other], pairs[other]
             else:
-                flipped = k1[:0]
+                flipped = np.zeros(0, dtype=np.int64)
             # c1 runs v -> w in its face, c2 runs w -> v: at v, c1's partner across the edge
             # to its next corner is next(c2), and at w c2's is next(c1).
             c1, n1 = self._corners(k1, pairs if ordered else None)
@@ -358,25 +465,41 @@ class LinkJob:
             step[c1], step[c2] = n2, n1
             alone = np.concatenate(unlinked)
             _, opens = self._corners(key[alone], alone if ordered else None)
-            self.found.append((i, int(nm.shape[0]), nm[:MAX_SAMPLE_INDICES],
-                               int(flipped.shape[0]), flipped[:MAX_SAMPLE_INDICES],
+            # copies: a view would keep the chunk's arrays alive until the result
+            self.found.append((i, int(nm.shape[0]), nm[:MAX_SAMPLE_INDICES].copy(),
+                               int(flipped.shape[0]), flipped[:MAX_SAMPLE_INDICES].copy(),
                                opens))  # fmt: skip
+
+    def release(self) -> None:
+        """Drop the keys once `work` is done (the links and findings stay)."""
+        self.key = np.zeros(0, dtype=np.int64)  # not a view: that would keep the keys
+        self.eq = np.zeros(2, dtype=np.bool_)
+        self.order = None
 
     def result(self) -> Links:
         """The links, once every `work` call has returned."""
-        found = sorted(self.found, key=lambda f: f[0])
+        return links_of([self])
 
-        def named(parts: list[IntArray]) -> tuple[tuple[int, int], ...]:
-            picked = np.concatenate(parts)[:MAX_SAMPLE_INDICES] if parts else np.zeros(0, np.int64)
-            lo, hi = self.ends(picked)
-            return tuple((int(x), int(y)) for x, y in zip(lo, hi, strict=True))
 
-        nonmanifold = EdgeSet(sum(f[1] for f in found), self.n_edges,
-                              named([f[2] for f in found if f[1]]))  # fmt: skip
-        flips = EdgeSet(sum(f[3] for f in found), self.n_edges,
-                        named([f[4] for f in found if f[3]]))  # fmt: skip
-        starts = np.concatenate([f[5] for f in found]) if found else None
-        return Links(nonmanifold, flips, self.step, starts, self.cut, self.ok_face)
+def links_of(jobs: list[LinkJob]) -> Links:
+    """The links of one mesh from its jobs (one per range of points, in order, sharing
+    their links: `linked_half_edges`), once every `work` call has returned."""
+    found = [f for job in jobs for f in sorted(job.found, key=lambda f: f[0])]
+    last = jobs[-1]
+
+    def named(parts: list[IntArray]) -> tuple[tuple[int, int], ...]:
+        picked = np.concatenate(parts)[:MAX_SAMPLE_INDICES] if parts else np.zeros(0, np.int64)
+        lo, hi = last.ends(picked)
+        return tuple((int(x), int(y)) for x, y in zip(lo, hi, strict=True))
+
+    n_edges = sum(job.n_edges for job in jobs)
+    nonmanifold = EdgeSet(sum(f[1] for f in found), n_edges,
+                          named([f[2] for f in found if f[1]]))  # fmt: skip
+    flips = EdgeSet(sum(f[3] for f in found), n_edges,
+                    named([f[4] for f in found if f[3]]))  # fmt: skip
+    starts = np.concatenate([f[5] for f in found]) if found else None
+    step = next((job.step for job in reversed(jobs) if job.step is not None), None)
+    return Links(nonmanifold, flips, step, starts, last.cut, last.ok_face)
 
 
 def last_corners(
