@@ -208,3 +208,16 @@ def test_indexed_meshes_draw_the_soups_pixels() -> None:
     assert np.array_equal(ids_soup, ids_indexed)
     seen = ids_indexed[ids_indexed >= 0]
     assert set(np.unique(mesh_of[seen])) == {0, 1}  # both meshes are drawn
+
+
+def test_ids_above_one_pass_are_assembled_from_several(monkeypatch: pytest.MonkeyPatch) -> None:
+    # 2 bits an id pass: a sphere of 440 triangles needs 5 passes; the pixels must see the
+    # same triangles as one 24-bit pass does.
+    import usdlight.render.gbuffer as gbuffer_module
+
+    rs = scene([uv_sphere(20, 12)], [material("/M", [])], [directional()], size=(64, 48))
+    one = mesh_triangle_ids(rs.meshes, rs.camera, 64, 48)
+    monkeypatch.setattr(gbuffer_module, "ID_BITS", 2)
+    several = mesh_triangle_ids(rs.meshes, rs.camera, 64, 48)
+    assert np.array_equal(one, several)
+    assert len(np.unique(one[one >= 0])) > 100  # many triangles seen, ids far above 2 bits

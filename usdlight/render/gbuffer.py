@@ -261,7 +261,6 @@ def _rasterize(
     window.SetSize(1, 1)  # the plain first frame's (below)
     dtype = np.int32 if n_tri < 2**31 else np.int64
     out = np.zeros((height, width), dtype=dtype)
-    background = np.zeros((height, width), dtype=np.bool_)
     try:
         # A plain frame first: the value pass needs an initialized context and mapper
         # (without it, VTK 9.7 on EGL crashes in the first value-pass render, even after an
@@ -282,22 +281,24 @@ def _rasterize(
         for k, name in enumerate(names):
             value_pass.SetInputArrayToProcess(cell_field_data, name)
             window.Render()
-            # Read back as float32, converted with few full-image temporaries (a 4096x4096
-            # image is 64 MiB a copy): the values are integers below 2^24, exact in float32.
+            # Read back as float32 and converted in place, so a 4096x4096 image holds few
+            # full-size temporaries (64 MiB each): the values are integers below 2^24, exact
+            # in float32; the background (NaN) becomes -1 and stays -1 in every pass.
             img = ns.vtk_to_numpy(value_pass.GetFloatImageDataArray(renderer))
             img = img.reshape(height, width)[::-1]
-            nan = np.isnan(img)
-            background |= nan
-            img[nan] = 0.0
-            part = img.astype(dtype)
-            del img, nan
-            part <<= ID_BITS * k
-            out |= part
-            del part
+            img[np.isnan(img)] = -1.0
+            if k == 0:
+                out[...] = img
+            else:
+                part = img.astype(dtype)
+                part <<= ID_BITS * k
+                out[out >= 0] |= part[out >= 0]
+                del part
+            del img
         renderer.SetPass(None)  # type: ignore[arg-type]
     finally:
         window.Finalize()
-    out[background | (out >= n_tri)] = -1
+    out[(out < 0) | (out >= n_tri)] = -1
     return out
 
 
