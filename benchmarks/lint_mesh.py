@@ -108,9 +108,10 @@ def grid_shape(triangles: int) -> tuple[int, int]:
 
 
 def grid_arrays(nx: int, ny: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The height-field grid and its faceVarying normals.
+    """The height-field grid of `scale_stages.grid` with its normals per face-vertex.
 
-    numpy and pxr are imported here, not at the top: the measuring process must stay small.
+    numpy is imported in `scale_stages`, here only when called: the measuring process must
+    stay small.
 
     Returns
     -------
@@ -120,37 +121,10 @@ def grid_arrays(nx: int, ny: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     normals : (2 * nx * ny * 3, 3) float32
         Per face-vertex, the unit area-weighted average of the face normals at that vertex.
     """
-    import numpy as np
+    from scale_stages import grid
 
-    xs = np.linspace(0.0, EXTENT, nx + 1)
-    ys = np.linspace(0.0, EXTENT * ny / nx, ny + 1)
-    x, y = np.meshgrid(xs, ys)  # (ny + 1, nx + 1): row j, column i
-    points = np.stack([x, y, 0.1 * np.sin(x) * np.cos(y)], axis=-1).reshape(-1, 3)
-    points = points.astype(np.float32)
-    del x, y
-
-    row = nx + 1
-    v00 = (np.arange(ny, dtype=np.int32)[:, None] * row + np.arange(nx, dtype=np.int32)).ravel()
-    v10, v01, v11 = v00 + 1, v00 + row, v00 + row + 1
-    tris = np.stack([v00, v10, v11, v00, v11, v01], axis=-1).reshape(-1, 3)
-    del v00, v10, v01, v11
-
-    p = points.astype(np.float64)  # normals of the points as stored, computed in float64
-    p0 = p[tris[:, 0]]
-    face = np.cross(p[tris[:, 1]] - p0, p[tris[:, 2]] - p0)  # length = 2 * area
-    del p, p0
-    corners = tris.ravel()
-    vertex = np.stack(
-        [
-            np.bincount(corners, weights=np.repeat(face[:, k], 3), minlength=len(points))
-            for k in range(3)
-        ],
-        axis=-1,
-    )
-    del face
-    vertex /= np.linalg.norm(vertex, axis=1, keepdims=True)
-    normals = vertex.astype(np.float32)[corners]
-    return points, np.ascontiguousarray(corners), normals
+    points, indices, vertex = grid(nx, ny, extent=EXTENT)
+    return points, indices, vertex[indices]
 
 
 def write_stage(path: Path, triangles: int) -> int:

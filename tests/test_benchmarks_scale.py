@@ -24,14 +24,19 @@ BENCHMARKS = REPO / "benchmarks"
 FLOORS = REPO.parent / "shared" / "floors"
 
 
-@pytest.fixture(scope="module")
-def scale() -> Iterator[ModuleType]:
-    """benchmarks/scale.py as a module (it imports its sibling lint_mesh by name)."""
+@pytest.fixture(scope="module", autouse=True)
+def _benchmarks_importable() -> Iterator[None]:
+    """The scripts import their siblings by name (scale -> lint_mesh -> scale_stages)."""
     sys.path.insert(0, str(BENCHMARKS))
     try:
-        yield importlib.import_module("scale")
+        yield
     finally:
         sys.path.remove(str(BENCHMARKS))
+
+
+@pytest.fixture(scope="module")
+def scale() -> ModuleType:
+    return importlib.import_module("scale")
 
 
 def _row(scale: ModuleType, target: object, product: tuple[str, ...] = ("p",),
@@ -181,11 +186,7 @@ def test_a_failing_child_is_exit_2_and_a_failed_row(tmp_path: Path) -> None:
 def test_lint_mesh_authors_the_normals_the_floor_reads(tmp_path: Path) -> None:
     """bare_read.py reads the `normals` attribute only: lint_mesh's stage must author it."""
     pxr = pytest.importorskip("pxr")
-    sys.path.insert(0, str(BENCHMARKS))
-    try:
-        lint_mesh = importlib.import_module("lint_mesh")
-    finally:
-        sys.path.remove(str(BENCHMARKS))
+    lint_mesh = importlib.import_module("lint_mesh")
     path = tmp_path / "grid.usdc"
     assert lint_mesh.write_stage(path, 200) == 200
     stage = pxr.Usd.Stage.Open(str(path))
@@ -201,11 +202,7 @@ def test_render_modes_sphere_is_wound_outwards() -> None:
     """Every triangle's right-handed normal points away from the centre, as its authored
     normals do (before the fix every one pointed in)."""
     pytest.importorskip("vtkmodules")
-    sys.path.insert(0, str(BENCHMARKS))
-    try:
-        render_modes = importlib.import_module("render_modes")
-    finally:
-        sys.path.remove(str(BENCHMARKS))
+    render_modes = importlib.import_module("render_modes")
     mesh = render_modes.sphere(32, 17)
     corners = np.asarray(mesh.positions)  # (m, 3, 3)
     winding = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
