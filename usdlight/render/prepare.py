@@ -31,8 +31,10 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Collection, Sequence
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from usdlight.analysis import Analysis
 from usdlight.progress import progress
@@ -46,7 +48,7 @@ from usdlight.scene.materials import (
     NormalizedMaterial,
     fallback_material,
 )
-from usdlight.scene.model import MAX_DRAWN_INSTANCE_TRIANGLES, MeshRecord, Scene
+from usdlight.scene.model import MAX_DRAWN_INSTANCE_TRIANGLES, READ_ALL, MeshRecord, Scene
 from usdlight.scene.triangulate import triangulate
 from usdlight.shading.scene import (
     Camera,
@@ -58,7 +60,11 @@ from usdlight.shading.scene import (
 from usdlight.tolerances import SIMILARITY_TOLERANCE, SINGULAR_DET
 from usdlight.vectors import unit_rows
 
-__all__ = ["MeshExcluded", "render_mesh", "render_scene", "shading_material"]
+__all__ = ["RENDER_READS", "MeshExcluded", "render_mesh", "render_scene", "shading_material"]
+
+RENDER_READS = dataclasses.replace(READ_ALL, usd_validation=False)
+"""What a render reads of a stage: everything but OpenUSD's own validators (lint's USD4xx
+records, which cost seconds on a stage of many prims and change no pixel)."""
 
 
 class MeshExcluded(ValueError):
@@ -119,7 +125,7 @@ def render_mesh(
     det = float(np.linalg.det(m3))
     if not (math.isfinite(det) and abs(det) > SINGULAR_DET):
         raise MeshExcluded("singular world transform (an axis is scaled to zero)")
-    world = pts @ m3 + m[3, :3]
+    world = _placed(pts, m3, m[3, :3])
     fm = np.asarray(face_material, dtype=np.int64).reshape(-1)
     if fm.shape[0] != counts.shape[0]:
         raise ValueError(f"{fm.shape[0]} face materials for {counts.shape[0]} faces")
@@ -148,18 +154,42 @@ def render_mesh(
     sums[nonempty] = np.add.reduceat(world[fvi], starts[nonempty], axis=0)
     centroids = sums / np.maximum(counts, 1)[:, None]
     uv, uv_problems = _texcoords(mesh, texcoords, counts, fvi, n_points, tri, face, starts)
+    # one triangle per face (an all-triangle mesh): `face` is 0, 1, 2, ... (triangulate
+    # keeps the faces' order), so the per-face arrays are the per-triangle ones as they are
+    own = face.shape[0] == counts.shape[0] and bool(
+        np.array_equal(face, np.arange(counts.shape[0]))
+    )
+
+    def per_triangle(values: npt.NDArray[Any]) -> npt.NDArray[Any]:
+        return values if own else np.ascontiguousarray(values[face])
+
     return RenderMesh(
         mesh.path,
         vertices=world if per_point else np.ascontiguousarray(world[fvi]),
         vertex_normals=normals,
         triangles=np.ascontiguousarray(fvi[tri] if per_point else tri),
-        face_normals=np.ascontiguousarray(front[face]),
-        face_centroids=np.ascontiguousarray(centroids[face]),
-        material=fm[face],
+        face_normals=per_triangle(front),
+        face_centroids=per_triangle(centroids),
+        material=per_triangle(fm),
         face=face,
         texcoords=uv,
         texcoord_problems=uv_problems,
     )
+
+
+def _is_identity(m3: FloatArray) -> bool:
+    return bool(np.array_equal(m3, np.eye(3)))
+
+
+def _placed(points: FloatArray, m3: FloatArray, shift: FloatArray) -> FloatArray:
+    """Row points times `m3`, plus `shift`: the world-space points. The identity is skipped
+    (``p @ I`` is p exactly, but a matrix product of millions of rows costs more than the
+    rest of the placement on a loaded machine)."""
+    if _is_identity(m3):
+        out: FloatArray = points + shift
+        return out
+    placed: FloatArray = points @ m3 + shift
+    return placed
 
 
 def _texcoords(
@@ -230,7 +260,7 @@ def _authored_normals(
         return None, False
     # Row vectors: a normal n maps to n · (M⁻¹)ᵀ (the inverse transpose).
     with np.errstate(all="ignore"):
-        world = rows @ np.linalg.inv(m3).T
+        world = rows if _is_identity(m3) else rows @ np.linalg.inv(m3).T
     return unit_rows(world).unit, per_point
 
 

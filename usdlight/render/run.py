@@ -311,13 +311,14 @@ def prepare_stage(
     off). Raises `usdlight.stage.StageOpenError` for a stage that does not
     open and ValueError for an unknown camera or a bad size."""
     from usdlight.analysis import stage_analysis
-    from usdlight.render.prepare import render_scene
+    from usdlight.render.prepare import RENDER_READS, render_scene
     from usdlight.stage import open_stage
 
     opened = open_stage(stage_path)
     # A value USD cannot read is a StageOpenError (one line); the analysis is released, as
-    # `stage_analysis` says, before `opened` goes.
-    with stage_analysis(opened, time) as analysis:
+    # `stage_analysis` says, before `opened` goes. Everything is read but OpenUSD's own
+    # validators (lint's USD4xx records): nothing drawn depends on them.
+    with stage_analysis(opened, time, RENDER_READS) as analysis:
         cameras = sorted(c.path for c in analysis.scene.cameras)
         if camera is None and cameras:  # the stage's own camera, else a framing of bounds
             camera = cameras[0]

@@ -162,9 +162,12 @@ class RenderMesh:
         return out
 
     def drawn_vertices(self) -> FloatArray:
-        """(k, 3) the vertices some triangle uses (a point of no triangle is not drawn)."""
+        """(k, 3) the vertices some triangle uses (a point of no triangle is not drawn); the
+        vertices themselves when every one is."""
         used = np.zeros(np.asarray(self.vertices).shape[0], dtype=np.bool_)
         used[np.asarray(self.triangles).reshape(-1)] = True
+        if bool(used.all()):
+            return np.asarray(self.vertices)  # every one: no copy
         out: FloatArray = np.asarray(self.vertices)[used]
         return out
 

@@ -191,9 +191,7 @@ def gouraud_patch(
     of the same point, normal and material."""
     tris, materials, _ = g
     everything = np.arange(tris.count)
-    textured = cache is not None and any(
-        materials[int(i)].textures for i in np.unique(tris.material)
-    )
+    textured = cache is not None and any(materials[i].textures for i in tris.used_materials)
     sign = triangle_facing(tris, view_of(rs.camera)) if tris.count else np.zeros(0)
     if not textured and tris.count:
         key = tris.material * 2 + (sign > 0.0)

@@ -182,7 +182,7 @@ class PreviewRenderer:
             info["losses"].append("opacity below 1 is drawn opaque")
         cache = cache_for(rs, textures, texture_cache)
         texture_notes: list[str] = []
-        used = {int(i) for i in np.unique(tris.material)}
+        used = set(tris.used_materials)
         textured = cache is not None and any(materials[i].textures for i in used)
         if tris.count == 0:
             info["route"] = "empty"
@@ -472,7 +472,7 @@ def _shader_passes(
     the actors would have been drawn, unless a vertex is shared by two materials' triangles.
     Only the first pass adds emission and ambient."""
     tris, materials, _ = gathered
-    used = {int(i) for i in np.unique(tris.material)}
+    used = set(tris.used_materials)
     textured = cache is not None and any(materials[i].textures for i in used)
     table = light_table(lights, view)
     batch = min(len(lights), SHADER_MAX_LIGHTS)  # 0: ambient and emission only

@@ -81,7 +81,7 @@ def vtk_light_losses(
         default=0.0,
     )
     glossy = False
-    for index in sorted({int(i) for i in np.unique(tris.material)}):
+    for index in tris.used_materials:
         mat = materials[index]
         ks = max(abs(k) for k in mat.ks) * energy_factor(mat, "phong", energy_normalized)
         if ks <= 0.0 or not lights:

@@ -87,6 +87,10 @@ class Triangles:
     """The drawn meshes (`mesh` indexes them): their texture coordinates."""
     local: IntArray = field(default_factory=lambda: np.zeros(0, np.int64))
     """(t,) int64 each triangle's index within its mesh."""
+    used_materials: tuple[int, ...] = ()
+    """The indices `material` holds, ascending (each once)."""
+    every_vertex_drawn: bool = True
+    """Whether every vertex is used by some triangle (`drawn` is then all True)."""
 
     @property
     def count(self) -> int:
@@ -106,6 +110,8 @@ class Triangles:
 
     def drawn(self) -> BoolArray:
         """(v,) whether some triangle uses each vertex."""
+        if self.every_vertex_drawn:
+            return np.ones(self.vertices.shape[0], dtype=np.bool_)
         used = np.zeros(self.vertices.shape[0], dtype=np.bool_)
         used[self.triangles.reshape(-1)] = True
         return used
@@ -212,12 +218,18 @@ def gather(rs: RenderScene) -> Gathered:
         )
     first = np.zeros(len(meshes), dtype=np.int64)  # each mesh's first vertex row
     first[1:] = np.cumsum([np.asarray(m.vertices).shape[0] for m in meshes])[:-1]
+    triangles = _joined(
+        [np.asarray(m.triangles, np.int64) + f for m, f in zip(meshes, first, strict=True)]
+    )
+    vertices = _joined([np.asarray(m.vertices, np.float64) for m in meshes])
+    drawn = np.zeros(vertices.shape[0], dtype=np.bool_)
+    drawn[triangles.reshape(-1)] = True
+    # a count per material index, not np.unique's sort or hash of every triangle's
+    used = np.flatnonzero(np.bincount(material, minlength=len(materials)))
     tris = Triangles(
-        vertices=_joined([np.asarray(m.vertices, np.float64) for m in meshes]),
+        vertices=vertices,
         vertex_normals=_joined([np.asarray(m.vertex_normals, np.float64) for m in meshes]),
-        triangles=_joined(
-            [np.asarray(m.triangles, np.int64) + f for m, f in zip(meshes, first, strict=True)]
-        ),
+        triangles=triangles,
         face_normals=_joined([np.asarray(m.face_normals, np.float64) for m in meshes]),
         face_centroids=_joined([np.asarray(m.face_centroids, np.float64) for m in meshes]),
         material=material,
@@ -225,6 +237,8 @@ def gather(rs: RenderScene) -> Gathered:
         paths=tuple(m.path for m in meshes),
         meshes=tuple(meshes),
         local=_joined([np.arange(m.n_triangles, dtype=np.int64) for m in meshes]),
+        used_materials=tuple(int(i) for i in used),
+        every_vertex_drawn=bool(drawn.all()),
     )
     return tris, materials, notes
 
