@@ -373,16 +373,18 @@ def _mesh_faces(mesh: MeshRecord) -> _Examined | None:
         return None
     corners = np.asarray(pts[sel_fvi], dtype=np.float64) @ m[:3, :3] + m[3, :3]
     flip = (mesh.orientation == "leftHanded") != (det < 0.0)
-    normals, areas, centroids = _oriented_faces(corners, sel_counts, flip)
+    normals, areas, centroids = _oriented_faces(corners, sel_counts, np.arange(corners.shape[0]),
+                                                flip)  # fmt: skip
     return box, (normals, areas * stride, centroids), int(sel_counts.size)
 
 
 def _oriented_faces(
-    corners: FloatArray, counts: IntArray, flip: bool | FloatArray
+    points: FloatArray, counts: IntArray, fvi: IntArray, flip: bool | FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Unit normals (negated where `flip`: per face, or for all), areas and centroids of
-    faces given by their world corners, in order."""
-    normals, areas = face_normals(corners, counts, np.arange(corners.shape[0]))
+    faces given by their world points and indices, in order (the same values whether the
+    points are the corners themselves, `fvi` then counting them, or shared by corners)."""
+    normals, areas = face_normals(points, counts, fvi)
     if isinstance(flip, bool):
         if flip:
             normals = -normals
@@ -390,15 +392,15 @@ def _oriented_faces(
         normals = normals * flip[:, None]  # +-1 per face: exact
     k = int(counts[0]) if counts.size else 0
     if k > 0 and bool(np.all(counts == k)):  # the same sum, corner by corner in order
-        centroids = corners[0::k].copy()
+        centroids = points[fvi[0::k]]
         for i in range(1, k):
-            centroids += corners[i::k]
+            centroids += points[fvi[i::k]]
     else:
         starts = np.zeros(counts.size, dtype=np.int64)
         starts[1:] = np.cumsum(counts)[:-1]
         nonempty = counts > 0
         centroids = np.zeros((counts.size, 3))
-        centroids[nonempty] = np.add.reduceat(corners, starts[nonempty], axis=0)
+        centroids[nonempty] = np.add.reduceat(points[fvi], starts[nonempty], axis=0)
     centroids /= np.maximum(counts, 1)[:, None]
     return normals, areas, centroids
 
@@ -442,8 +444,13 @@ def _batch_faces(members: Sequence[MeshRecord]) -> _Examined | None:
     lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
     if world.size:
         lo, hi = world.min(axis=0), world.max(axis=0)
-    point_member = batch.members("point")  # each point moved once, then gathered
+    point_member = batch.members("point")  # each point moved once
     moved = np.asarray(pts, dtype=np.float64) * scale[point_member] + shift[point_member]
+    left = np.array([m.orientation == "leftHanded" for m in members])
+    flip = np.where(left != (dets < 0.0), -1.0, 1.0)[batch.members("face")]
+    if bool(np.all(diagonal)):  # the faces read the moved points through their indices
+        sampled = _oriented_faces(moved, batch.face_counts, batch.face_indices, flip)
+        return (lo, hi), sampled, int(n_faces.sum())
     corners = moved[batch.face_indices]
     for i in np.flatnonzero(~diagonal):
         span = batch.span(int(i), "corner")
@@ -452,9 +459,7 @@ def _batch_faces(members: Sequence[MeshRecord]) -> _Examined | None:
         box = _world_box(pts[batch.span(int(i), "point")], mats[i])
         assert box is not None  # its points are finite
         lo, hi = np.minimum(lo, box[0]), np.maximum(hi, box[1])
-    left = np.array([m.orientation == "leftHanded" for m in members])
-    flip = np.where(left != (dets < 0.0), -1.0, 1.0)
-    sampled = _oriented_faces(corners, batch.face_counts, flip[batch.members("face")])
+    sampled = _oriented_faces(corners, batch.face_counts, np.arange(corners.shape[0]), flip)
     return (lo, hi), sampled, int(n_faces.sum())
 
 
