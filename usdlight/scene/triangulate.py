@@ -68,19 +68,28 @@ def _convex(
     """Whether each of the given polygons (first corner `starts`, `counts` >= 3 corners,
     Newell vector and its length) has no reflex corner."""
     n = counts.shape[0]
+    k = int(counts[0])
     fid = np.repeat(np.arange(n, dtype=np.int64), counts)
-    first = np.zeros(n, dtype=np.int64)
-    if n > 1:
-        first[1:] = np.cumsum(counts)[:-1]
-    local = np.arange(fid.shape[0], dtype=np.int64) - first[fid]
-    size = counts[fid]
-    nxt = first[fid] + np.mod(local + 1, size)
-    prv = first[fid] + np.mod(local - 1, size)
+    e_in: FloatArray
+    e_out: FloatArray
     with np.errstate(all="ignore"):
-        corner = _corner_rows(cols, fvi[starts[fid] + local])
-        rel = corner - np.take(corner, first[fid], axis=0)
-        e_in = rel - np.take(rel, prv, axis=0)
-        e_out = np.take(rel, nxt, axis=0) - rel
+        if int(counts.min()) == k and int(counts.max()) == k:  # one size (a quad mesh)
+            corner = _corner_rows(cols, fvi[starts[:, None] + np.arange(k)]).reshape(n, k, 3)
+            rel = corner - corner[:, :1]
+            e_in = (rel - np.roll(rel, 1, axis=1)).reshape(-1, 3)
+            e_out = (np.roll(rel, -1, axis=1) - rel).reshape(-1, 3)
+        else:
+            first = np.zeros(n, dtype=np.int64)
+            if n > 1:
+                first[1:] = np.cumsum(counts)[:-1]
+            local = np.arange(fid.shape[0], dtype=np.int64) - first[fid]
+            size = counts[fid]
+            nxt = first[fid] + np.mod(local + 1, size)
+            prv = first[fid] + np.mod(local - 1, size)
+            corner = _corner_rows(cols, fvi[starts[fid] + local])
+            rel = corner - np.take(corner, first[fid], axis=0)
+            e_in = rel - np.take(rel, prv, axis=0)
+            e_out = np.take(rel, nxt, axis=0) - rel
         turn = np.einsum("ij,ij->i", _cross(e_in, e_out), np.take(newell_vec, fid, axis=0))
         scale = (
             np.sqrt(np.einsum("ij,ij->i", e_in, e_in) * np.einsum("ij,ij->i", e_out, e_out))
