@@ -70,6 +70,7 @@ def _convex(
     n = counts.shape[0]
     k = int(counts[0])
     fid = np.repeat(np.arange(n, dtype=np.int64), counts)
+    rel: FloatArray
     e_in: FloatArray
     e_out: FloatArray
     with np.errstate(all="ignore"):
