@@ -13,6 +13,7 @@ import dataclasses
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -324,3 +325,65 @@ def test_batch_cli_reports_a_failed_stage_and_goes_on(
     # one image file takes one stage
     assert main(["render", good, good, "--output", str(tmp_path / "x.png")]) == 2
     assert "give one stage" in capsys.readouterr().err
+
+
+def _mesh_prim(name: str, xform: str, extra: str, points: str, counts: str, indices: str,
+               normals: str) -> str:  # fmt: skip
+    return f"""
+def Mesh "{name}" {{
+    {xform}
+    {extra}
+    uniform token subdivisionScheme = "none"
+    point3f[] points = {points}
+    int[] faceVertexCounts = {counts}
+    int[] faceVertexIndices = {indices}
+    normal3f[] normals = {normals} (interpolation = "vertex")
+}}"""
+
+
+def test_small_meshes_prepared_in_batches_equal_each_alone(make_scene: Any) -> None:
+    """`_small_meshes` (one triangulation, Newell pass and normalization per batch) against
+    `render_mesh` of each mesh alone, the per-mesh implementation: every array equal to the
+    last bit, for moved, rotated, scaled, mirrored and left-handed meshes, a concave
+    pentagon, a degenerate face among good ones, a mesh of degenerate faces only (left to
+    render_mesh, which excludes it) and a mesh with a point no face uses."""
+    from usdlight.render.prepare import _batchable, _small_meshes, render_mesh
+
+    quad = ("[(0, 0, 0), (1, 0, 0), (1, 1, 0.2), (0, 1, 0), (5, 5, 5)]", "[4]", "[0, 1, 2, 3]",
+            "[(0, 0, 1), (0, 0.1, 1), (0.1, 0, 1), (0, 0, 1), (1, 0, 0)]")  # fmt: skip
+    pentagon = ("[(0, 0, 0), (2, 0, 0), (2, 2, 0), (1, 0.5, 0), (0, 2, 0)]", "[5, 3]",
+                "[0, 1, 2, 3, 4, 0, 1, 1]", "[(0, 0, 1), (0, 0, 1), (0, 0, 1), (0, 0, 1), "
+                "(0, 0, 1)]")  # fmt: skip
+    flat = ("[(0, 0, 0), (1, 0, 0), (2, 0, 0)]", "[3]", "[0, 1, 2]",
+            "[(0, 0, 1), (0, 0, 1), (0, 0, 1)]")  # fmt: skip
+    moves = [
+        ("A", "", "", quad),
+        ("B", 'double3 xformOp:translate = (3, -2, 1)\n    uniform token[] xformOpOrder = '
+              '["xformOp:translate"]', "", quad),
+        ("C", 'float3 xformOp:rotateXYZ = (30, 45, 10)\n    float3 xformOp:scale = (2, 0.5, 3)'
+              '\n    uniform token[] xformOpOrder = ["xformOp:rotateXYZ", "xformOp:scale"]', "",
+         pentagon),
+        ("D", 'float3 xformOp:scale = (-1, 1, 1)\n    uniform token[] xformOpOrder = '
+              '["xformOp:scale"]', "", quad),
+        ("E", "", 'uniform token orientation = "leftHanded"', pentagon),
+        ("F", 'float3 xformOp:scale = (1, -2, 1)\n    uniform token[] xformOpOrder = '
+              '["xformOp:scale"]', 'uniform token orientation = "leftHanded"', quad),
+        ("G", "", "", flat),
+    ]  # fmt: skip
+    text = "".join(_mesh_prim(name, xf, extra, *arrays) for name, xf, extra, arrays in moves)
+    scene = make_scene(text)
+    meshes = sorted(scene.meshes, key=lambda m: m.path)
+    assert all(_batchable(m) for m in meshes)
+    batched = _small_meshes(meshes)
+    assert set(batched) == {f"/{name}" for name, *_ in moves} - {"/G"}  # G: no area
+    for mesh in meshes:
+        if mesh.path not in batched:
+            continue
+        alone = render_mesh(dataclasses.replace(mesh, world_matrix=mesh.placements[0]),
+                            np.zeros(mesh.n_faces, dtype=np.int64))  # fmt: skip
+        got = batched[mesh.path]
+        for name in ("vertices", "vertex_normals", "triangles", "face_normals",
+                     "face_centroids", "material", "face"):  # fmt: skip
+            a, b = np.asarray(getattr(got, name)), np.asarray(getattr(alone, name))
+            assert a.shape == b.shape, (mesh.path, name)
+            assert np.array_equal(a, b), (mesh.path, name)

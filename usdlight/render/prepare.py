@@ -31,7 +31,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Collection, Sequence
-from typing import Any
+from typing import Any, Final
 
 import numpy as np
 import numpy.typing as npt
@@ -175,6 +175,126 @@ def render_mesh(
         texcoords=uv,
         texcoord_problems=uv_problems,
     )
+
+
+SMALL_MESH_CORNERS: Final = 1 << 12
+"""Meshes of fewer corners than this are prepared a batch at a time (`_small_meshes`): each
+numpy call costs microseconds whatever its size, and render_mesh makes some fifty, so a
+200-triangle prop spends most of its time in call overhead; bigger meshes pay for their
+own calls."""
+BATCH_CORNERS: Final = 1 << 16
+"""Corners of one batch of small meshes: enough meshes to amortise the calls (a few hundred
+props), arrays small enough (a few MB) to stay in cache."""
+
+
+def _batchable(mesh: MeshRecord) -> bool:
+    """A mesh `_small_meshes` prepares: small, drawn once, authored per-point normals (not
+    indexed), no texture coordinates, a polygon mesh (not a subdivision surface)."""
+    data = mesh.normals
+    return bool(
+        mesh.visible
+        and mesh.purpose != "guide"
+        and not mesh.texcoords
+        and mesh.subdivision_scheme in ("none", "")
+        and data is not None
+        and data.type_error is None
+        and data.indices is None
+        and data.interpolation in ("vertex", "varying")
+        and np.asarray(mesh.face_vertex_indices).size < SMALL_MESH_CORNERS
+        and mesh.placements.shape[0] == 1
+    )
+
+
+def _small_meshes(meshes: Sequence[MeshRecord]) -> dict[str, RenderMesh]:
+    """`render_mesh` of many small meshes at once, by path, their materials left at 0 (the
+    caller sets them): one triangulation, one Newell pass and one normalization per batch
+    of `BATCH_CORNERS`, every value computed per face, corner or point exactly as
+    `render_mesh` computes it for the mesh alone. A mesh that any of render_mesh's checks
+    would exclude is left out (render_mesh then says why)."""
+    out: dict[str, RenderMesh] = {}
+    run: list[tuple[MeshRecord, IntArray, IntArray, FloatArray, FloatArray, bool]] = []
+    size = 0
+    for mesh in meshes:
+        member = _member(mesh)
+        if member is None:
+            continue
+        run.append(member)
+        size += member[2].shape[0]
+        if size >= BATCH_CORNERS:
+            out.update(_batch(run))
+            run, size = [], 0
+    if run:
+        out.update(_batch(run))
+    return out
+
+
+def _member(
+    mesh: MeshRecord,
+) -> tuple[MeshRecord, IntArray, IntArray, FloatArray, FloatArray, bool] | None:
+    """A batchable mesh's counts, indices, world points, world unit normals and whether
+    its winding flips; None where render_mesh would exclude it or computes its normals."""
+    counts = np.asarray(mesh.face_vertex_counts, dtype=np.int64).reshape(-1)
+    fvi = np.asarray(mesh.face_vertex_indices, dtype=np.int64).reshape(-1)
+    pts = np.asarray(mesh.points, dtype=np.float64).reshape(-1, 3)
+    values = np.asarray(mesh.normals.values if mesh.normals is not None else [], np.float64)
+    n_points = pts.shape[0]
+    if counts.size == 0 or int(counts.min()) < 1 or int(counts.sum()) != fvi.size:
+        return None  # (a face without corners: render_mesh's way of skipping it)
+    if fvi.size and (int(fvi.min()) < 0 or int(fvi.max()) >= n_points):
+        return None
+    if values.shape != (n_points, 3) or not bool(np.isfinite(pts).all()):
+        return None
+    m = np.asarray(mesh.placements[0], dtype=np.float64).reshape(4, 4)
+    if not np.all(np.isfinite(m)):
+        return None
+    m3 = m[:3, :3]
+    det = float(np.linalg.det(m3))
+    if not (math.isfinite(det) and abs(det) > SINGULAR_DET):
+        return None
+    world = _placed(pts, m3, m[3, :3])
+    with np.errstate(all="ignore"):
+        normals = values if _is_identity(m3) else values @ np.linalg.inv(m3).T
+    flip = (mesh.orientation == "leftHanded") != (det < 0.0)
+    return mesh, counts, fvi, world, normals, flip
+
+
+def _batch(
+    run: Sequence[tuple[MeshRecord, IntArray, IntArray, FloatArray, FloatArray, bool]],
+) -> dict[str, RenderMesh]:
+    """`_small_meshes` of one batch: the members stacked, prepared once, split again."""
+    point_at = np.cumsum([0] + [r[3].shape[0] for r in run])
+    face_at = np.cumsum([0] + [r[1].shape[0] for r in run])
+    counts = np.concatenate([r[1] for r in run])
+    fvi = np.concatenate([r[2] + point_at[k] for k, r in enumerate(run)])
+    world = np.concatenate([r[3] for r in run])
+    normals = unit_rows(np.concatenate([r[4] for r in run])).unit
+    tri, face = triangulate(world, counts, fvi)
+    fn, _ = face_normals(world, counts, fvi)
+    starts = np.zeros(counts.shape[0], dtype=np.int64)
+    starts[1:] = np.cumsum(counts)[:-1]
+    sums = np.add.reduceat(world[fvi], starts, axis=0)  # every face has a corner (`_member`)
+    centroids = sums / counts[:, None]
+    tri_at = np.searchsorted(face, face_at)  # each member's first triangle
+    out: dict[str, RenderMesh] = {}
+    for k, (mesh, *_, flip) in enumerate(run):
+        t0, t1 = int(tri_at[k]), int(tri_at[k + 1])
+        if t0 == t1:
+            continue  # no non-degenerate face: render_mesh says so
+        f0, p0, p1 = int(face_at[k]), int(point_at[k]), int(point_at[k + 1])
+        points = fvi[tri[t0:t1]] - p0
+        own = face[t0:t1] - f0
+        front = fn[f0 : int(face_at[k + 1])]
+        out[mesh.path] = RenderMesh(
+            mesh.path,
+            vertices=world[p0:p1],
+            vertex_normals=normals[p0:p1],
+            triangles=np.ascontiguousarray(points[:, [0, 2, 1]] if flip else points),
+            face_normals=np.ascontiguousarray((-front if flip else front)[own]),
+            face_centroids=np.ascontiguousarray(centroids[f0 : int(face_at[k + 1])][own]),
+            material=np.zeros(t1 - t0, dtype=np.int64),
+            face=own,
+        )
+    return out
 
 
 def _is_identity(m3: FloatArray) -> bool:
@@ -337,8 +457,10 @@ def render_scene(
     meshes: list[RenderMesh] = []
     excluded: list[str] = []
     instanced_triangles = 0  # drawn for instances past each record's first
+    ordered = sorted(scene.meshes, key=lambda m: m.path)
+    small = _small_meshes([m for m in ordered if _batchable(m)])
     with progress("preparing meshes", total=len(scene.meshes)) as tick:
-        for mesh in sorted(scene.meshes, key=lambda m: m.path):
+        for mesh in ordered:
             tick()
             if not mesh.visible:
                 excluded.append(f"{mesh.path}: invisible")
@@ -355,7 +477,11 @@ def render_scene(
                 fm = _face_materials(
                     mesh, shading_of.get(mesh.path), usable, index_of, materials, materials_by_path
                 )
-                first = render_mesh(dataclasses.replace(mesh, world_matrix=placements[0]), fm)
+                ready = small.get(mesh.path)
+                if ready is not None:  # prepared in a batch: only its materials are set
+                    first = dataclasses.replace(ready, material=fm[ready.face])
+                else:
+                    first = render_mesh(dataclasses.replace(mesh, world_matrix=placements[0]), fm)
             except MeshExcluded as exc:
                 # Materials only this mesh would have used are dropped again.
                 for m in materials[n_before:]:
