@@ -260,8 +260,10 @@ def _all_have_direction(values: FloatArray) -> bool:
     (its rows without a direction are exactly those), checked in the values' own dtype."""
     for r0 in range(0, values.shape[0], _ROWS):
         part = values[r0 : r0 + _ROWS]
-        if not (bool(np.isfinite(part).all()) and bool((part != 0).any(axis=1).all())):
+        if not bool(np.isfinite(part).all()):
             return False
+        if bool(np.any((part[:, 0] == 0) & (part[:, 1] == 0) & (part[:, 2] == 0))):
+            return False  # (column by column: an any over each row's 3 values is slow)
     return True
 
 
@@ -306,19 +308,15 @@ class _PointSums:
         else:
             total[self.where] += _segment_sum(self.at, values, self.size)
 
-    def add_columns(self, total: FloatArray, per_face: FloatArray, face: IntArray) -> None:
-        """total[point] += per_face[face] summed over the run's corners ((n, k) rows, `face`
-        the face of each corner), gathered column by column: the sums `add` makes."""
-        for j in range(per_face.shape[1]):
-            column = np.ascontiguousarray(per_face[:, j])[face]
-            total[self.where, j] += np.bincount(self.at, weights=column, minlength=self.size)
-
-    def mark(self, used: BoolArray) -> None:
-        """used[point] = True for the run's points."""
-        if isinstance(self.where, slice):
-            used[self.where] |= np.bincount(self.at, minlength=self.size) > 0
-        else:
-            used[self.where] = True
+    def add_columns(
+        self, total: FloatArray, per_face: Sequence[FloatArray], face: IntArray
+    ) -> None:
+        """total[point, j] += per_face[j][face] summed over the run's corners (`per_face`:
+        one contiguous column per component, `face`: the face of each corner): the sums
+        `add` makes of the gathered rows, without gathering rows."""
+        for j, column in enumerate(per_face):
+            weights = np.take(column, face)
+            total[self.where, j] += np.bincount(self.at, weights=weights, minlength=self.size)
 
 
 class _Batch:
@@ -435,6 +433,17 @@ class _Batch:
             return unit_rows(self.authored[e0:e1]).unit
         return unit_rows(_rows(self.authored, self.indices[e0:e1])).unit
 
+    def point_normals(self, sums: _PointSums, points: IntArray) -> FloatArray:
+        """The unit normals of `points` (a run's corners' points, `sums` made from them),
+        for normals one per point: each point of the run is made unit once."""
+        if self.table is not None:
+            return _rows(self.table, points)
+        if isinstance(sums.where, slice):
+            rows = self.span_of(int(sums.where.start), int(sums.where.stop))
+        else:
+            rows = self.rows_of(sums.where)
+        return _rows(rows, sums.at)
+
     def corner_normals(self, f0: int, c0: int, c1: int, fid: IntArray, fvi: IntArray) -> FloatArray:
         """The unit normal of corners c0:c1 (faces from f0; `fid` local to the run)."""
         if self.mode == "point":
@@ -502,7 +511,6 @@ class _FlatOrAveraged:
         self.b, self.cos_tol = b, cos_tol
         m, n_points = b.m, b.n_points
         self.alive = np.zeros(b.counts.shape[0], dtype=np.bool_)
-        self.used = np.zeros(n_points, dtype=np.bool_)
         flat_fail = np.zeros(m, dtype=np.int64)
         planar_fail = np.zeros(m, dtype=np.int64)
         first = np.zeros((m, 3), dtype=np.float64)
@@ -529,12 +537,16 @@ class _FlatOrAveraged:
             c_normal: FloatArray | None = None
             if n_live == f1 - f0:
                 c_face, c_vertex = fid, idx
-                if check_flat or normal_sum is not None:
-                    c_normal = b.corner_normals(f0, c0, c1, fid, idx)
             else:
                 keep = alive[fid]
                 c_face, c_vertex = fid[keep], idx[keep]
-                if check_flat or normal_sum is not None:
+            sums = _PointSums(c_vertex, b.n_points if b.m > 1 else None)
+            if check_flat or normal_sum is not None:
+                if per_point:  # the run's points' normals, made unit once each
+                    c_normal = b.point_normals(sums, c_vertex)
+                elif n_live == f1 - f0:
+                    c_normal = b.corner_normals(f0, c0, c1, fid, idx)
+                else:
                     c_normal = b.corner_normals(f0, c0, c1, fid, idx)[keep]
             f_owner = None if b.face_member is None else b.face_member[f0:f1]
             # flat: every corner carries its face's normal
@@ -565,14 +577,15 @@ class _FlatOrAveraged:
                     planar_fail += b.count_in(off, b.face_offsets)
                 else:
                     planar_fail += b.count(off, l_owner)
-            sums = _PointSums(c_vertex, b.n_points if b.m > 1 else None)
-            sums.mark(self.used)
             if normal_sum is not None and c_normal is not None:
                 sums.add(normal_sum, c_normal)
             # the area-weighted sum: each corner adds its face's normal times the face's area
             # (the product made once per face: the same numbers as per corner)
-            sums.add_columns(area_sum, oriented * areas[:, None], c_face)
-            sums.add(area_total, np.abs(areas)[c_face])
+            sums.add_columns(area_sum, [oriented[:, j] * areas for j in range(3)], c_face)
+            sums.add(area_total, np.take(np.abs(areas), c_face))
+        # a point is used (has a live corner) exactly when its total live area is positive:
+        # a sum of positive areas is never 0
+        self.used = area_total > 0.0
         flat, planar = flat_fail == 0, planar_fail == 0
 
         # averaged: one normal per point, a standard average of all its faces' normals
