@@ -51,6 +51,21 @@ def _key(key: Any) -> str:
     raise TypeError(f"keys must be str, int, float, bool or None, not {key.__class__.__name__}")
 
 
+def _item(item: Any, out: list[str], newline: str) -> None:
+    """`_value` for a container's item: the exact leaf types most items have first."""
+    kind = type(item)
+    if kind is str:
+        out.append(encode_basestring(item))
+    elif kind is int:
+        out.append(int.__repr__(item))
+    elif kind is float:
+        out.append(_float(item))
+    elif item is None:
+        out.append("null")
+    else:
+        _value(item, out, newline)
+
+
 def _value(value: Any, out: list[str], newline: str) -> None:
     """Append `value`'s JSON to `out`; `newline` is a newline and the indent of its level."""
     if isinstance(value, str):
@@ -74,17 +89,7 @@ def _value(value: Any, out: list[str], newline: str) -> None:
         for item in value:
             out.append(separator)
             separator = "," + inner
-            kind = type(item)  # exact types first: most leaves are one of these
-            if kind is str:
-                out.append(encode_basestring(item))
-            elif kind is int:
-                out.append(int.__repr__(item))
-            elif kind is float:
-                out.append(_float(item))
-            elif item is None:
-                out.append("null")
-            else:
-                _value(item, out, inner)
+            _item(item, out, inner)
         out.append(newline + "]")
     elif isinstance(value, dict):
         if not value:
@@ -97,17 +102,7 @@ def _value(value: Any, out: list[str], newline: str) -> None:
             separator = "," + inner
             out.append(encode_basestring(key) if isinstance(key, str) else _key(key))
             out.append(": ")
-            kind = type(item)  # exact types first: most leaves are one of these
-            if kind is str:
-                out.append(encode_basestring(item))
-            elif kind is int:
-                out.append(int.__repr__(item))
-            elif kind is float:
-                out.append(_float(item))
-            elif item is None:
-                out.append("null")
-            else:
-                _value(item, out, inner)
+            _item(item, out, inner)
         out.append(newline + "}")
     else:
         raise TypeError(f"Object of type {value.__class__.__name__} is not JSON serializable")

@@ -7,7 +7,6 @@ from typing import Any
 
 from usdlight.analysis import Analysis
 from usdlight.progress import progress
-from usdlight.scene.geometry import normals_kind
 from usdlight.scene.geometry.kinds import NormalsInput, normals_kinds
 from usdlight.scene.lights import scene_ambient
 from usdlight.scene.materials import MeshShading
@@ -18,21 +17,7 @@ SCENE_SCHEMA = "usdlight.scene/1"
 
 def mesh_normals_kind(mesh: MeshRecord) -> str:
     """`none`, `invalid`, `flat`, `averaged`, `mixed` or `custom` for a mesh's normals."""
-    early = _precheck(mesh)
-    if early is not None:
-        return early
-    n = mesh.normals
-    assert n is not None
-    # normals_kind answers "invalid" for out-of-range indices and counts that do not add up
-    return normals_kind(
-        mesh.points,
-        mesh.face_vertex_counts,
-        mesh.face_vertex_indices,
-        n.values,
-        n.interpolation,
-        n.indices,
-        left_handed=mesh.orientation == "leftHanded",
-    )
+    return mesh_normals_kinds([mesh])[0]
 
 
 def _precheck(mesh: MeshRecord) -> str | None:
