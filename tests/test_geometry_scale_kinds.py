@@ -411,3 +411,17 @@ def test_faceted_fine_curve_is_flat_not_averaged() -> None:
     assert _reference(item) == "flat"
     assert normals_kind(*item[:6]) == "flat"
     assert normals_kinds([item, *_random_items(3, 5), item])[::6] == ["flat", "flat"]
+
+
+def test_bad_topology_in_a_batch_is_invalid_alone() -> None:
+    """Meshes whose indices leave their points, or whose counts do not add up, answer
+    ``invalid`` (as the reference does) without changing their batch-mates' answers."""
+    items = _random_items(21, 12)
+    good = items[0]
+    outside = good._replace(face_vertex_indices=good.face_vertex_indices + good.points.shape[0])
+    short = good._replace(face_vertex_counts=good.face_vertex_counts[:-1])
+    negative = good._replace(face_vertex_counts=-good.face_vertex_counts)
+    batch = [*items[:4], outside, *items[4:8], short, negative, *items[8:]]
+    expected = [_reference(item) for item in batch]
+    assert expected[4] == expected[9] == expected[10] == "invalid"
+    assert normals_kinds(batch) == expected
