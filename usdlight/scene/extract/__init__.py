@@ -9,7 +9,11 @@ arrays, its primvars or bindings; lights, materials, cameras; OpenUSD's validato
 
 - `values`: USD values as plain Python and numpy (`py_value`, the array readers).
 - `context`: `Context` (the time, what to read, the transform cache, the stage's folder),
-  the traversal.
+  the traversal, and what makes a stage of thousands of prims cheap to read: the bindings
+  of every geometry prim resolved in one USD call, what a prim inherits (visibility,
+  purpose, value clips) computed once per parent, a prim's authored property names
+  (`Authored`: an attribute it does not author reads as its fallback, asked of nobody),
+  whether any layer holds a time sample (else arrays are read at the default time).
 - `meshes`: UsdGeomMesh -> `MeshRecord` (points, topology, normals, primvars, bindings,
   the authored extent and the world bounds it gives).
 - `shapes`: the implicit gprims tessellated, and the geometry usdlight does not draw.
@@ -19,7 +23,8 @@ arrays, its primvars or bindings; lights, materials, cameras; OpenUSD's validato
 - `materials`: shading networks -> `RawMaterial`, and referenced `.mtlx` documents.
 - `cameras`: UsdGeomCamera -> `CameraRecord`.
 - `driver`: `scene_from_stage`, the one traversal of a stage into a `Scene` (a second one
-  only for a GeometryLight whose mesh was not read); `stage_meta`.
+  only for a GeometryLight whose mesh was not read; what each prim's type says is asked
+  of USD once per type name); `stage_meta`.
 - `sampler`: `TimeSampler`, the records that vary over time (in what is read of them)
   and their re-reads.
 

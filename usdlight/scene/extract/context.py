@@ -54,6 +54,8 @@ class Context:
         """What USD said while resolving the bindings (`prefetch_bindings`), sorted."""
         self.nodes: dict[str, ShaderNode] = {}
         """Shading nodes read at this time code by path (`materials.material_from_prim`)."""
+        self.node_types: dict[str, tuple[bool, bool]] = {}
+        """Type name -> (a Material, a Shader), for the shading nodes (`materials._node`)."""
         self._emitter_reads = reads.lights and bool(reads.lacks(READ_EMITTER))
         self._labels: dict[str, str | None] = {}
         self._ancestry: dict[Sdf.Path, Inherited] = {}

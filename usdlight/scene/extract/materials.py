@@ -41,6 +41,7 @@ def _connections(attr: UsdShade.Input | UsdShade.Output) -> tuple[Connection, ..
 
 
 def _shader_id(prim: Usd.Prim) -> str | None:
+    """A Shader's `info:id` (or source asset); None for any other prim."""
     shader = UsdShade.Shader(prim)
     if not shader:
         return None
@@ -76,7 +77,14 @@ def _input_value(attr: Usd.Attribute, type_name: Sdf.ValueTypeName, t: Usd.TimeC
     return py_value(raw, anchor)
 
 
-def _node(prim: Usd.Prim, t: Usd.TimeCode) -> ShaderNode:
+def _node(prim: Usd.Prim, t: Usd.TimeCode, types: dict[str, tuple[bool, bool]]) -> ShaderNode:
+    """A shading node; `types`: (a Material, a Shader) by type name, filled as met (a
+    prim's schema type is its type name's)."""
+    prim_type = str(prim.GetTypeName())
+    found = types.get(prim_type)
+    if found is None:
+        found = types[prim_type] = (bool(prim.IsA(UsdShade.Material)), bool(UsdShade.Shader(prim)))
+    is_material, is_shader = found
     api = UsdShade.ConnectableAPI(prim)
     inputs: dict[str, ShaderInput] = {}
     for inp in api.GetInputs():
@@ -92,11 +100,11 @@ def _node(prim: Usd.Prim, t: Usd.TimeCode) -> ShaderNode:
             color_space=Usd.ColorSpaceAPI.ComputeColorSpaceName(attr, None) or None,
         )
     outputs = {str(o.GetBaseName()): _connections(o) for o in api.GetOutputs()}
-    kind = "Material" if prim.IsA(UsdShade.Material) else str(prim.GetTypeName() or "Shader")
+    kind = "Material" if is_material else (prim_type or "Shader")
     return ShaderNode(
         path=str(prim.GetPath()),
         kind=kind,
-        shader_id=_shader_id(prim),
+        shader_id=_shader_id(prim) if is_shader else None,
         inputs=inputs,
         outputs=outputs,
     )
@@ -118,7 +126,7 @@ def material_from_prim(prim: Usd.Prim, ctx: Context) -> RawMaterial:
             continue
         node = ctx.nodes.get(key)
         if node is None:  # a node two materials share (a NodeGraph) is read once
-            node = ctx.nodes[key] = _node(p, ctx.time)
+            node = ctx.nodes[key] = _node(p, ctx.time, ctx.node_types)
         nodes[key] = node
         for conns in [i.connections for i in node.inputs.values()] + list(node.outputs.values()):
             for c in conns:
