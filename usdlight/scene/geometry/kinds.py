@@ -520,7 +520,12 @@ class _FlatOrAveraged:
         area_sum = np.zeros((n_points, 3), dtype=np.float64)
         area_total = np.zeros(n_points, dtype=np.float64)
         one = b.face_member is None
-        for f0, f1, c0, c1 in b.runs():
+        # A big mesh with one normal per point that is not planar is flat only if it is not
+        # averaged (the answer's order): once it is known not planar, its flat test waits
+        # for the averages (`_flat_from`), which usually make it unnecessary.
+        deferred: int | None = None
+        runs = b.runs()
+        for run, (f0, f1, c0, c1) in enumerate(runs):
             cnt, idx = b.counts[f0:f1], b.fvi[c0:c1]
             geometric, areas, _ = newell.face_normals(b.cols, cnt, idx)
             alive = self.alive[f0:f1]
@@ -534,6 +539,9 @@ class _FlatOrAveraged:
             # corners are the batch's own contiguous ranges, counted without member lookups
             whole = n_live == f1 - f0 and b.m > 1
             check_flat = not (one and flat_fail[0])
+            if check_flat and one and per_point and planar_fail[0]:
+                check_flat = False
+                deferred = run if deferred is None else deferred
             c_normal: FloatArray | None = None
             if n_live == f1 - f0:
                 c_face, c_vertex = fid, idx
@@ -619,8 +627,29 @@ class _FlatOrAveraged:
                 trying &= ~averaged
                 if not bool(np.any(trying)):
                     break
+        if deferred is not None and kinds[0] == "" and flat[0]:
+            flat[0] = self._flat_from(runs[deferred:])
         kinds[(kinds == "") & flat] = "flat"
         self.kinds = kinds
+
+    def _flat_from(self, runs: Sequence[tuple[int, int, int, int]]) -> bool:
+        """The flat test of a big mesh with one normal per point over `runs`: whether every
+        live corner's normal is within tolerance of its face's."""
+        b = self.b
+        for f0, f1, c0, c1 in runs:
+            alive = self.alive[f0:f1]
+            if not bool(np.any(alive)):
+                continue
+            cnt, idx = b.counts[f0:f1], b.fvi[c0:c1]
+            geometric, _, _ = newell.face_normals(b.cols, cnt, idx)
+            fid = np.repeat(np.arange(f1 - f0, dtype=np.int64), cnt)
+            keep = alive[fid]
+            c_face, c_vertex = fid[keep], idx[keep]
+            c_normal = b.point_normals(_PointSums(c_vertex), c_vertex)
+            face_normal = _rows(b.oriented(geometric, f0, f1), c_face)
+            if bool(np.any(_rowdot(c_normal, face_normal) < self.cos_tol)):
+                return False
+        return True
 
     def _shared(
         self, v_normal: FloatArray, v_ok: BoolArray, has_live: BoolArray
