@@ -387,3 +387,56 @@ def test_small_meshes_prepared_in_batches_equal_each_alone(make_scene: Any) -> N
             a, b = np.asarray(getattr(got, name)), np.asarray(getattr(alone, name))
             assert a.shape == b.shape, (mesh.path, name)
             assert np.array_equal(a, b), (mesh.path, name)
+
+
+def test_a_scene_prepared_without_faces_draws_the_same_phong(
+    renderer: PreviewRenderer, make_scene: Any
+) -> None:
+    """`faces=False` (no flat preview asked for) skips the polygons' normals and centroids
+    of a mesh with authored normals (too big to be batched): zeros that hold no memory, and
+    every other array and the phong and gouraud images as with them."""
+    from usdlight.render.prepare import SMALL_MESH_CORNERS, render_scene
+
+    n = 40  # n x n quads: 6,400 corners, above SMALL_MESH_CORNERS
+    assert 4 * n * n > SMALL_MESH_CORNERS
+    x, y = np.meshgrid(np.linspace(-1, 1, n + 1), np.linspace(-1, 1, n + 1))
+    z = 0.2 * np.sin(3 * x) * np.cos(2 * y)
+    pts = np.stack([x, y, z], -1).reshape(-1, 3)
+    nrm = np.stack([-0.6 * np.cos(3 * x) * np.cos(2 * y), 0.4 * np.sin(3 * x) * np.sin(2 * y),
+                    np.ones_like(x)], -1).reshape(-1, 3)  # fmt: skip
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    a = (np.arange(n)[:, None] * (n + 1) + np.arange(n)).reshape(-1)
+    quads = np.stack([a, a + 1, a + n + 2, a + n + 1], 1).reshape(-1)
+
+    def arr(v: np.ndarray) -> str:
+        return "[" + ", ".join("(" + ", ".join(f"{c:.6f}" for c in row) + ")" for row in v) + "]"
+
+    scene = make_scene(f"""
+def DistantLight "Sun" {{
+    float inputs:intensity = 2
+}}
+def Mesh "Grid" {{
+    uniform token subdivisionScheme = "none"
+    point3f[] points = {arr(pts)}
+    int[] faceVertexCounts = [{", ".join(["4"] * (n * n))}]
+    int[] faceVertexIndices = [{", ".join(str(i) for i in quads)}]
+    normal3f[] normals = {arr(nrm)} (interpolation = "vertex")
+}}""")
+    full = render_scene(scene, 64, 48)
+    lean = render_scene(scene, 64, 48, faces=False)
+    (f,), (m,) = full.meshes, lean.meshes
+    assert np.array_equal(f.vertices, m.vertices)
+    assert np.array_equal(f.vertex_normals, m.vertex_normals)
+    assert np.array_equal(f.triangles, m.triangles)
+    assert f.face_normals.any()
+    for zeros in (m.face_normals, m.face_centroids):
+        assert zeros.shape == f.face_normals.shape
+        assert not zeros.any()
+        assert not zeros.flags.writeable
+        assert zeros.strides[0] == 0  # a broadcast: no memory per triangle
+    for mode in ("gouraud", "phong"):
+        image, covered, _ = renderer.render(full, mode)  # type: ignore[arg-type]
+        again, covered_again, _ = renderer.render(lean, mode)  # type: ignore[arg-type]
+        assert covered.sum() > 100
+        assert np.array_equal(covered, covered_again)
+        assert np.array_equal(image, again)

@@ -90,6 +90,8 @@ def render_mesh(
     mesh: MeshRecord,
     face_material: Sequence[int] | IntArray,
     texcoords: Collection[str] | None = None,
+    *,
+    faces: bool = True,
 ) -> RenderMesh:
     """One mesh as world-space triangles (see the module docs).
 
@@ -99,6 +101,9 @@ def render_mesh(
     face_material : (n_faces,) int, the RenderScene material index of every face.
     texcoords : the texture-coordinate primvars to carry (expanded to the triangle corners,
         any interpolation, indexed or not); None carries every one the mesh has.
+    faces : compute the source polygons' normals and centroids (what flat shading reads);
+        False leaves `face_normals` and `face_centroids` read-only zeros that hold no memory
+        (at 4M triangles, 192 MB and the Newell pass a mesh with authored normals skips).
 
     Raises
     ------
@@ -136,23 +141,27 @@ def render_mesh(
     flip = (mesh.orientation == "leftHanded") != (det < 0.0)
     if flip:
         tri = tri[:, [0, 2, 1]]
-    fn, areas = face_normals(world, counts, fvi)
-    front = -fn if flip else fn
-
     # Vertices: the mesh's points when each point has one normal (vertex-interpolated or
     # computed normals), else its face-vertex corners (faceVarying, uniform, constant).
     normals, per_point = _authored_normals(mesh, counts, fvi, n_points, m3)
+    front: FloatArray | None = None
+    if faces or normals is None:
+        fn, areas = face_normals(world, counts, fvi)
+        front = -fn if flip else fn
     if normals is None:
+        assert front is not None
         normals = vertex_average_normals(front, areas, counts, fvi, world, n_points, "angle")
         per_point = True
 
     starts = np.zeros(counts.shape[0], dtype=np.int64)
     if counts.shape[0] > 1:
         starts[1:] = np.cumsum(counts)[:-1]
-    nonempty = counts > 0
-    sums = np.zeros((counts.shape[0], 3))
-    sums[nonempty] = np.add.reduceat(world[fvi], starts[nonempty], axis=0)
-    centroids = sums / np.maximum(counts, 1)[:, None]
+    centroids: FloatArray | None = None
+    if faces:
+        nonempty = counts > 0
+        sums = np.zeros((counts.shape[0], 3))
+        sums[nonempty] = np.add.reduceat(world[fvi], starts[nonempty], axis=0)
+        centroids = sums / np.maximum(counts, 1)[:, None]
     uv, uv_problems = _texcoords(mesh, texcoords, counts, fvi, n_points, tri, face, starts)
     # one triangle per face (an all-triangle mesh): `face` is 0, 1, 2, ... (triangulate
     # keeps the faces' order), so the per-face arrays are the per-triangle ones as they are
@@ -160,7 +169,9 @@ def render_mesh(
         np.array_equal(face, np.arange(counts.shape[0]))
     )
 
-    def per_triangle(values: npt.NDArray[Any]) -> npt.NDArray[Any]:
+    def per_triangle(values: npt.NDArray[Any] | None) -> npt.NDArray[Any]:
+        if values is None:  # not asked for: zeros that hold no memory (read-only)
+            return np.broadcast_to(np.zeros(3), (face.shape[0], 3))
         return values if own else np.ascontiguousarray(values[face])
 
     return RenderMesh(
@@ -421,7 +432,12 @@ def _face_materials(
 
 
 def render_scene(
-    analysis: Analysis | Scene, width: int, height: int, camera_path: str | None = None
+    analysis: Analysis | Scene,
+    width: int,
+    height: int,
+    camera_path: str | None = None,
+    *,
+    faces: bool = True,
 ) -> RenderScene:
     """Everything a renderer draws of a stage in a `width` x `height` image.
 
@@ -432,6 +448,8 @@ def render_scene(
     width, height : image size in pixels (both >= 1).
     camera_path : a UsdGeomCamera's prim path; None frames the drawn meshes' bounds with
         `render.camera.auto_camera` (looking from the stage's front, `upAxis` up).
+    faces : `render_mesh`'s: False when no flat preview is drawn (the other renderers read
+        neither the face normals nor the centroids).
 
     Raises
     ------
@@ -481,7 +499,8 @@ def render_scene(
                 if ready is not None:  # prepared in a batch: only its materials are set
                     first = dataclasses.replace(ready, material=fm[ready.face])
                 else:
-                    first = render_mesh(dataclasses.replace(mesh, world_matrix=placements[0]), fm)
+                    placed = dataclasses.replace(mesh, world_matrix=placements[0])
+                    first = render_mesh(placed, fm, faces=faces)
             except MeshExcluded as exc:
                 # Materials only this mesh would have used are dropped again.
                 for m in materials[n_before:]:
@@ -503,7 +522,7 @@ def render_scene(
                     moved = _moved(first, placements[0], placements[k])
                     if moved is None:  # not a similarity: the mesh is rebuilt in place
                         rebuilt = dataclasses.replace(mesh, world_matrix=placements[k])
-                        moved = render_mesh(rebuilt, fm)
+                        moved = render_mesh(rebuilt, fm, faces=faces)
                     meshes.append(moved)
                     instanced_triangles += first.n_triangles
                 except MeshExcluded as exc:

@@ -300,6 +300,7 @@ def prepare_stage(
     time: float | None = None,
     default_light: bool = True,
     flag_hint: bool = True,
+    faces: bool = True,
 ) -> tuple[RenderScene, list[str]]:
     """The RenderScene `usdlight render` (and `usdlight bench`) draws of a stage, and the
     notes it says about it.
@@ -308,7 +309,8 @@ def prepare_stage(
     the bounds; with no modelled light and `default_light`, a white directional light along
     the view (`_camera_light`). The notes: meshes drawn in their bind pose, and the light
     added (or its absence; with `flag_hint`, how render's --no-default-light turns it
-    off). Raises `usdlight.stage.StageOpenError` for a stage that does not
+    off). `faces`: compute what flat shading reads (`render_scene`'s). Raises
+    `usdlight.stage.StageOpenError` for a stage that does not
     open and ValueError for an unknown camera or a bad size."""
     from usdlight.analysis import stage_analysis
     from usdlight.render.prepare import RENDER_READS, render_scene
@@ -322,7 +324,7 @@ def prepare_stage(
         cameras = sorted(c.path for c in analysis.scene.cameras)
         if camera is None and cameras:  # the stage's own camera, else a framing of bounds
             camera = cameras[0]
-        rs = render_scene(analysis, width, height, camera)
+        rs = render_scene(analysis, width, height, camera, faces=faces)
         notes = sorted(f"{m.path}: drawn in its bind pose ({m.skinning})"
                        for m in analysis.scene.meshes
                        if (m.skinning or "").startswith("unposed"))  # fmt: skip
@@ -402,8 +404,9 @@ def render_stage(
                          "of a folder (name a .exr file to write one EXR)")  # fmt: skip
     with progress(f"{Path(stage_path).name}: reading and triangulating"):
         rs, prepared_notes = prepare_stage(
-            stage_path, width, height, camera=camera, time=time, default_light=default_light
-        )
+            stage_path, width, height, camera=camera, time=time, default_light=default_light,
+            faces="flat" in modes,
+        )  # fmt: skip
     folder = Path(output).parent if single else Path(output)
     folder.mkdir(parents=True, exist_ok=True)
     stem = Path(stage_path).name.split(".")[0] or "stage"

@@ -89,9 +89,12 @@ class RenderMesh:
     triangles: IntArray
     """(m, 3) int64 rows of `vertices`, counter-clockwise seen from the front."""
     face_normals: FloatArray
-    """(m, 3) float64: the unit normal of the source polygon each triangle comes from."""
+    """(m, 3) float64: the unit normal of the source polygon each triangle comes from
+    (read-only zeros, holding no memory, in a scene prepared for no flat preview:
+    `render_scene(faces=False)`)."""
     face_centroids: FloatArray
-    """(m, 3) float64: the centroid of the source polygon (where flat shading evaluates)."""
+    """(m, 3) float64: the centroid of the source polygon (where flat shading evaluates;
+    zeros as `face_normals`)."""
     material: IntArray
     """(m,) index into RenderScene.materials (GeomSubsets get their own)."""
     face: IntArray
