@@ -440,3 +440,18 @@ def Mesh "Grid" {{
         assert covered.sum() > 100
         assert np.array_equal(covered, covered_again)
         assert np.array_equal(image, again)
+
+
+def test_shading_in_chunks_gives_the_same_colours(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Flat and Gouraud colours shaded a few points at a time (chunks that split the
+    corners of a triangle) equal those shaded at once."""
+    import usdlight.render.preview.colours as colours
+
+    rs = _scene((_sphere(10, 5, (0.0, 0.0, 0.0), "/A"), _sphere(6, 3, (1.5, 0.0, 0.0), "/B")),
+                (SUN, LAMP))  # fmt: skip
+    whole = (colours.flat_colours(rs), colours.gouraud_colours(rs))
+    monkeypatch.setattr(colours, "SHADE_CHUNK", 7)
+    parts = (colours.flat_colours(rs), colours.gouraud_colours(rs))
+    assert whole[0].shape == (sum(m.n_triangles for m in rs.meshes), 3)
+    for a, b in zip(whole, parts, strict=True):
+        assert np.array_equal(a, b)

@@ -74,38 +74,47 @@ def shade_points(
     vertices shared by triangles that agree on their material and mesh."""
     view = view_of(rs.camera)
     of = np.repeat(np.arange(tris.count), per_point) if triangle is None else triangle
-    paths = None
-    if has_links(rs.lights):
-        paths = np.asarray(tris.paths, dtype=object)[tris.mesh[of]]
-    weights = None
-    if per_point == 3:
-        weights = np.tile(np.eye(3), (tris.count, 1))
+    linked = has_links(rs.lights)
     evaluated = scene_needs(rs, lobe) if needs is None else needs
-    arrays, texture_notes = material_arrays(
-        materials,
-        tris.material[of],
-        tris.meshes,
-        tris.mesh[of],
-        tris.local[of],
-        weights,
-        cache,
-        evaluated,
-    )
-    if notes is not None:
-        notes.extend(texture_notes)
-    return shade(
-        points,
-        normals,
-        view.back if view.orthographic else view.eye,
-        arrays,
-        rs.lights,
-        rs.ambient,
-        specular=lobe,
-        energy_normalized=energy_normalized,
-        eye_is_direction=view.orthographic,
-        mesh_paths=paths,
-        needs=evaluated,
-    )
+    out = np.zeros((points.shape[0], 3))
+    for lo in range(0, points.shape[0], SHADE_CHUNK):
+        part = slice(lo, lo + SHADE_CHUNK)
+        at = of[part]
+        weights = None
+        if per_point == 3:  # corner c of its triangle: the c-th unit weight
+            weights = np.eye(3)[np.arange(lo, lo + at.shape[0]) % 3]
+        arrays, texture_notes = material_arrays(
+            materials,
+            tris.material[at],
+            tris.meshes,
+            tris.mesh[at],
+            tris.local[at],
+            weights,
+            cache,
+            evaluated,
+        )
+        if notes is not None:
+            notes.extend(texture_notes)
+        out[part] = shade(
+            points[part],
+            normals[part],
+            view.back if view.orthographic else view.eye,
+            arrays,
+            rs.lights,
+            rs.ambient,
+            specular=lobe,
+            energy_normalized=energy_normalized,
+            eye_is_direction=view.orthographic,
+            mesh_paths=np.asarray(tris.paths, dtype=object)[tris.mesh[at]] if linked else None,
+            needs=evaluated,
+        )
+    return out
+
+
+SHADE_CHUNK: Final = 1 << 18
+"""Points shaded at once: the model's dozens of (n, 3) float64 temporaries stay near 6 MB
+each (a million points at once held a gigabyte); every point is shaded alone, so the
+chunks change no value."""
 
 
 FACING_CHUNK: Final = 1 << 20
