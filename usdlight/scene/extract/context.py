@@ -141,16 +141,25 @@ class Context:
         while p and p.GetPath() not in self._ancestry:
             chain.append(p)
             p = p.GetParent()
-        clipped = self._ancestry[p.GetPath()].clipped if p else False
+        # Each from its parent's, top down (USD's own rules, one step each: a walk to the
+        # root per ancestor would be quadratic in the depth).
+        above = self._ancestry[p.GetPath()] if p else _ROOT
         for p in reversed(chain):
-            img = UsdGeom.Imageable(p)  # USD computes both on any prim, Imageable or not
-            purpose = None
-            with contextlib.suppress(Exception):
-                purpose = img.ComputePurposeInfo()
-            clipped = clipped or bool(p.HasAuthoredMetadata("clips"))
-            found = Inherited(
-                clipped=clipped,
-                invisible=img.ComputeVisibility(self.time) == UsdGeom.Tokens.invisible,
+            img = UsdGeom.Imageable(p)
+            purpose = above.purpose
+            if img:  # only an Imageable prim has a visibility and a purpose of its own
+                invisible = above.invisible or (
+                    img.GetVisibilityAttr().Get(self.time) == UsdGeom.Tokens.invisible
+                )
+                with contextlib.suppress(Exception):
+                    purpose = img.ComputePurposeInfo(above.purpose)
+            else:
+                invisible = above.invisible
+                if not above.purpose.isInheritable:
+                    purpose = _NOT_INHERITED
+            found = above = Inherited(
+                clipped=above.clipped or bool(p.HasAuthoredMetadata("clips")),
+                invisible=bool(invisible),
                 purpose=purpose,
             )
             self._ancestry[p.GetPath()] = found
@@ -192,8 +201,14 @@ class Inherited:
     invisible: bool
     """The parent's computed visibility is `invisible` (so every child's is)."""
     purpose: Any
-    """The parent's computed `UsdGeom.Imageable.PurposeInfo` (None: USD could not compute
-    it)."""
+    """The parent's computed `UsdGeom.Imageable.PurposeInfo` (what a child without a
+    purpose of its own takes when `isInheritable`)."""
+
+
+_NOT_INHERITED = UsdGeom.Imageable.PurposeInfo()
+"""A purpose no child inherits (an empty one)."""
+_ROOT = Inherited(clipped=False, invisible=False, purpose=_NOT_INHERITED)
+"""What the pseudo-root hands its children."""
 
 
 PREDICATE = Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)

@@ -336,7 +336,7 @@ def _purpose(prim: Usd.Prim, names: Authored, inherited: Inherited) -> str:
     """`purpose_of` a mesh: its own purpose where authored, else an ancestor's that its
     children inherit, else `default` (USD's rule, `ComputePurposeInfo`)."""
     parent = inherited.purpose
-    if "purpose" in names or parent is None:
+    if "purpose" in names:
         return purpose_of(prim)
     return str(parent.purpose) if parent.isInheritable else "default"
 
