@@ -375,3 +375,26 @@ def test_binding_warnings_are_kept_in_a_stable_order(tmp_path: Path) -> None:
     assert len(warned) == 64
     assert warned == sorted(warned)
     assert first == second
+
+
+def test_a_deep_hierarchy_is_read_in_one_step_per_level(tmp_path: Path) -> None:
+    """1,500 levels (past Python's recursion limit): an ancestor's purpose and another's
+    visibility reach the leaf mesh, through a typeless prim, as USD computes them."""
+    levels = []
+    for i in range(1500):
+        kind = "" if i == 800 else "Xform "
+        body = ""
+        if i == 10:
+            body = '    uniform token purpose = "render"\n'
+        if i == 700:
+            body = '    token visibility = "invisible"\n'
+        levels.append(f'def {kind}"L{i}"\n{{\n{body}')
+    leaf = 'def Mesh "Leaf"\n{\n}\n'
+    text = "#usda 1.0\n" + "".join(levels) + leaf + "}\n" * len(levels)
+    scene = _scene(tmp_path, text)
+    (mesh,) = scene.meshes
+    assert (mesh.visible, mesh.purpose) == (False, "render")
+    stage = Usd.Stage.Open(str(tmp_path / "s.usda"))
+    img = UsdGeom.Imageable(stage.GetPrimAtPath(mesh.path))
+    assert img.ComputeVisibility() == UsdGeom.Tokens.invisible
+    assert img.ComputePurpose() == "render"
