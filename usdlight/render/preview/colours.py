@@ -111,10 +111,11 @@ def shade_points(
     return out
 
 
-SHADE_CHUNK: Final = 1 << 18
-"""Points shaded at once: the model's dozens of (n, 3) float64 temporaries stay near 6 MB
-each (a million points at once held a gigabyte); every point is shaded alone, so the
-chunks change no value."""
+SHADE_CHUNK: Final = 1 << 16
+"""Points shaded at once: the model's temporaries (dozens of (n, 3) float64 arrays and the
+material terms, ~650 bytes a point) stay near 40 MB (a million points at once held
+hundreds of MB); every point is shaded alone, so the chunks change no value, and 65,536
+points make each numpy call long enough that the loop costs nothing."""
 
 
 FACING_CHUNK: Final = 1 << 20

@@ -196,7 +196,7 @@ class PreviewRenderer:
             colours = flat(rs, gathered, specular, energy_normalized, cache, texture_notes)
             # one colour per triangle through a flat varying: three points of its own each
             flat_patch = patch(tris, np.arange(tris.count), unrolled=True)
-            corners = np.repeat(colours, 3, axis=0)
+            corners = np.repeat(colours.astype(np.float32), 3, axis=0)  # as VTK reads them
             actors.append(unlit_actor(_points(tris, flat_patch), None, corners, flat=True))
         elif mode == "gouraud":
             shared, colours = gouraud_patch(

@@ -39,10 +39,13 @@ __all__ = [
 
 def vtk_array(values: FloatArray, name: str) -> Any:
     """(n, k) values as a float32 VTK array (NaN drawn as 0), sharing the float32 copy's
-    memory (`numpy_to_vtk(deep=False)` keeps it alive)."""
+    memory, or a float32 array's own (`numpy_to_vtk(deep=False)` keeps it alive: the
+    caller does not write into it afterwards)."""
     numpy_to_vtk = numpy_support().numpy_to_vtk
-    clean = np.array(values, dtype=np.float32, order="C")  # the one copy VTK then reads
-    clean[np.isnan(clean)] = 0.0
+    clean = np.ascontiguousarray(values, dtype=np.float32)  # a float32 array as it is
+    nan = np.isnan(clean)
+    if nan.any():
+        clean = np.where(nan, np.float32(0.0), clean)  # never into the caller's array
     arr = numpy_to_vtk(clean, deep=False)
     arr.SetName(name)
     return arr
