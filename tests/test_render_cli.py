@@ -148,7 +148,8 @@ def test_render_summary_reads_well(tmp_path: Path) -> None:
     assert lines[1].startswith("  VTK start-up ")
     phong = next(line for line in lines if line.startswith("  phong "))
     e = result.agreement["phong"]
-    assert " ms first image " in phong and " ms warm" not in phong  # re-renders are opt-in
+    assert " ms first image " in phong
+    assert " ms warm" not in phong
     # the agreement in the user's units: display LSB, then the linear figures
     assert f"% within 1 display LSB, worst {e.max_lsb:.0f}; linear RMSE " in phong
     assert f"max rel {e.max_rel_linear:.1e}" in phong
@@ -157,10 +158,12 @@ def test_render_summary_reads_well(tmp_path: Path) -> None:
     assert ref.index(str(tmp_path)) == phong.index(str(tmp_path))  # the paths line up
     warm = render_stage(str(SAMPLES / "clean/showcase.usda"), str(tmp_path / "warm"),
                         ("phong", "reference"), width=64, height=48, warm=True)  # fmt: skip
-    assert warm.warm and not result.warm
+    assert warm.warm
+    assert not result.warm
     lines = warm.summary().splitlines()
     phong = next(line for line in lines if line.startswith("  phong "))
-    assert " ms warm, " in phong and " ms first " in phong
+    assert " ms warm, " in phong
+    assert " ms first " in phong
     ref = next(line for line in lines if line.startswith("  reference "))
     assert ref.index(str(tmp_path)) == phong.index(str(tmp_path))  # still lined up
 
