@@ -229,7 +229,7 @@ def counted(monkeypatch: pytest.MonkeyPatch) -> Counter[str]:
     count(extract, "_mesh_normals", "normals")
     count(meshes, "int_values", "int arrays")  # faces, and GeomSubsets' indices
     count(meshes, "texcoords_of", "primvars")
-    count(mesh_checks, "check_mesh", "mesh checks")
+    count(mesh_checks, "check_meshes", "mesh checks")
     count(driver, "material_from_prim", "material networks")
     count(normalize, "normalized_materials", "material normalization")
     count(normalize, "normalized_lights", "light normalization")

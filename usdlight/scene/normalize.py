@@ -82,10 +82,11 @@ def normalized_materials(scene: Scene, target_space: str | None = None) -> Scene
 
 
 def checked_meshes(scene: Scene) -> tuple[MeshChecks, ...]:
-    """Every mesh's GEO facts (`scene.mesh_checks.check_mesh`), sorted by path."""
-    from usdlight.scene.mesh_checks import check_mesh
+    """Every mesh's GEO facts (`scene.mesh_checks.check_meshes`: small ones a batch at a time),
+    sorted by path."""
+    from usdlight.scene.mesh_checks import check_meshes
 
-    return tuple(check_mesh(m) for m in sorted(scene.meshes, key=_path))
+    return check_meshes(sorted(scene.meshes, key=_path))
 
 
 def _path(mesh: MeshRecord) -> str:
