@@ -563,6 +563,9 @@ def main(argv: list[str] | None = None) -> int:
 
     os.environ["USDLIGHT_PROGRESS"] = "0"  # inherited by every child (run_child copies it)
     started = time.perf_counter()
+    what = source(args.rev)  # now: HEAD may move while the rounds run
+    if args.rev is not None:
+        args.rev = what.rsplit(" ", 1)[1]  # the commit named, copied below
     stage_dir = args.keep or Path(tempfile.mkdtemp(prefix="usdlight-scale-"))
     work = Path(tempfile.mkdtemp(prefix="usdlight-scale-work-"))
     try:
@@ -589,7 +592,7 @@ def main(argv: list[str] | None = None) -> int:
         command = sys.argv[1:] if argv is None else argv
         seconds = time.perf_counter() - started
         text = (
-            header(command, args.repeat, source(args.rev), stages, seconds)
+            header(command, args.repeat, what, stages, seconds)
             + "".join(f"\n{note}\n" for note in p.notes)
             + "\n"
             + markdown_table(outcomes)
