@@ -89,10 +89,11 @@ def normalize(stage: StageLike, time: float | None = None) -> NormalizedScene:
     `usdlight.stage.StageOpenError`; a missing path raises FileNotFoundError."""
     from usdlight.analysis import stage_analysis
     from usdlight.scene.lights import scene_ambient
+    from usdlight.scene.model import READ_SCENE
     from usdlight.scene.serialize import scene_to_dict
 
     opened = _opened(stage)
-    with stage_analysis(opened, time) as analysis:
+    with stage_analysis(opened, time, READ_SCENE) as analysis:
         lights = analysis.lights
         shading = analysis.materials
         return NormalizedScene(

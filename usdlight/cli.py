@@ -381,13 +381,14 @@ def _cmd_normalize(args: argparse.Namespace) -> int:
     from usdlight.analysis import stage_analysis
     from usdlight.report.json import dumps
     from usdlight.report.text import render_scene_text
+    from usdlight.scene.model import READ_SCENE
     from usdlight.scene.serialize import scene_to_dict
     from usdlight.stage import StageOpenError, open_stage
 
     _check_output_file(args.output, [args.stage])
     try:
         opened = open_stage(args.stage)
-        with stage_analysis(opened, args.time) as analysis:
+        with stage_analysis(opened, args.time, READ_SCENE) as analysis:
             document = scene_to_dict(analysis)
     except StageOpenError as exc:
         raise UsageError(f"{exc.path}: cannot be opened as a USD stage: {exc.reason}") from None

@@ -64,6 +64,7 @@ from usdlight.scene.mesh_checks import MeshChecks
 from usdlight.scene.model import (
     READ_ALL,
     READ_NOTHING,
+    READ_SCENE,
     CameraRecord,
     MeshRecord,
     RawLight,
@@ -104,7 +105,7 @@ derived by the analysis, once per lint). `StageFailure` and `RuleCrash` records 
 the engine itself."""
 
 
-STAGE_READ = dataclasses.replace(READ_ALL, usd_validation=False)
+STAGE_READ = READ_SCENE
 """What the stage record's rules need: its diagnostics are every diagnostic USD raises while
 the stage is read, so the whole stage is read (OpenUSD's validators' own diagnostics are
 dropped: they are not run for it)."""

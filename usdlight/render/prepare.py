@@ -48,7 +48,7 @@ from usdlight.scene.materials import (
     NormalizedMaterial,
     fallback_material,
 )
-from usdlight.scene.model import MAX_DRAWN_INSTANCE_TRIANGLES, READ_ALL, MeshRecord, Scene
+from usdlight.scene.model import MAX_DRAWN_INSTANCE_TRIANGLES, READ_SCENE, MeshRecord, Scene
 from usdlight.scene.triangulate import triangulate
 from usdlight.shading.scene import (
     Camera,
@@ -62,9 +62,9 @@ from usdlight.vectors import unit_rows
 
 __all__ = ["RENDER_READS", "MeshExcluded", "render_mesh", "render_scene", "shading_material"]
 
-RENDER_READS = dataclasses.replace(READ_ALL, usd_validation=False)
-"""What a render reads of a stage: everything but OpenUSD's own validators (lint's USD4xx
-records, which cost seconds on a stage of many prims and change no pixel)."""
+RENDER_READS = READ_SCENE
+"""What a render reads of a stage: everything but OpenUSD's own validators (they change no
+pixel)."""
 
 
 class MeshExcluded(ValueError):

@@ -69,7 +69,11 @@ class Reads:
 _READ_FIELDS = tuple(f.name for f in dataclasses.fields(Reads))
 
 READ_ALL = Reads()
-"""Everything: what `normalize`, `render` and `fix` read."""
+"""Everything: what `fix` reads."""
+READ_SCENE = dataclasses.replace(READ_ALL, usd_validation=False)
+"""Everything but OpenUSD's own validators (lint's USD4xx records): what `normalize` and
+`render` read, and lint's stage rules. The validators cost seconds on a stage of many prims
+and nothing these print comes from them."""
 READ_NOTHING = Reads(**dict.fromkeys(_READ_FIELDS, False))
 """Only what is always read (see `Reads`)."""
 READ_EMITTER = dataclasses.replace(READ_NOTHING, mesh_points=True, mesh_topology=True)
