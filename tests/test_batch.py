@@ -333,6 +333,10 @@ def test_orphaned_worker_exits_without_traceback(action: str) -> None:
     assert done.stderr == ""
 
 
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_stops_the_batch_and_its_workers(tmp_path: Path, sleep_pids: Path) -> None:
     """SIGINT to the whole process group (what a terminal's Ctrl-C does) while a worker is
     mid-stage: exit 130, one line, no traceback from the parent or any worker, and the
@@ -348,6 +352,9 @@ def test_ctrl_c_stops_the_batch_and_its_workers(tmp_path: Path, sleep_pids: Path
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,
+        # A test run started in the background by a non-interactive shell (`nohup ... &`)
+        # inherits SIGINT ignored, and so would the command: Ctrl-C is what is under test.
+        preexec_fn=_default_sigint,
     )
     deadline = time.monotonic() + 60
     while not any(sleep_pids.iterdir()) and time.monotonic() < deadline:
