@@ -41,6 +41,7 @@ from usdlight.progress import progress
 from usdlight.render.camera import auto_camera, camera_from_record
 from usdlight.scene.arrays import FloatArray, IntArray
 from usdlight.scene.geometry import expand_to_corners, face_normals, vertex_average_normals
+from usdlight.scene.geometry.batches import MeshArrays, MeshBatch, batch_meshes, batches
 from usdlight.scene.lights import NormalizedLight, scene_ambient
 from usdlight.scene.materials import (
     DEFAULT_DIFFUSE,
@@ -193,9 +194,6 @@ SMALL_MESH_CORNERS: Final = 1 << 12
 numpy call costs microseconds whatever its size, and render_mesh makes some fifty, so a
 200-triangle prop spends most of its time in call overhead; bigger meshes pay for their
 own calls."""
-BATCH_CORNERS: Final = 1 << 16
-"""Corners of one batch of small meshes: enough meshes to amortise the calls (a few hundred
-props), arrays small enough (a few MB) to stay in cache."""
 
 
 def _batchable(mesh: MeshRecord) -> bool:
@@ -219,23 +217,14 @@ def _batchable(mesh: MeshRecord) -> bool:
 def _small_meshes(meshes: Sequence[MeshRecord]) -> dict[str, RenderMesh]:
     """`render_mesh` of many small meshes at once, by path, their materials left at 0 (the
     caller sets them): one triangulation, one Newell pass and one normalization per batch
-    of `BATCH_CORNERS`, every value computed per face, corner or point exactly as
+    (`scene.geometry.batches`), every value computed per face, corner or point exactly as
     `render_mesh` computes it for the mesh alone. A mesh that any of render_mesh's checks
     would exclude is left out (render_mesh then says why)."""
+    members = [m for m in map(_member, meshes) if m is not None]
+    world = [MeshArrays(r[3], r[1], r[2]) for r in members]
     out: dict[str, RenderMesh] = {}
-    run: list[tuple[MeshRecord, IntArray, IntArray, FloatArray, FloatArray, bool]] = []
-    size = 0
-    for mesh in meshes:
-        member = _member(mesh)
-        if member is None:
-            continue
-        run.append(member)
-        size += member[2].shape[0]
-        if size >= BATCH_CORNERS:
-            out.update(_batch(run))
-            run, size = [], 0
-    if run:
-        out.update(_batch(run))
+    for run in batches(world):
+        out.update(_batch([members[i] for i in run], batch_meshes([world[i] for i in run])))
     return out
 
 
@@ -271,13 +260,12 @@ def _member(
 
 def _batch(
     run: Sequence[tuple[MeshRecord, IntArray, IntArray, FloatArray, FloatArray, bool]],
+    stacked: MeshBatch,
 ) -> dict[str, RenderMesh]:
-    """`_small_meshes` of one batch: the members stacked, prepared once, split again."""
-    point_at = np.cumsum([0] + [r[3].shape[0] for r in run])
-    face_at = np.cumsum([0] + [r[1].shape[0] for r in run])
-    counts = np.concatenate([r[1] for r in run])
-    fvi = np.concatenate([r[2] + point_at[k] for k, r in enumerate(run)])
-    world = np.concatenate([r[3] for r in run])
+    """`_small_meshes` of one batch: the members' world meshes `stacked`, prepared once,
+    split again."""
+    point_at, face_at = stacked.point_offsets, stacked.face_offsets
+    counts, fvi, world = stacked.face_counts, stacked.face_indices, stacked.points
     normals = unit_rows(np.concatenate([r[4] for r in run])).unit
     tri, face = triangulate(world, counts, fvi)
     fn, _ = face_normals(world, counts, fvi)
